@@ -1,0 +1,66 @@
+"""The result of a render: linear float colour, depth, and optional AOVs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .io.images import write_image
+
+__all__ = ["Frame", "AOVS"]
+
+AOVS = ("depth", "normal", "emission", "ambient", "diffuse", "specular")
+
+
+@dataclass
+class Frame:
+    """color (H, W, 4) float32 linear, clamped, alpha = coverage; row 0 = top.
+    depth (H, W) float32 view-space distance along -Z, +inf where empty.
+    aovs: name -> (H, W, 3) float32 (``normal``: world-space unit normals; the lighting
+    components unclamped, so emission + ambient + diffuse + specular = colour before clamping).
+    """
+
+    color: np.ndarray
+    depth: np.ndarray
+    aovs: dict = field(default_factory=dict)
+    encoding: str = "linear"
+
+    def save(self, path, encoding: str | None = None, bits: int = 8, alpha: bool = False) -> None:
+        """Writes the colour (RGB, or RGBA if ``alpha``) to a .png, .npy or .exr file."""
+        pixels = self.color if alpha else self.color[..., :3]
+        write_image(path, pixels, encoding or self.encoding, bits)
+
+    def aov_image(self, name: str) -> np.ndarray:
+        """(H, W, 3) float32 displayable version of an AOV: depth normalised to [0, 1]
+        (near = white, far and empty = black), normals mapped from [-1, 1] to [0, 1]."""
+        if name == "depth":
+            d = self.depth
+            finite = np.isfinite(d)
+            img = np.zeros(d.shape, np.float32)
+            if finite.any():
+                lo, hi = d[finite].min(), d[finite].max()
+                img[finite] = 1.0 - (d[finite] - lo) / (hi - lo) if hi > lo else 1.0
+            return np.repeat(img[..., None], 3, axis=2)
+        if name == "normal":
+            return np.where(np.any(self.aovs["normal"] != 0, axis=2, keepdims=True),
+                            self.aovs["normal"] * 0.5 + 0.5, 0.0).astype(np.float32)
+        return self.aovs[name]
+
+    def save_aovs(self, path, names, encoding: str | None = None, bits: int = 8) -> list[Path]:
+        """Writes AOV ``name`` beside ``path`` as ``STEM.name.SUFFIX``; returns the paths.
+        Float formats (.npy, .exr) get raw values (depth in view units, +inf where empty)."""
+        path = Path(path)
+        written = []
+        for name in names:
+            target = path.with_name(f"{path.stem}.{name}{path.suffix}")
+            raw = path.suffix.lower() in (".npy", ".exr")
+            if raw:
+                data = self.depth if name == "depth" else self.aovs[name]
+            else:
+                data = self.aov_image(name)
+            enc = "linear" if name in ("depth", "normal") else (encoding or self.encoding)
+            write_image(target, data, enc, bits)
+            written.append(target)
+        return written

@@ -1,0 +1,107 @@
+"""Image output: the only place where linear floats become file bytes.
+
+PNG 8-bit (Pillow) or 16-bit (a small encoder: Pillow cannot write 16-bit RGB), .npy
+float32 as computed, and .exr where the ``OpenEXR`` package is installed. Every file is
+written to a temporary file beside the target and renamed, so a failure never leaves
+a partial file nor harms an existing one.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import tempfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ImageError
+
+__all__ = ["encode_srgb", "write_image", "atomic_write", "IMAGE_SUFFIXES"]
+
+IMAGE_SUFFIXES = (".png", ".npy", ".exr")
+
+
+def encode_srgb(linear: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function (IEC 61966-2-1) of values in [0, 1]."""
+    x = np.clip(linear, 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def atomic_write(path, write) -> None:
+    """Calls ``write(tmp_path)`` then renames tmp_path onto ``path`` (same folder)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ImageError("the output folder does not exist", file=str(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _png16(rgb16: np.ndarray) -> bytes:
+    """A 16-bit RGB or RGBA PNG of a (H, W, C) uint16 array."""
+    height, width, channels = rgb16.shape
+    rows = rgb16.astype(">u2").reshape(height, -1).view(np.uint8)
+    raw = np.concatenate([np.zeros((height, 1), np.uint8), rows], axis=1).tobytes()
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 16, 2 if channels == 3 else 6, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
+
+
+def write_image(path, pixels: np.ndarray, encoding: str = "linear", bits: int = 8) -> None:
+    """Writes (H, W, C) float pixels (C = 1, 3 or 4; linear) to ``path`` by its suffix.
+
+    PNG: clamped to [0, 1], sRGB-encoded if ``encoding == "srgb"`` (alpha never), then
+    quantized to ``bits`` (8 or 16). .npy and .exr keep the linear floats as they are.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    pixels = np.asarray(pixels, dtype=np.float32)
+    if suffix == ".npy":
+        atomic_write(path, lambda tmp: np.save(open(tmp, "wb"), pixels))
+        return
+    if suffix == ".exr":
+        _write_exr(path, pixels)
+        return
+    if suffix != ".png":
+        raise ImageError(f"unknown image format {suffix or '(none)'!r}; use one of {', '.join(IMAGE_SUFFIXES)}",
+                         file=str(path))
+    if bits not in (8, 16):
+        raise ImageError(f"PNG bit depth must be 8 or 16, got {bits!r}", file=str(path))
+    values = np.clip(np.nan_to_num(pixels, nan=0.0), 0.0, 1.0)
+    if encoding == "srgb":
+        values[..., :3] = encode_srgb(values[..., :3])
+    scale = 255 if bits == 8 else 65535
+    q = np.floor(values * scale + 0.5).astype(np.uint16)
+    if values.ndim == 2 or values.shape[-1] == 1:
+        q = q.reshape(q.shape[0], q.shape[1])
+    if bits == 8:
+        from PIL import Image
+        image = Image.fromarray(q.astype(np.uint8))
+        atomic_write(path, lambda tmp: image.save(tmp, format="PNG"))
+    else:
+        if q.ndim == 2:
+            q = np.repeat(q[..., None], 3, axis=2)
+        data = _png16(q)
+        atomic_write(path, lambda tmp: Path(tmp).write_bytes(data))
+
+
+def _write_exr(path: Path, pixels: np.ndarray) -> None:
+    try:
+        import OpenEXR
+    except ImportError:
+        raise ImageError("writing .exr needs the 'openexr' package (pip install openexr)", file=str(path)) from None
+    names = "RGBA"[: pixels.shape[-1]] if pixels.ndim == 3 else "Y"
+    channels = {n: np.ascontiguousarray(pixels[..., i] if pixels.ndim == 3 else pixels) for i, n in enumerate(names)}
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    atomic_write(path, lambda tmp: OpenEXR.File(header, channels).write(tmp))

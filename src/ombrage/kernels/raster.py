@@ -1,0 +1,195 @@
+"""Triangle setup, tile binning and z-buffer rasterization in fixed point.
+
+Screen vertices are snapped to 1/256 pixel (8 sub-pixel bits, as GPUs do) so the edge
+functions are exact int64 arithmetic: two triangles sharing an edge compute exactly
+opposite edge values, and the top-left rule then gives every pixel centre to exactly one.
+Screen space has y down: pixel (i, j) has its centre at (j + 0.5, i + 0.5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+SUBPIXEL = 256          # fixed-point steps per pixel
+HALF = SUBPIXEL // 2    # a pixel centre's offset
+TILE = 32               # tile side in pixels
+
+
+@njit(cache=True, inline="always")
+def is_top_left(a, b):
+    """The edge a*x + b*y + c owns the pixel centres lying exactly on it (y down):
+    a left edge (a > 0) or a top edge (horizontal, interior below: a == 0, b > 0)."""
+    return a > 0 or (a == 0 and b > 0)
+
+
+@njit(cache=True, inline="always")
+def _snap(clip, v, width, height):
+    """Vertex v's screen position in fixed point (perspective divide + viewport, y down)."""
+    inv_w = 1.0 / clip[v, 3]
+    x = np.int64(np.floor((clip[v, 0] * inv_w + 1.0) * 0.5 * width * SUBPIXEL + 0.5))
+    y = np.int64(np.floor((1.0 - clip[v, 1] * inv_w) * 0.5 * height * SUBPIXEL + 0.5))
+    return x, y
+
+
+@njit(cache=True, inline="always")
+def _edge(edges, bias, t, k, ax, ay, bx, by, sign):
+    """Edge k of triangle t, from a to b: a*X + b*Y + c, oriented so the inside is > 0."""
+    ea, eb, ec = (ay - by) * sign, (bx - ax) * sign, (ax * by - bx * ay) * sign
+    edges[t, k, 0], edges[t, k, 1], edges[t, k, 2] = ea, eb, ec
+    bias[t, k] = 0 if is_top_left(ea, eb) else -1
+
+
+@njit(cache=True, parallel=True)
+def setup_triangles(clip, tris, skip, width, height, cull_back, edges, bias, area2, zplane, bbox):
+    """Perspective divide, viewport, fixed-point snap and edge equations, per triangle.
+
+    clip: (V, 4) float64 clip coordinates of the vertices (w > 0 for every vertex of a
+    triangle not skipped); tris: (T, 3) int32 vertex indices; skip: (T,) bool.
+    Writes edges (T, 3, 3) int64 rows (a, b, c): edge k (opposite vertex k) is
+    a*X + b*Y + c, > 0 inside, X, Y in fixed point; bias (T, 3) int64 (0 on a top-left
+    edge, else -1); area2 (T,) int64 twice the area (0: skipped, culled or degenerate);
+    zplane (T, 3) float64: z_ndc = z0*X + z1*Y + z2; bbox (T, 4) int32 the pixel rows
+    i0..i1 and columns j0..j1 to visit (empty when i1 < i0).
+    """
+    for t in prange(tris.shape[0]):
+        bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = 0, -1, 0, -1
+        area2[t] = 0
+        if skip[t]:
+            continue
+        x0, y0 = _snap(clip, tris[t, 0], width, height)
+        x1, y1 = _snap(clip, tris[t, 1], width, height)
+        x2, y2 = _snap(clip, tris[t, 2], width, height)
+        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        # y points down on screen: counter-clockwise in NDC (a front face) has area < 0 here
+        if area == 0 or (cull_back and area > 0):
+            continue
+        sign = 1 if area > 0 else -1
+        _edge(edges, bias, t, 0, x1, y1, x2, y2, sign)
+        _edge(edges, bias, t, 1, x2, y2, x0, y0, sign)
+        _edge(edges, bias, t, 2, x0, y0, x1, y1, sign)
+        area2[t] = area * sign
+        inv_area = 1.0 / area2[t]
+        za, zb, zc = 0.0, 0.0, 0.0
+        for k in range(3):
+            v = tris[t, k]
+            z = clip[v, 2] / clip[v, 3]
+            za += edges[t, k, 0] * z
+            zb += edges[t, k, 1] * z
+            zc += edges[t, k, 2] * z
+        zplane[t, 0], zplane[t, 1], zplane[t, 2] = za * inv_area, zb * inv_area, zc * inv_area
+        # the pixels whose centre 256*j + 128 lies within [min, max]
+        bbox[t, 0] = max(0, -((HALF - min(y0, y1, y2)) // SUBPIXEL))
+        bbox[t, 1] = min(height - 1, (max(y0, y1, y2) - HALF) // SUBPIXEL)
+        bbox[t, 2] = max(0, -((HALF - min(x0, x1, x2)) // SUBPIXEL))
+        bbox[t, 3] = min(width - 1, (max(x0, x1, x2) - HALF) // SUBPIXEL)
+
+
+@njit(cache=True)
+def bin_triangles(bbox, tiles_x, tiles_y):
+    """Lists, per TILE x TILE tile, the triangles whose bounding box touches it.
+
+    Returns (start (tiles+1,) int64, items (N,) int32): tile k's triangles, in increasing
+    triangle order, are items[start[k]:start[k + 1]].
+    """
+    count = np.zeros(tiles_x * tiles_y + 1, dtype=np.int64)
+    for t in range(bbox.shape[0]):
+        if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
+            continue
+        for ty in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
+            for tx in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
+                count[ty * tiles_x + tx + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    items = np.empty(start[-1], dtype=np.int32)
+    for t in range(bbox.shape[0]):
+        if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
+            continue
+        for ty in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
+            for tx in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
+                k = ty * tiles_x + tx
+                items[fill[k]] = t
+                fill[k] += 1
+    return start, items
+
+
+@njit(cache=True, parallel=True)
+def rasterize_tiles(start, items, tiles_x, edges, bias, zplane, bbox, depth, tri):
+    """Z-buffer rasterization, one tile per task (tiles never share pixels: no races).
+
+    depth (H, W) float32 z_ndc, tri (H, W) int32 triangle index: both written in place,
+    starting from depth = +inf, tri = -1. A fragment wins when strictly nearer, so on a
+    tie the lower triangle index stays: the result is independent of the thread count.
+    """
+    height, width = depth.shape
+    for k in prange(start.shape[0] - 1):
+        ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
+        ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
+        for n in range(start[k], start[k + 1]):
+            t = items[n]
+            i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
+            j0, j1 = max(bbox[t, 2], tj0), min(bbox[t, 3], tj1)
+            a0, b0 = edges[t, 0, 0], edges[t, 0, 1]
+            a1, b1 = edges[t, 1, 0], edges[t, 1, 1]
+            a2, b2 = edges[t, 2, 0], edges[t, 2, 1]
+            za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
+            px0 = j0 * SUBPIXEL + HALF
+            for i in range(i0, i1 + 1):
+                py = i * SUBPIXEL + HALF
+                w0 = a0 * px0 + b0 * py + edges[t, 0, 2] + bias[t, 0]
+                w1 = a1 * px0 + b1 * py + edges[t, 1, 2] + bias[t, 1]
+                w2 = a2 * px0 + b2 * py + edges[t, 2, 2] + bias[t, 2]
+                zrow = zb * py + zc
+                for j in range(j0, j1 + 1):
+                    if (w0 | w1 | w2) >= 0:
+                        z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)
+                        if z < depth[i, j]:
+                            depth[i, j] = z
+                            tri[i, j] = t
+                    w0 += a0 * SUBPIXEL
+                    w1 += a1 * SUBPIXEL
+                    w2 += a2 * SUBPIXEL
+
+
+@njit(cache=True, parallel=True)
+def resolve_fragments(tri, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
+                      n_vertices, perspective_correct, face, bary, depth):
+    """Turns the triangle-index buffer into Fragments: per pixel the face id, the
+    barycentrics in that face (perspective-correct unless asked otherwise) and the depth.
+
+    tri (H, W) int32 from rasterize_tiles; tris (T, 3) int32; inv_w, view_depth (V',)
+    float64 per raster vertex (1 / w_clip and -z_view). Triangles below ``n_direct`` are
+    the scene's faces themselves; triangle t >= n_direct is a clipped piece of face
+    parent[t - n_direct], and raster vertex v >= n_vertices has barycentrics
+    piece_bary[v - n_vertices] (3,) in its face.
+    Writes face (H, W) int32 (-1 empty), bary (H, W, 3) float32, depth (H, W) float32 (+inf empty).
+    """
+    height, width = tri.shape
+    for i in prange(height):
+        py = i * SUBPIXEL + HALF
+        for j in range(width):
+            t = tri[i, j]
+            if t < 0:
+                face[i, j] = -1
+                bary[i, j, 0] = bary[i, j, 1] = bary[i, j, 2] = 0.0
+                depth[i, j] = np.inf
+                continue
+            px = j * SUBPIXEL + HALF
+            v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
+            inv_area = 1.0 / area2[t]
+            l0 = (edges[t, 0, 0] * px + edges[t, 0, 1] * py + edges[t, 0, 2]) * inv_area
+            l1 = (edges[t, 1, 0] * px + edges[t, 1, 1] * py + edges[t, 1, 2]) * inv_area
+            l2 = 1.0 - l0 - l1
+            if perspective_correct:
+                q0, q1, q2 = l0 * inv_w[v0], l1 * inv_w[v1], l2 * inv_w[v2]
+                s = 1.0 / (q0 + q1 + q2)
+                l0, l1, l2 = q0 * s, q1 * s, q2 * s
+            depth[i, j] = l0 * view_depth[v0] + l1 * view_depth[v1] + l2 * view_depth[v2]
+            if t < n_direct:
+                face[i, j] = t
+                bary[i, j, 0], bary[i, j, 1], bary[i, j, 2] = l0, l1, l2
+            else:
+                face[i, j] = parent[t - n_direct]
+                u0, u1, u2 = v0 - n_vertices, v1 - n_vertices, v2 - n_vertices
+                for c in range(3):
+                    bary[i, j, c] = l0 * piece_bary[u0, c] + l1 * piece_bary[u1, c] + l2 * piece_bary[u2, c]

@@ -1,0 +1,185 @@
+"""The lighting equation evaluated by numba, per point (vertex, facet centre or pixel).
+
+    I = emission + p_a * I_a
+      + sum_i F_a(d_i) * S_i * (p_d * I_i * max(0, N.L_i) + p_s * I_i * spec_i)
+
+``light_sums`` returns the two light sums (per channel) that p_d and p_s multiply.
+Material rows are ambient(3) diffuse(3) specular(3) emission(3) shininess opacity.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+LAMBERT, PHONG, BLINN_PHONG = 0, 1, 2
+FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2
+MAT_SHININESS = 12
+
+
+@njit(cache=True, inline="always")
+def _pow(x, n):
+    """x**n for x in [0, 1], n >= 0, with 0**0 = 1 as C's pow."""
+    if n == 0.0:
+        return 1.0
+    if x <= 0.0:
+        return 0.0
+    return math.exp(n * math.log(x))
+
+
+@njit(cache=True)
+def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection,
+               kind, position, axis, radiance, attenuation, cos_cutoff, exponent):
+    """Sums over the lights at one point: (dr, dg, db, sr, sg, sb) with
+    d = sum F S I max(0, N.L) and s = sum F S I spec. All vectors unit, pointing away."""
+    dr = dg = db = sr = sg = sb = 0.0
+    for k in range(kind.shape[0]):
+        if kind[k] == 1:                                    # directional
+            lx, ly, lz = -axis[k, 0], -axis[k, 1], -axis[k, 2]
+            f = 1.0
+        else:
+            lx, ly, lz = position[k, 0] - px, position[k, 1] - py, position[k, 2] - pz
+            d = math.sqrt(lx * lx + ly * ly + lz * lz)
+            if d == 0.0:                                    # light on the surface
+                continue
+            lx, ly, lz = lx / d, ly / d, lz / d
+            f = 1.0 / max(attenuation[k, 0] + (attenuation[k, 1] + attenuation[k, 2] * d) * d, 1e-30)
+            if axis[k, 0] != 0.0 or axis[k, 1] != 0.0 or axis[k, 2] != 0.0:
+                cos_a = -(lx * axis[k, 0] + ly * axis[k, 1] + lz * axis[k, 2])
+                if cos_a < cos_cutoff[k]:
+                    continue
+                f *= _pow(max(cos_a, 0.0), exponent[k])
+        ndotl = nx * lx + ny * ly + nz * lz
+        if ndotl <= 0.0:
+            continue
+        dr += f * radiance[k, 0] * ndotl
+        dg += f * radiance[k, 1] * ndotl
+        db += f * radiance[k, 2] * ndotl
+        if reflection == PHONG:
+            rx, ry, rz = 2.0 * ndotl * nx - lx, 2.0 * ndotl * ny - ly, 2.0 * ndotl * nz - lz
+            c = rx * vx + ry * vy + rz * vz
+        elif reflection == BLINN_PHONG:
+            hx, hy, hz = lx + vx, ly + vy, lz + vz
+            hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+            c = (nx * hx + ny * hy + nz * hz) / hn if hn > 0.0 else 0.0
+        else:
+            continue
+        s = f * _pow(max(c, 0.0), shininess)
+        sr += s * radiance[k, 0]
+        sg += s * radiance[k, 1]
+        sb += s * radiance[k, 2]
+    return dr, dg, db, sr, sg, sb
+
+
+@njit(cache=True, inline="always")
+def _unit(x, y, z):
+    n = math.sqrt(x * x + y * y + z * z)
+    if n == 0.0:
+        return 0.0, 0.0, 0.0
+    return x / n, y / n, z / n
+
+
+@njit(cache=True, inline="always")
+def view_vector(px, py, pz, eye, ortho, forward):
+    """V: unit vector from the point to the eye (or against the view direction if ortho)."""
+    if ortho:
+        return -forward[0], -forward[1], -forward[2]
+    return _unit(eye[0] - px, eye[1] - py, eye[2] - pz)
+
+
+@njit(cache=True, parallel=True)
+def shade_points(p, n, material_id, materials, reflection, eye, ortho, forward,
+                 kind, position, axis, radiance, attenuation, cos_cutoff, exponent, out):
+    """Diffuse and specular light at N points: out (N, 6) = p_d * d (3), p_s * s (3).
+
+    p, n: (N, 3) float64 positions and unit normals (world); material_id (N,) int32.
+    Used per vertex (Gouraud) and per facet centre (flat).
+    """
+    for i in prange(p.shape[0]):
+        m = material_id[i]
+        vx, vy, vz = view_vector(p[i, 0], p[i, 1], p[i, 2], eye, ortho, forward)
+        dr, dg, db, sr, sg, sb = light_sums(
+            p[i, 0], p[i, 1], p[i, 2], n[i, 0], n[i, 1], n[i, 2], vx, vy, vz,
+            materials[m, MAT_SHININESS], reflection,
+            kind, position, axis, radiance, attenuation, cos_cutoff, exponent)
+        out[i, 0], out[i, 1], out[i, 2] = materials[m, 3] * dr, materials[m, 4] * dg, materials[m, 5] * db
+        out[i, 3], out[i, 4], out[i, 5] = materials[m, 6] * sr, materials[m, 7] * sg, materials[m, 8] * sb
+
+
+@njit(cache=True, parallel=True)
+def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, ambient,
+                 mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light,
+                 kind, position, axis, radiance, attenuation, cos_cutoff, exponent,
+                 background, color, components, want_components):
+    """Deferred shading: each covered pixel once, whatever the overdraw.
+
+    face (H, W) int32, bary (H, W, 3) float32: the Fragments. faces (F, 3) int32;
+    p_world, n_world (V, 3) float64; face_material (F,) int32; materials (M, 14);
+    ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (front 6, back 6),
+    GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights here.
+    Writes color (H, W, 4) float32 (clamped, alpha = coverage) and, if want_components,
+    components (4, H, W, 3) float32: emission, ambient, diffuse, specular (unclamped).
+    """
+    height, width = face.shape
+    for i in prange(height):
+        for j in range(width):
+            f = face[i, j]
+            if f < 0:
+                color[i, j, 0], color[i, j, 1], color[i, j, 2] = background[0], background[1], background[2]
+                color[i, j, 3] = 0.0
+                if want_components:
+                    for c in range(4):
+                        components[c, i, j, 0] = components[c, i, j, 1] = components[c, i, j, 2] = 0.0
+                continue
+            a, b, c3 = faces[f, 0], faces[f, 1], faces[f, 2]
+            w0, w1, w2 = np.float64(bary[i, j, 0]), np.float64(bary[i, j, 1]), np.float64(bary[i, j, 2])
+            m = face_material[f]
+            back = 0
+            if two_sided or mode == PHONG_SHADING:
+                px = w0 * p_world[a, 0] + w1 * p_world[b, 0] + w2 * p_world[c3, 0]
+                py = w0 * p_world[a, 1] + w1 * p_world[b, 1] + w2 * p_world[c3, 1]
+                pz = w0 * p_world[a, 2] + w1 * p_world[b, 2] + w2 * p_world[c3, 2]
+                vx, vy, vz = view_vector(px, py, pz, eye, ortho, forward)
+                if two_sided:
+                    e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
+                    e2x, e2y, e2z = p_world[c3, 0] - p_world[a, 0], p_world[c3, 1] - p_world[a, 1], p_world[c3, 2] - p_world[a, 2]
+                    gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+                    if gx * vx + gy * vy + gz * vz < 0.0:
+                        back = 1
+            if mode == PHONG_SHADING:
+                nx = w0 * n_world[a, 0] + w1 * n_world[b, 0] + w2 * n_world[c3, 0]
+                ny = w0 * n_world[a, 1] + w1 * n_world[b, 1] + w2 * n_world[c3, 1]
+                nz = w0 * n_world[a, 2] + w1 * n_world[b, 2] + w2 * n_world[c3, 2]
+                nx, ny, nz = _unit(nx, ny, nz)
+                if back:
+                    nx, ny, nz = -nx, -ny, -nz
+                dr, dg, db, sr, sg, sb = light_sums(
+                    px, py, pz, nx, ny, nz, vx, vy, vz, materials[m, MAT_SHININESS], reflection,
+                    kind, position, axis, radiance, attenuation, cos_cutoff, exponent)
+                dr, dg, db = materials[m, 3] * dr, materials[m, 4] * dg, materials[m, 5] * db
+                sr, sg, sb = materials[m, 6] * sr, materials[m, 7] * sg, materials[m, 8] * sb
+            elif mode == GOURAUD:
+                o = 6 * back
+                dr = w0 * vertex_light[a, o] + w1 * vertex_light[b, o] + w2 * vertex_light[c3, o]
+                dg = w0 * vertex_light[a, o + 1] + w1 * vertex_light[b, o + 1] + w2 * vertex_light[c3, o + 1]
+                db = w0 * vertex_light[a, o + 2] + w1 * vertex_light[b, o + 2] + w2 * vertex_light[c3, o + 2]
+                sr = w0 * vertex_light[a, o + 3] + w1 * vertex_light[b, o + 3] + w2 * vertex_light[c3, o + 3]
+                sg = w0 * vertex_light[a, o + 4] + w1 * vertex_light[b, o + 4] + w2 * vertex_light[c3, o + 4]
+                sb = w0 * vertex_light[a, o + 5] + w1 * vertex_light[b, o + 5] + w2 * vertex_light[c3, o + 5]
+            else:
+                o = 6 * back
+                dr, dg, db = face_light[f, o], face_light[f, o + 1], face_light[f, o + 2]
+                sr, sg, sb = face_light[f, o + 3], face_light[f, o + 4], face_light[f, o + 5]
+            ar, ag, ab = materials[m, 0] * ambient[0], materials[m, 1] * ambient[1], materials[m, 2] * ambient[2]
+            er, eg, eb = materials[m, 9], materials[m, 10], materials[m, 11]
+            color[i, j, 0] = min(max(er + ar + dr + sr, 0.0), 1.0)
+            color[i, j, 1] = min(max(eg + ag + dg + sg, 0.0), 1.0)
+            color[i, j, 2] = min(max(eb + ab + db + sb, 0.0), 1.0)
+            color[i, j, 3] = 1.0
+            if want_components:
+                components[0, i, j, 0], components[0, i, j, 1], components[0, i, j, 2] = er, eg, eb
+                components[1, i, j, 0], components[1, i, j, 1], components[1, i, j, 2] = ar, ag, ab
+                components[2, i, j, 0], components[2, i, j, 1], components[2, i, j, 2] = dr, dg, db
+                components[3, i, j, 0], components[3, i, j, 1], components[3, i, j, 2] = sr, sg, sb

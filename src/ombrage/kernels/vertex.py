@@ -1,0 +1,38 @@
+"""The vertex stage: object -> world -> clip, one pass per object, no temporaries."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+
+@njit(cache=True, parallel=True)
+def transform_vertices(positions, normals, world_from_object, normal_matrix, clip_from_world,
+                       eye_forward, offset, p_world, n_world, clip, view_depth):
+    """Transforms one object's vertices into rows offset.. of the output arrays.
+
+    positions, normals: (N, 3) float64 object space; world_from_object, clip_from_world
+    (4, 4); normal_matrix (3, 3) = inverse transpose of the 3x3 part; eye_forward (2, 3):
+    the eye position and the unit view direction. Writes p_world, n_world (unit) (V, 3),
+    clip (V, 4) and view_depth (V,) = distance along the view direction (-z_view).
+    """
+    m, c, g = world_from_object, clip_from_world, normal_matrix
+    for i in prange(positions.shape[0]):
+        o = offset + i
+        x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
+        for r in range(3):
+            p_world[o, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
+        wx, wy, wz = p_world[o, 0], p_world[o, 1], p_world[o, 2]
+        for r in range(4):
+            clip[o, r] = c[r, 0] * wx + c[r, 1] * wy + c[r, 2] * wz + c[r, 3]
+        view_depth[o] = ((wx - eye_forward[0, 0]) * eye_forward[1, 0] + (wy - eye_forward[0, 1]) * eye_forward[1, 1]
+                         + (wz - eye_forward[0, 2]) * eye_forward[1, 2])
+        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+        ax = g[0, 0] * nx + g[0, 1] * ny + g[0, 2] * nz
+        ay = g[1, 0] * nx + g[1, 1] * ny + g[1, 2] * nz
+        az = g[2, 0] * nx + g[2, 1] * ny + g[2, 2] * nz
+        length = math.sqrt(ax * ax + ay * ay + az * az)
+        if length > 0.0:
+            ax, ay, az = ax / length, ay / length, az / length
+        n_world[o, 0], n_world[o, 1], n_world[o, 2] = ax, ay, az

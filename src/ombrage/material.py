@@ -1,0 +1,45 @@
+"""Surface materials: the reflection coefficients of the course (p_a, p_d, p_s, n)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SceneError
+
+__all__ = ["Material"]
+
+
+@dataclass
+class Material:
+    """Per-channel (RGB) coefficients, each in [0, 1] (emission may exceed 1).
+
+    ambient = p_a, diffuse = p_d, specular = p_s, shininess = n (>= 0),
+    emission: light the surface gives off by itself, opacity = t (1 = opaque).
+    """
+
+    ambient: tuple = (0.1, 0.1, 0.1)
+    diffuse: tuple = (0.7, 0.7, 0.7)
+    specular: tuple = (0.3, 0.3, 0.3)
+    shininess: float = 32.0
+    emission: tuple = (0.0, 0.0, 0.0)
+    opacity: float = 1.0
+
+    def check(self, where: str = "material") -> None:
+        """Raise SceneError naming the first coefficient out of range."""
+        for key in ("ambient", "diffuse", "specular", "emission"):
+            value = np.asarray(getattr(self, key), dtype=np.float64)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise SceneError(f"expected 3 finite numbers, got {getattr(self, key)!r}", where=f"{where}.{key}")
+            if np.any(value < 0):
+                raise SceneError(f"must be >= 0, got {list(value)}", where=f"{where}.{key}")
+        if not (np.isfinite(self.shininess) and self.shininess >= 0):
+            raise SceneError(f"must be a finite number >= 0, got {self.shininess!r}", where=f"{where}.shininess")
+        if not (0.0 <= self.opacity <= 1.0):
+            raise SceneError(f"must be in [0, 1], got {self.opacity!r}", where=f"{where}.opacity")
+
+    def packed(self) -> np.ndarray:
+        """(14,) float64: ambient(3) diffuse(3) specular(3) emission(3) shininess opacity."""
+        return np.concatenate([self.ambient, self.diffuse, self.specular, self.emission,
+                               [self.shininess, self.opacity]]).astype(np.float64)

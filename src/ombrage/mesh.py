@@ -1,0 +1,75 @@
+"""Triangle meshes and their normals (course 5.2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .transforms import normalize
+
+__all__ = ["Mesh", "face_normals", "vertex_normals"]
+
+
+def face_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 area vectors: cross(b - a, c - a), length = twice the face's area.
+
+    Counter-clockwise faces (seen from outside) point outwards. Degenerate faces give 0.
+    """
+    a, b, c = (positions[faces[:, k]] for k in range(3))
+    return np.cross(b - a, c - a)
+
+
+def vertex_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(V, 3) float64 unit vertex normals: the area-weighted sum of incident face normals.
+
+    Vertices that share a position share the normal (so unwelded seams stay smooth).
+    A vertex with no face, or whose faces cancel out, gets a zero normal.
+    """
+    _, group = np.unique(positions, axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    area_vectors = face_normals(positions, faces)
+    acc = np.zeros((group.max(initial=-1) + 1, 3))
+    for k in range(3):
+        np.add.at(acc, group[faces[:, k]], area_vectors)
+    return normalize(acc[group])
+
+
+@dataclass
+class Mesh:
+    """An indexed triangle mesh in object space.
+
+    positions: (V, 3) float64; faces: (F, 3) int32 (counter-clockwise = front);
+    normals: (V, 3) float64 unit, or None to compute area-weighted ones;
+    uvs: (V, 2) float64 or None; colors: (V, 3) float64 in [0, 1] or None.
+    """
+
+    positions: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray | None = None
+    uvs: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    name: str = ""
+    _normals_cache: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
+        self.faces = np.ascontiguousarray(self.faces, dtype=np.int32).reshape(-1, 3)
+        if self.normals is not None:
+            self.normals = normalize(np.asarray(self.normals, dtype=np.float64).reshape(-1, 3))
+
+    @property
+    def vertex_normals(self) -> np.ndarray:
+        """(V, 3) float64: the given normals, else area-weighted ones (computed once)."""
+        if self.normals is not None:
+            return self.normals
+        if self._normals_cache is None or len(self._normals_cache) != len(self.positions):
+            self._normals_cache = vertex_normals(self.positions, self.faces)
+        return self._normals_cache
+
+    def bounds(self) -> np.ndarray:
+        """(2, 3) float64: min and max corner of the vertices used by faces."""
+        used = self.positions[np.unique(self.faces)] if len(self.faces) else self.positions
+        if len(used) == 0:
+            return np.zeros((2, 3))
+        return np.stack([used.min(axis=0), used.max(axis=0)])

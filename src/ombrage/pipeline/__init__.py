@@ -1,0 +1,1 @@
+"""The stages of a frame, in order: vertex -> clipping -> raster -> shading."""

@@ -1,0 +1,64 @@
+"""Shading stage: Fragments + geometry + lights -> linear colour (and its components).
+
+flat: lighting once per facet, at its centre, with its geometric normal (course 5.1);
+gouraud: lighting per vertex, colours interpolated (5.2); phong: normals and positions
+interpolated, lighting per pixel (5.3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kernels import shading as k
+from ..lights import LightArrays
+from ..transforms import normalize
+from .raster import Fragments
+from .vertex import Geometry
+
+__all__ = ["shade", "SHADINGS", "REFLECTIONS"]
+
+SHADINGS = {"flat": k.FLAT, "gouraud": k.GOURAUD, "phong": k.PHONG_SHADING}
+REFLECTIONS = {"lambert": k.LAMBERT, "phong": k.PHONG, "blinn-phong": k.BLINN_PHONG}
+
+
+def _light_at(p, n, material_id, geo, lights, reflection, eye, ortho, forward, two_sided):
+    """(N, 12) float64: p_d*d and p_s*s (6) for normal n, then the same for -n if two-sided."""
+    out = np.zeros((len(p), 12))
+    args = (geo.materials, reflection, eye, ortho, forward, lights.kind, lights.position, lights.axis,
+            lights.radiance, lights.attenuation, lights.cos_cutoff, lights.exponent)
+    front = np.empty((len(p), 6))
+    k.shade_points(p, n, material_id, *args, front)
+    out[:, :6] = front
+    if two_sided:
+        k.shade_points(p, np.ascontiguousarray(-n), material_id, *args, front)
+        out[:, 6:] = front
+    return out
+
+
+def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, reflection: str,
+          two_sided: bool, eye, forward, ortho: bool, background, want_components: bool = False,
+          color: np.ndarray | None = None):
+    """Returns (color (H, W, 4) float32, components (4, H, W, 3) float32 or None)."""
+    height, width = frags.face.shape
+    mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
+    eye = np.asarray(eye, dtype=np.float64)
+    forward = np.asarray(forward, dtype=np.float64)
+    face_light = vertex_light = np.zeros((1, 12))
+    if mode == k.FLAT and len(geo.faces):
+        corners = geo.p_world[geo.faces]
+        centre = np.ascontiguousarray(corners.mean(axis=1))
+        n = np.ascontiguousarray(normalize(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])))
+        face_light = _light_at(centre, n, geo.face_material, geo, lights, refl, eye, ortho, forward, two_sided)
+    elif mode == k.GOURAUD and len(geo.p_world):
+        vertex_light = _light_at(geo.p_world, geo.n_world, geo.vertex_material, geo, lights, refl,
+                                 eye, ortho, forward, two_sided)
+    if color is None:
+        color = np.empty((height, width, 4), np.float32)
+    components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
+    k.shade_pixels(frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
+                   geo.materials if len(geo.materials) else np.zeros((1, 14)), lights.ambient,
+                   mode, refl, two_sided, eye, ortho, forward, face_light, vertex_light,
+                   lights.kind, lights.position, lights.axis, lights.radiance, lights.attenuation,
+                   lights.cos_cutoff, lights.exponent, np.asarray(background, np.float64), color,
+                   components, want_components)
+    return color, (components if want_components else None)

@@ -1,0 +1,85 @@
+"""One frame, stage by stage: vertex -> clip -> rasterize -> shade."""
+
+from __future__ import annotations
+
+import os
+import dataclasses
+
+import numba
+import numpy as np
+
+from .frame import AOVS, Frame
+from .errors import SceneError
+from .lights import pack_lights
+from .pipeline.clipping import clip_faces, clip_planes
+from .pipeline.raster import rasterize
+from .pipeline.shading import shade
+from .pipeline.vertex import gather
+from .scene import Scene
+
+__all__ = ["render", "resolve_threads"]
+
+
+def resolve_threads(threads: int | None) -> int:
+    """The thread count: the argument, else $OMBRAGE_THREADS, else all cores numba has."""
+    limit = numba.config.NUMBA_NUM_THREADS
+    if threads is None:
+        env = os.environ.get("OMBRAGE_THREADS", "")
+        threads = int(env) if env.strip().isdigit() and int(env) > 0 else limit
+    return max(1, min(int(threads), limit))
+
+
+def render(scene: Scene, aovs=(), **overrides) -> Frame:
+    """Renders ``scene``; keyword arguments override its ``[render]`` settings
+    (width=, height=, shading=, reflection=, background=, threads=, ...).
+
+    ``aovs``: names among depth, normal, emission, ambient, diffuse, specular.
+    Raises SceneError for invalid settings or geometry.
+    """
+    unknown = set(overrides) - {f.name for f in dataclasses.fields(scene.render)}
+    if unknown:
+        raise SceneError(f"unknown render setting {sorted(unknown)[0]!r}", file=scene.source, where="render")
+    for name in aovs:
+        if name not in AOVS:
+            raise SceneError(f"unknown AOV {name!r}; choose from {', '.join(AOVS)}", file=scene.source, where="aov")
+    settings = dataclasses.replace(scene.render, **overrides)
+    Scene(scene.objects, scene.lights, scene.camera, settings, scene.source).check()
+    previous = numba.get_num_threads()
+    numba.set_num_threads(resolve_threads(settings.threads))
+    try:
+        return _render(scene, settings, tuple(aovs))
+    finally:
+        numba.set_num_threads(previous)
+
+
+def _render(scene: Scene, s, aovs) -> Frame:
+    cam = scene.camera
+    eye = np.asarray(cam.position, dtype=np.float64)
+    forward = cam.forward()
+    clip_from_world = cam.clip_from_view(s.width / s.height) @ cam.view_from_world()
+    geo = gather(scene.objects, clip_from_world, eye, forward)
+    raster_input = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(s.width, s.height))
+    frags = rasterize(raster_input, s.width, s.height, s.cull_backfaces, s.perspective_correct)
+    lights = pack_lights(scene.lights)
+    want = any(a in ("emission", "ambient", "diffuse", "specular") for a in aovs)
+    color, components = shade(frags, geo, lights, s.shading, s.reflection, s.two_sided, eye, forward,
+                              cam.is_orthographic, s.background, want)
+    out = {}
+    if want:
+        for index, name in enumerate(("emission", "ambient", "diffuse", "specular")):
+            if name in aovs:
+                out[name] = components[index]
+    if "normal" in aovs:
+        out["normal"] = _normals(frags, geo)
+    return Frame(color, frags.depth, out, s.encoding)
+
+
+def _normals(frags, geo) -> np.ndarray:
+    """(H, W, 3) float32 interpolated unit world normals (0 where empty)."""
+    normal = np.zeros(frags.bary.shape, np.float32)
+    covered = frags.face >= 0
+    corners = geo.n_world[geo.faces[frags.face[covered]]]               # (P, 3, 3)
+    n = np.einsum("pk,pkc->pc", frags.bary[covered].astype(np.float64), corners)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    normal[covered] = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+    return normal
