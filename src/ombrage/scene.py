@@ -123,7 +123,7 @@ class Scene:
         """A soft ambient light and a white key light above and to the right of the camera."""
         return [AmbientLight(intensity=0.15), PointLight(position=(2.0, 2.0, 3.0), intensity=1.0)]
 
-    def frame_objects(self, margin: float = 1.15) -> None:
+    def frame_objects(self, margin: float = 1.0) -> None:
         """Aim the camera at the objects' world bounding sphere so that all of them fit."""
         boxes = [np.array([transforms.transform_points(o.world_from_object(), o.mesh.bounds())]).reshape(2, 3)
                  for o in self.objects if len(o.mesh.faces)]

@@ -1,0 +1,483 @@
+"""Read triangle meshes: OBJ (+MTL), PLY, STL, OFF, glTF/GLB -> a list of MeshPart.
+
+Vertices are never merged or reordered (the renderer computes its own normals); the only
+change is that an OBJ vertex used with several ``vt``/``vn`` is split, the extra copies
+going after the file's vertices. Polygons are fan-triangulated in file order.
+
+Every bad input raises MeshError(what, file, where). ``where`` is ``line N`` (from 1) for
+OBJ/OFF/MTL text problems, else ``face i`` / ``vertex i`` counting from 0 in file order.
+Recoverable problems (missing or broken MTL, missing texture) give a MeshWarning.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import warnings
+from array import array
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from trimesh.exchange.ply import load_ply
+
+from ombrage.errors import MeshError
+
+__all__ = ["MeshPart", "MeshWarning", "load_mesh", "SUPPORTED_EXTENSIONS", "MAX_FILE_BYTES"]
+
+SUPPORTED_EXTENSIONS = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+MAX_FILE_BYTES = 4 << 30  # refuse bigger files rather than exhaust memory (10M tris < 1 GiB)
+
+
+class MeshWarning(UserWarning):
+    """A recoverable problem in a mesh file; loading went on without the broken piece."""
+
+
+@dataclass(frozen=True)
+class MeshPart:
+    """One material's worth of triangles.
+
+    positions (V, 3) float64, faces (F, 3) int32 indices into positions (counter-clockwise as
+    in the file), normals (V, 3) float64 | None (only if the file had vertex normals),
+    uvs (V, 2) float64 | None, colors (V, 3) float64 in [0, 1] | None, material: dict with
+    some of "ambient", "diffuse", "specular", "emission" (3-lists), "shininess", "opacity"
+    (floats), "texture" (absolute path str), or None; name: material or node name.
+    """
+
+    positions: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray | None
+    uvs: np.ndarray | None
+    colors: np.ndarray | None
+    material: dict | None
+    name: str
+
+
+def load_mesh(path) -> list[MeshPart]:
+    """Load a mesh file as one MeshPart per material (or per glTF node); at least one."""
+    file = os.fspath(path)
+    p = Path(file)
+    try:
+        size = p.stat().st_size
+    except FileNotFoundError:
+        raise MeshError("no such file", file) from None
+    except OSError as e:
+        raise MeshError(f"cannot read: {e.strerror or e}", file) from None
+    if p.is_dir():
+        raise MeshError("is a directory, not a mesh file", file)
+    ext = p.suffix.lower()
+    if ext not in SUPPORTED_EXTENSIONS:
+        raise MeshError(f"unsupported mesh type '{p.suffix}' (supported: "
+                        f"{', '.join(SUPPORTED_EXTENSIONS)})", file)
+    if size == 0:
+        raise MeshError("empty file", file)
+    if size > MAX_FILE_BYTES:
+        raise MeshError(f"file too large ({size / 2**30:.1f} GiB, limit "
+                        f"{MAX_FILE_BYTES / 2**30:.0f} GiB)", file)
+    reader = {".obj": _read_obj, ".ply": _read_ply, ".off": _read_off}.get(ext, _read_trimesh)
+    try:
+        return reader(p, file)
+    except MeshError:
+        raise
+    except MemoryError:
+        raise MeshError("not enough memory to load this mesh", file) from None
+    except OSError as e:
+        raise MeshError(f"cannot read: {e.strerror or e}", file) from None
+    except Exception as e:  # whatever trimesh/numpy say about a malformed file
+        msg = (str(e).strip().splitlines() or [type(e).__name__])[0][:200]
+        raise MeshError(f"not a valid {ext[1:].upper()} file ({msg})", file) from None
+
+
+def _part(file, name, positions, faces, normals=None, uvs=None, colors=None, material=None):
+    """Check and convert to the MeshPart dtypes; name the first non-finite vertex or bad face."""
+    arrays = {"coordinate": positions, "normal": normals, "texture coordinate": uvs,
+              "colour": colors}
+    arrays = {k: None if a is None else np.ascontiguousarray(a, np.float64)
+              for k, a in arrays.items()}
+    for what, a in arrays.items():
+        bad = None if a is None else np.flatnonzero(~np.isfinite(a).all(axis=1))
+        if bad is not None and bad.size:
+            raise MeshError(f"vertex {bad[0]} has a non-finite {what}", file, f"vertex {bad[0]}")
+    faces = np.asarray(faces, np.int64).reshape(-1, 3)
+    if not len(faces):
+        raise MeshError("no faces in the file", file)
+    bad = np.flatnonzero(((faces < 0) | (faces >= len(positions))).any(axis=1))
+    if bad.size:
+        raise MeshError(f"face {bad[0]} refers to a vertex out of range {faces[bad[0]].tolist()}"
+                        f" (there are {len(positions)})", file, f"face {bad[0]}")
+    c = arrays["colour"]
+    return MeshPart(arrays["coordinate"], np.ascontiguousarray(faces, np.int32), arrays["normal"],
+                    arrays["texture coordinate"], None if c is None else np.clip(c, 0, 1),
+                    material, name)
+
+
+def _fan(counts) -> np.ndarray:
+    """(T, 3) int64 corner numbers fanning polygons of `counts` corners stored one after another."""
+    counts = np.asarray(counts, np.int64)
+    ntri = counts - 2
+    owner = np.repeat(np.arange(len(counts)), ntri)
+    k = np.arange(len(owner)) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
+    first = (np.cumsum(counts) - counts)[owner]
+    return np.stack([first, first + k, first + k + 1], axis=1)
+
+
+def _polygons(file, flat, counts, nverts, what="face") -> np.ndarray:
+    """Validate polygons (`flat` indices, `counts` per polygon) and fan them into (T, 3) int64."""
+    flat, counts = np.asarray(flat, np.int64), np.asarray(counts, np.int64)
+    small = np.flatnonzero(counts < 3)
+    if small.size:
+        i = small[0]
+        raise MeshError(f"{what} {i} has {counts[i]} vertices, needs at least 3", file, f"{what} {i}")
+    bad = np.flatnonzero((flat < 0) | (flat >= nverts))
+    if bad.size:
+        i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
+        raise MeshError(f"{what} {i} refers to vertex {flat[bad[0]]} (there are {nverts})",
+                        file, f"{what} {i}")
+    return flat[_fan(counts)]
+
+
+def _text(p: Path, file, kind: str) -> str:
+    """The file as text; invalid UTF-8 (binary garbage) names its line."""
+    data = p.read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise MeshError(f"not a text {kind} file (invalid UTF-8)", file, f"line {line}") from None
+
+
+def _nth_line(p: Path, key: str, i: int) -> int:
+    """The line number of the i-th (from 0) line starting with `key` (for error messages)."""
+    with open(p, encoding="utf-8-sig") as fh:
+        for no, line in enumerate(fh, 1):
+            if line.split(None, 1)[:1] == [key]:
+                i -= 1
+                if i < 0:
+                    return no
+    return 0
+
+
+def _parse_obj(p: Path, file):
+    """Stream the OBJ into compact arrays (no copy of the text is kept in memory)."""
+    v, vt, vn, rgb = (array("d") for _ in range(4))
+    cv, ct, cn = (array("i") for _ in range(3))  # per corner: raw v / vt / vn numbers
+    counts, seen = array("i"), array("i")  # per polygon: size; v, vt, vn defined so far
+    runs, libs = [], []  # (first polygon, material name); mtllib names
+    try:
+        with open(p, encoding="utf-8-sig") as fh:
+            for no, line in enumerate(fh, 1):
+                parts = line.split()
+                key = parts[0] if parts else ""
+                try:
+                    if key == "v":
+                        x = [float(s) for s in parts[1:]]
+                        if len(x) not in (3, 4, 6):
+                            raise ValueError("a vertex needs 3 (or 6 with colour) numbers")
+                        v.extend(x[:3])
+                        rgb.extend(x[3:] if len(x) == 6 else ())
+                    elif key == "f":
+                        n, slashes = len(parts) - 1, parts[-1].count("/")
+                        has_t, has_n = slashes > 0 and "//" not in parts[-1], slashes == 2
+                        nums = [int(s) for s in " ".join(parts[1:]).replace("/", " ").split()]
+                        per = 1 + has_t + has_n
+                        if n < 3:
+                            raise ValueError(f"a face has {n} vertices, needs at least 3")
+                        if len(nums) != per * n or line.count("/") != slashes * n:
+                            raise ValueError("face corners mix the v, v/vt, v//vn forms")
+                        cv.extend(nums[0::per])
+                        if has_t:
+                            ct.extend(nums[1::per])
+                        if has_n:
+                            cn.extend(nums[per - 1::per])
+                        counts.append(n)
+                        seen.extend((len(v) // 3, len(vt) // 2, len(vn) // 3))
+                    elif key == "vt":
+                        vt.extend(([float(s) for s in parts[1:3]] + [0.0])[:2])
+                    elif key == "vn":
+                        x = [float(s) for s in parts[1:]]
+                        if len(x) != 3:
+                            raise ValueError("a normal needs 3 numbers")
+                        vn.extend(x)
+                    elif key == "usemtl":
+                        runs.append((len(counts), " ".join(parts[1:])))
+                    elif key == "mtllib":
+                        libs.append(line.split(None, 1)[1].strip())
+                    elif "\x00" in line:
+                        raise MeshError("binary data in a text OBJ file", file, f"line {no}")
+                except (ValueError, OverflowError, IndexError) as e:
+                    raise MeshError(f"bad '{key}' line: {e}", file, f"line {no}") from None
+    except UnicodeDecodeError:
+        _text(p, file, "OBJ")  # raises, naming the line
+    if not counts:
+        raise MeshError("no faces in the file", file)
+    return v, vt, vn, rgb, (cv, ct, cn), counts, seen, runs, libs
+
+
+def _read_obj(p: Path, file) -> list[MeshPart]:
+    v, vt, vn, rgb, corners, counts, seen, runs, libs = _parse_obj(p, file)
+    counts = np.frombuffer(counts, np.int32)
+    seen = np.frombuffer(seen, np.int32).reshape(-1, 3)
+    tables = [np.frombuffer(t).reshape(-1, w) for t, w in ((v, 3), (vt, 2), (vn, 3))]
+    for table, key in zip(tables, ("v", "vt", "vn")):
+        bad = np.flatnonzero(~np.isfinite(table).all(axis=1))
+        if bad.size:
+            raise MeshError(f"{key} {bad[0] + 1} has a non-finite number", file,
+                            f"line {_nth_line(p, key, bad[0])}")
+    idx = [None, None, None]  # 0-based per-corner v, vt, vn (None: not every corner has one)
+    for k, (raw, what) in enumerate(zip(corners, ("vertex", "texture coordinate", "normal"))):
+        if len(raw) != len(corners[0]):
+            if raw:
+                warnings.warn(f"{file}: only some faces have {what}s: ignored", MeshWarning)
+            continue
+        raw, limit = np.frombuffer(raw, np.int32), np.repeat(seen[:, k], counts)
+        idx[k] = np.where(raw > 0, raw - 1, limit + raw)  # negative: relative to the last
+        bad = np.flatnonzero((raw == 0) | (idx[k] < 0) | (idx[k] >= limit))
+        if bad.size:
+            i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
+            raise MeshError(f"{what} index {raw[bad[0]]} out of range (there are "
+                            f"{limit[bad[0]]} so far)", file, f"line {_nth_line(p, 'f', i)}")
+    positions, nv = tables[0], len(tables[0])
+    colors = np.frombuffer(rgb).reshape(-1, 3) if len(rgb) == len(v) else None
+    if rgb and colors is None:
+        warnings.warn(f"{file}: only some vertices have colours: ignored", MeshWarning)
+    colors = colors / 255 if colors is not None and colors.max() > 1 else colors
+    extra = [None, None]  # uvs, normals per output vertex
+    corner = idx[0]
+    if idx[1] is not None or idx[2] is not None:  # split v used with several vt/vn
+        keys = np.stack([i for i in idx if i is not None], axis=1)
+        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+        first = np.r_[True, uniq[1:, 0] != uniq[:-1, 0]]  # first use keeps the v's place
+        slot = uniq[:, 0].copy()
+        slot[~first] = nv + np.arange(np.count_nonzero(~first))
+        src = np.concatenate([np.arange(nv), uniq[~first, 0]])
+        positions, corner = positions[src], slot[inv.reshape(-1)]
+        colors = None if colors is None else colors[src]
+        col = 1
+        for k in (1, 2):
+            if idx[k] is not None:
+                extra[k - 1] = np.zeros((len(src), tables[k].shape[1]))
+                extra[k - 1][slot] = tables[k][uniq[:, col]]
+                col += 1
+    faces = corner[_fan(counts)]
+
+    names, ids = {None: 0}, [0]
+    for _, name in runs:
+        ids.append(names.setdefault(name, len(names)))
+    lengths = np.diff([0] + [s for s, _ in runs] + [len(counts)])
+    tri_mat = np.repeat(np.repeat(ids, lengths), counts - 2)
+    used = set(np.unique(tri_mat).tolist())
+    materials, loaded = _read_mtls(p, file, libs)
+    parts = []
+    for name, i in names.items():
+        if i not in used:
+            continue
+        if name and loaded and name not in materials:
+            warnings.warn(f"{file}: material '{name}' is not in its MTL files", MeshWarning)
+        f, keep = faces, slice(None)
+        if len(used) > 1:  # each part keeps only its own vertices, in file order
+            keep, f = np.unique(faces[tri_mat == i], return_inverse=True)
+        pick = [None if a is None else a[keep] for a in (colors, *extra)]
+        parts.append(_part(file, name or p.stem, positions[keep], f.reshape(-1, 3), pick[2],
+                           pick[1], pick[0], materials.get(name)))
+    return parts
+
+
+_MTL_COLOURS = {"Ka": "ambient", "Kd": "diffuse", "Ks": "specular", "Ke": "emission"}
+
+
+def _read_mtls(obj: Path, file, libs) -> tuple[dict, bool]:
+    """{material name: material dict} from the OBJ's mtllib files; warns and skips broken ones."""
+    materials, loaded = {}, False
+    for lib in libs:
+        names = [lib] if (obj.parent / lib).is_file() else lib.split()
+        for name in names:
+            try:
+                materials.update(_read_mtl(obj.parent / name, file))
+                loaded = True
+            except OSError:
+                warnings.warn(f"{file}: material file '{name}' not found: loaded without it",
+                              MeshWarning)
+            except ValueError as e:
+                warnings.warn(f"{file}: material file '{name}' is broken ({e}): loaded without "
+                              "it", MeshWarning)
+    return materials, loaded
+
+
+def _read_mtl(mtl: Path, file) -> dict:
+    materials, cur = {}, None
+    for no, line in enumerate(mtl.read_text(encoding="utf-8-sig").splitlines(), 1):
+        parts = line.split()
+        if not parts or parts[0].startswith("#"):
+            continue
+        key, args = parts[0], parts[1:]
+        try:
+            if key == "newmtl":
+                cur = materials.setdefault(" ".join(args), {})
+            elif cur is None:
+                continue
+            elif key in _MTL_COLOURS:
+                x = [float(a) for a in args]
+                if len(x) not in (1, 3):
+                    raise ValueError(f"{key} needs 1 or 3 numbers")
+                cur[_MTL_COLOURS[key]] = x * 3 if len(x) == 1 else x
+            elif key == "Ns":
+                cur["shininess"] = float(args[0])
+            elif key in ("d", "Tr"):
+                cur["opacity"] = float(args[-1]) if key == "d" else 1.0 - float(args[-1])
+            elif key == "map_Kd" and args:
+                rel = " ".join(args).replace("\\", "/")
+                tex = mtl.parent / rel if (mtl.parent / rel).is_file() else mtl.parent / args[-1]
+                if tex.is_file():
+                    cur["texture"] = str(tex.resolve())
+                else:
+                    warnings.warn(f"{file}: texture '{rel}' (from {mtl.name}) not found: "
+                                  "loaded without it", MeshWarning)
+        except (ValueError, IndexError) as e:
+            raise ValueError(f"line {no}: {e or 'missing value'}") from None
+    return materials
+
+
+def _ply_lists(a) -> tuple[np.ndarray, np.ndarray]:
+    """A PLY list property as trimesh parsed it -> (flat int64 indices, count per row)."""
+    if a.dtype.names:  # binary: records (count, values)
+        a = a[a.dtype.names[-1]]
+    if a.dtype == object:  # ascii with rows of different lengths
+        counts = np.fromiter(map(len, a), np.int64, len(a))
+        return np.concatenate([np.zeros(0, np.int64), *a]).astype(np.int64), counts
+    a = np.asarray(a, np.int64).reshape(len(a), -1)
+    return a.reshape(-1), np.full(len(a), a.shape[1])
+
+
+def _strips(file, flat, counts, nverts) -> np.ndarray:
+    """Triangle strips (-1 restarts a strip) -> (T, 3), every other triangle flipped."""
+    bad = np.flatnonzero((flat < -1) | (flat >= nverts))
+    if bad.size:
+        i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
+        raise MeshError(f"triangle strip {i} refers to vertex {flat[bad[0]]} (there are "
+                        f"{nverts})", file, f"tristrip {i}")
+    seq = np.insert(flat, np.cumsum(counts)[:-1], -1)
+    idx = np.arange(len(seq))
+    start = np.maximum.accumulate(np.where(seq < 0, idx, -1)) + 1
+    tri = np.stack([seq[:-2], seq[1:-1], seq[2:]], axis=1)
+    keep = (tri >= 0).all(axis=1)
+    odd = ((idx[:-2] - start[:-2]) % 2 == 1)[keep]
+    tri = tri[keep]
+    tri[odd] = tri[odd][:, [1, 0, 2]]
+    return tri
+
+
+def _read_ply(p: Path, file) -> list[MeshPart]:
+    with open(p, "rb") as fh:
+        if fh.read(3) != b"ply":
+            raise MeshError("not a PLY file (it does not start with 'ply')", file, "line 1")
+        fh.seek(0)
+        raw = load_ply(fh, fix_texture=False, skip_materials=True)["metadata"]["_ply_raw"]
+    vd = raw.get("vertex", {}).get("data")
+    names = set() if vd is None else set(vd.keys() if isinstance(vd, dict) else vd.dtype.names)
+    if not {"x", "y", "z"} <= names:
+        raise MeshError("no vertices with x, y, z in the file", file)
+
+    def columns(*keys):
+        return np.column_stack([vd[k] for k in keys]) if set(keys) <= names else None
+
+    positions, normals = columns("x", "y", "z"), columns("nx", "ny", "nz")
+    uvs = next((uv for k in ("texture_u texture_v", "u v", "s t", "texture_s texture_t")
+                if (uv := columns(*k.split())) is not None), None)
+    colors = columns("red", "green", "blue")
+    if colors is not None and vd["red"].dtype.kind in "ui":
+        colors = colors / np.iinfo(vd["red"].dtype).max
+    tris = []
+    for elem in ("face", "tristrips"):
+        d = raw.get(elem, {}).get("data")
+        if d is None or not len(d):
+            continue
+        key = next((k for k in ("vertex_indices", "vertex_index")
+                    if k in (d.keys() if isinstance(d, dict) else d.dtype.names)), None)
+        if key is None:
+            raise MeshError(f"the '{elem}' element has no vertex_indices list", file)
+        flat, counts = _ply_lists(d[key])
+        tris.append(_polygons(file, flat, counts, len(positions)) if elem == "face"
+                    else _strips(file, flat, counts, len(positions)))
+    faces = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
+    return [_part(file, p.stem, positions, faces, normals, uvs, colors)]
+
+
+def _read_off(p: Path, file) -> list[MeshPart]:
+    rows = ((no, s.split("#", 1)[0].split()) for no, s in
+            enumerate(_text(p, file, "OFF").splitlines(), 1))
+    rows = iter([(no, t) for no, t in rows if t])
+    no, head = next(rows, (1, [""]))
+    kind = re.fullmatch(r"(ST)?(C)?(N)?OFF", head[0])
+    if not kind:
+        raise MeshError("not an OFF file (it must start with OFF, COFF or NOFF)", file, f"line {no}")
+    positions, normals, colors, flat, counts = [], [], [], [], []
+    try:
+        nv, nf = (int(s) for s in (head[1:] or next(rows)[1])[:2])
+        for _ in range(nv):
+            no, t = next(rows)
+            x = [float(s) for s in t]
+            positions.append(x[:3])
+            normals.append(x[3:6])
+            colors.append(x[6 if kind[3] else 3:][:3])
+        for _ in range(nf):
+            no, t = next(rows)
+            n = int(t[0])
+            if len(t) < n + 1:
+                raise ValueError(f"face needs {n} indices, got {len(t) - 1}")
+            flat.extend(int(s) for s in t[1:n + 1])
+            counts.append(n)
+    except StopIteration:
+        raise MeshError("file ends before all the vertices and faces its header promises",
+                        file) from None
+    except ValueError as e:
+        raise MeshError(f"bad number: {e}", file, f"line {no}") from None
+    faces = _polygons(file, flat, counts, len(positions))
+    colors = np.array(colors, np.float64).reshape(-1, 3) if kind[2] else None
+    colors = colors / 255 if colors is not None and colors.size and colors.max() > 1 else colors
+    return [_part(file, p.stem, np.reshape(positions, (-1, 3)), faces,
+                  np.reshape(normals, (-1, 3)) if kind[3] else None, None, colors)]
+
+
+def _read_trimesh(p: Path, file) -> list[MeshPart]:
+    """STL, glTF, GLB via trimesh: one part per scene node, its transform applied."""
+    loaded = trimesh.load(str(p), file_type=p.suffix[1:].lower(), process=False,
+                          maintain_order=True)
+    scene = loaded if isinstance(loaded, trimesh.Scene) else trimesh.Scene(loaded)
+    parts = []
+    for node in scene.graph.nodes_geometry:
+        transform, geometry = scene.graph[node]
+        g = scene.geometry[geometry]
+        if not isinstance(g, trimesh.Trimesh) or not len(g.faces):
+            continue
+        m = np.asarray(transform, np.float64)
+        positions = g.vertices @ m[:3, :3].T + m[:3, 3]
+        normals = None
+        if "vertex_normals" in g._cache.cache:  # only normals the file gave
+            normals = g.vertex_normals @ np.linalg.inv(m[:3, :3])
+            length = np.linalg.norm(normals, axis=1, keepdims=True)
+            normals = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+        vis = g.visual
+        uvs = getattr(vis, "uv", None)
+        colors = vis.vertex_colors[:, :3] / 255.0 if vis.kind == "vertex" else None
+        parts.append(_part(file, str(node), positions, g.faces, normals, uvs, colors,
+                           _pbr(getattr(vis, "material", None))))
+    if not parts:
+        raise MeshError("no faces in the file", file)
+    return parts
+
+
+def _pbr(mat) -> dict | None:
+    """The glTF material's base colour / opacity / emission as a material dict."""
+    out = {}
+    base = getattr(mat, "baseColorFactor", None)
+    if base is not None:
+        base = np.asarray(base, np.float64) / (255.0 if np.asarray(base).dtype.kind == "u" else 1)
+        out["diffuse"] = base[:3].tolist()
+        if len(base) > 3:
+            out["opacity"] = float(base[3])
+    emission = getattr(mat, "emissiveFactor", None)
+    if emission is not None:
+        out["emission"] = [float(e) for e in emission][:3]
+    return out or None

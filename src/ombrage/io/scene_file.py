@@ -1,0 +1,253 @@
+"""Scene files (TOML, or JSON with the same schema) -> a validated ``Scene``.
+
+Every key is checked: an unknown key names the closest valid one, a wrong type or a
+value out of range names its place (``lights[2].cutoff``). Files are data only: nothing
+in them is ever executed.
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from ..camera import Camera
+from ..errors import MeshError, SceneError
+from ..lights import LIGHT_TYPES, AmbientLight
+from ..material import Material
+from ..mesh import Mesh
+from ..primitives import PRIMITIVES
+from ..scene import RenderSettings, Scene, SceneObject
+from .meshes import load_mesh
+
+__all__ = ["load_scene", "scene_from_mesh", "read_document", "MESH_SUFFIXES"]
+
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+
+VEC3 = "3 numbers"
+RENDER_KEYS = {"width": int, "height": int, "shading": str, "reflection": str, "background": VEC3,
+               "encoding": str, "cull_backfaces": bool, "two_sided": bool, "perspective_correct": bool,
+               "threads": int}
+CAMERA_KEYS = {"projection": str, "position": VEC3, "target": VEC3, "up": VEC3, "fov_y": float,
+               "height": float, "near": float, "far": float}
+MATERIAL_KEYS = {"ambient": VEC3, "diffuse": VEC3, "specular": VEC3, "emission": VEC3,
+                 "shininess": float, "opacity": float}
+COMMON_LIGHT_KEYS = {"type": str, "color": VEC3, "intensity": float}
+LIGHT_KEYS = {
+    "ambient": {},
+    "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float},
+    "directional": {"direction": VEC3},
+    "spot": {"position": VEC3, "direction": VEC3, "cutoff": float, "exponent": float, "attenuation": VEC3},
+    "area": {"position": VEC3, "u": VEC3, "v": VEC3, "radius": float, "samples": int, "attenuation": VEC3},
+}
+OBJECT_KEYS = {"mesh": str, "primitive": str, "fit": bool, "translate": VEC3, "rotate": VEC3,
+               "scale": "scale", "material": dict, "name": str}
+PRIMITIVE_KEYS = {name: {p: (int if isinstance(v.default, int) else float)
+                         for p, v in inspect.signature(fn).parameters.items()}
+                  for name, fn in PRIMITIVES.items()}
+TOP_KEYS = {"render": dict, "camera": dict, "lights": list, "objects": list}
+
+
+class _Where:
+    """Builds error messages for one file."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+
+    def fail(self, where: str, what: str):
+        raise SceneError(what, self.file, where)
+
+    def table(self, where: str, value, schema: dict) -> dict:
+        """Checks a table's keys against ``schema`` and converts each value."""
+        if not isinstance(value, dict):
+            self.fail(where, f"expected a table, got {_kind(value)}")
+        out = {}
+        for key, item in value.items():
+            if key not in schema:
+                near = difflib.get_close_matches(str(key), list(schema), n=1, cutoff=0.5)
+                hint = f"; did you mean {near[0]!r}?" if near else f"; valid keys: {', '.join(sorted(schema))}"
+                self.fail(f"{where}.{key}" if where else key, f"unknown key {key!r}{hint}")
+            out[key] = self.convert(f"{where}.{key}" if where else key, item, schema[key])
+        return out
+
+    def convert(self, where: str, value, kind):
+        if kind is bool:
+            if not isinstance(value, bool):
+                self.fail(where, f"expected true or false, got {_kind(value)}")
+            return value
+        if kind is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                self.fail(where, f"expected an integer, got {_kind(value)}")
+            return value
+        if kind is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                self.fail(where, f"expected a number, got {_kind(value)}")
+            if not np.isfinite(value):
+                self.fail(where, f"expected a finite number, got {value}")
+            return float(value)
+        if kind is str:
+            if not isinstance(value, str):
+                self.fail(where, f"expected a string, got {_kind(value)}")
+            return value
+        if kind is dict or kind is list:
+            if not isinstance(value, kind):
+                self.fail(where, f"expected {'a table' if kind is dict else 'an array of tables'}, got {_kind(value)}")
+            return value
+        if kind == "scale" and isinstance(value, (int, float)) and not isinstance(value, bool):
+            return self.convert(where, value, float)
+        if kind in (VEC3, "scale"):
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and where.split(".")[-1] in MATERIAL_KEYS:
+                value = [value] * 3                                   # a grey coefficient
+            if not isinstance(value, list) or len(value) != 3:
+                self.fail(where, f"expected 3 numbers [x, y, z], got {_kind(value)}")
+            return tuple(self.convert(f"{where}[{i}]", v, float) for i, v in enumerate(value))
+        raise AssertionError(kind)
+
+
+def _kind(value) -> str:
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, (int, float)):
+        return f"the number {value}"
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, list):
+        return f"an array of {len(value)}"
+    if isinstance(value, dict):
+        return "a table"
+    return type(value).__name__
+
+
+def read_document(path: Path) -> dict:
+    """Parses a .toml or .json file into a dict; syntax errors name line and column."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError("no such file", str(path)) from None
+    except IsADirectoryError:
+        raise SceneError("is a directory, not a scene file", str(path)) from None
+    except UnicodeDecodeError as e:
+        raise SceneError(f"not UTF-8 text (byte {e.start})", str(path)) from None
+    except OSError as e:
+        raise SceneError(e.strerror or str(e), str(path)) from None
+    if path.suffix.lower() == ".json":
+        try:
+            doc = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise SceneError(f"invalid JSON: {e.msg}", str(path), f"line {e.lineno}, column {e.colno}") from None
+        if not isinstance(doc, dict):
+            raise SceneError("the top level must be an object", str(path))
+        return doc
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        msg = str(e)
+        where = ""
+        if "(at line" in msg:
+            msg, _, rest = msg.partition(" (at ")
+            where = rest.rstrip(")")
+        raise SceneError(f"invalid TOML: {msg}", str(path), where) from None
+
+
+def load_scene(path) -> Scene:
+    """Reads and validates a scene file (or a bare mesh file: auto-framed, default lights)."""
+    path = Path(path)
+    if path.suffix.lower() in MESH_SUFFIXES:
+        return scene_from_mesh(path)
+    if path.suffix.lower() not in (".toml", ".json"):
+        raise SceneError(f"unknown file type {path.suffix or '(none)'!r}: expected a scene (.toml, .json) "
+                         f"or a mesh ({', '.join(MESH_SUFFIXES)})", str(path))
+    doc = read_document(path)
+    w = _Where(str(path))
+    top = w.table("", doc, TOP_KEYS)
+    render = RenderSettings(**w.table("render", top.get("render", {}), RENDER_KEYS))
+    camera = Camera(**w.table("camera", top.get("camera", {}), CAMERA_KEYS))
+    lights = [_light(w, f"lights[{i}]", item) for i, item in enumerate(top.get("lights", []))]
+    objects, cache = [], {}
+    for i, item in enumerate(top.get("objects", [])):
+        objects.extend(_objects(w, f"objects[{i}]", item, path.parent, cache))
+    scene = Scene(objects, lights if "lights" in top else Scene.default_lights(), camera, render, str(path))
+    scene.check()
+    return scene
+
+
+def _light(w: _Where, where: str, item):
+    if not isinstance(item, dict):
+        w.fail(where, f"expected a table, got {_kind(item)}")
+    kind = item.get("type")
+    if kind not in LIGHT_TYPES:
+        near = difflib.get_close_matches(str(kind), list(LIGHT_TYPES), n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        w.fail(f"{where}.type", f"expected one of {', '.join(map(repr, LIGHT_TYPES))}, got {kind!r}{hint}")
+    values = w.table(where, item, {**COMMON_LIGHT_KEYS, **LIGHT_KEYS[kind]})
+    values.pop("type")
+    light = LIGHT_TYPES[kind](**values)
+    light.check(where)
+    return light
+
+
+def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[SceneObject]:
+    if not isinstance(item, dict):
+        w.fail(where, f"expected a table, got {_kind(item)}")
+    primitive = item.get("primitive")
+    schema = dict(OBJECT_KEYS)
+    if isinstance(primitive, str) and primitive in PRIMITIVES:
+        schema.update(PRIMITIVE_KEYS[primitive])
+    values = w.table(where, item, schema)
+    if ("mesh" in values) == ("primitive" in values):
+        w.fail(where, "give exactly one of 'mesh' (a file) or 'primitive' (a name)")
+    material_values = w.table(f"{where}.material", values.pop("material", {}), MATERIAL_KEYS)
+    placement = {k: values[k] for k in ("fit", "translate", "rotate", "scale", "name") if k in values}
+    if "primitive" in values:
+        name = values.pop("primitive")
+        if name not in PRIMITIVES:
+            near = difflib.get_close_matches(name, list(PRIMITIVES), n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else f"; choose from {', '.join(PRIMITIVES)}"
+            w.fail(f"{where}.primitive", f"unknown primitive {name!r}{hint}")
+        sizes = {k: values[k] for k in PRIMITIVE_KEYS[name] if k in values}
+        for key, value in sizes.items():
+            if value <= 0:
+                w.fail(f"{where}.{key}", f"must be > 0, got {value}")
+        mesh = PRIMITIVES[name](**sizes)
+        return [SceneObject(mesh, Material(**material_values), **placement)]
+    mesh_path = folder / values["mesh"]
+    if not mesh_path.is_file():
+        w.fail(f"{where}.mesh", f"no such mesh file: {mesh_path}")
+    if mesh_path not in cache:
+        cache[mesh_path] = load_mesh(mesh_path)
+    return _from_parts(cache[mesh_path], material_values, placement)
+
+
+def _from_parts(parts, material_values: dict, placement: dict) -> list[SceneObject]:
+    """SceneObjects of a mesh file's parts: the file's materials, overridden per key.
+    Several parts are fitted together (their common bounding box), by moving vertices."""
+    meshes = [Mesh(p.positions, p.faces, p.normals, p.uvs, p.colors, p.name) for p in parts]
+    if placement.get("fit", False) and len(meshes) > 1:
+        fit = SceneObject(Mesh(np.concatenate([m.positions for m in meshes]),
+                               np.concatenate([m.faces + sum(len(n.positions) for n in meshes[:i])
+                                               for i, m in enumerate(meshes)])), fit=True).fit_transform()
+        for m in meshes:
+            m.positions = m.positions @ fit[:3, :3].T + fit[:3, 3]
+        placement = {**placement, "fit": False}
+    objects = []
+    for part, mesh in zip(parts, meshes):
+        file_material = {k: v for k, v in (part.material or {}).items() if k in MATERIAL_KEYS}
+        objects.append(SceneObject(mesh, Material(**{**file_material, **material_values}), **placement))
+    return objects
+
+
+def scene_from_mesh(path: Path, **settings) -> Scene:
+    """A scene for a bare mesh file: fitted to the unit box, default lights, camera framing it."""
+    try:
+        parts = load_mesh(path)
+    except MeshError:
+        raise
+    scene = Scene(_from_parts(parts, {}, {"fit": True}), Scene.default_lights(), Camera(),
+                  RenderSettings(**settings), str(path))
+    scene.frame_objects()
+    scene.check()
+    return scene
