@@ -7,6 +7,7 @@ status 2; nothing is written, and an existing output file is left as it was.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import warnings
 from pathlib import Path
@@ -14,12 +15,31 @@ from pathlib import Path
 EXIT_BAD_INPUT = 2
 
 
+class _UsageError(Exception):
+    """A command line that argparse rejects (printed as one line, not usage + error)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
     from .frame import AOVS
     from .scene import ENCODINGS, REFLECTIONS, SHADINGS
 
-    parser = argparse.ArgumentParser(prog="ombrage", description="Render meshes on the CPU with the "
+    parser = _Parser(prog="ombrage", description="Render meshes on the CPU with the "
                                      "local-illumination pipeline of the course (no GPU, no display).")
     parser.add_argument("--version", action="version", version=f"ombrage {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -28,13 +48,13 @@ def _parser() -> argparse.ArgumentParser:
                                  "auto-framed, default lights) to OUT (.png, .npy or .exr). Flags override the file.")
     render.add_argument("input", metavar="SCENE|MESH")
     render.add_argument("-o", "--output", required=True, metavar="OUT", help="image file to write (.png, .npy, .exr)")
-    render.add_argument("--width", type=int, help="image width in pixels")
-    render.add_argument("--height", type=int, help="image height in pixels")
+    render.add_argument("--width", type=_positive_int, help="image width in pixels")
+    render.add_argument("--height", type=_positive_int, help="image height in pixels")
     render.add_argument("--shading", choices=SHADINGS, help="flat, gouraud or phong")
     render.add_argument("--reflection", choices=REFLECTIONS, help="lambert, phong or blinn-phong")
     render.add_argument("--encoding", choices=ENCODINGS, help="linear (pixel = clamp(I)) or srgb")
     render.add_argument("--bits", type=int, choices=(8, 16), default=8, help="PNG bit depth (default 8)")
-    render.add_argument("--threads", type=int, help="threads (default: all cores, or $OMBRAGE_THREADS)")
+    render.add_argument("--threads", type=_positive_int, help="threads (default: all cores, or $OMBRAGE_THREADS)")
     render.add_argument("--aov", default="", metavar="LIST",
                         help=f"also write these, comma-separated, as OUT-stem.NAME.suffix: {','.join(AOVS)}")
     render.add_argument("--alpha", action="store_true", help="write an alpha channel (coverage)")
@@ -48,20 +68,31 @@ def _render(args) -> None:
     from .io.scene_file import load_scene
     from .renderer import render
 
-    out = Path(args.output)
+    out, source = Path(args.output), Path(args.input)
+    aovs = [a.strip() for a in args.aov.split(",") if a.strip()]
+    targets = [out] + [out.with_name(f"{out.stem}.{name}{out.suffix}") for name in aovs]
+    for target in targets:
+        if target.exists() and source.exists() and target.resolve() == source.resolve():
+            raise SceneError("refusing to overwrite the input file", str(target))
+        if target.is_dir():
+            raise SceneError("is a directory, not an image file", str(target))
+    if not out.parent.is_dir():
+        raise SceneError(f"the output folder {str(out.parent)!r} does not exist", str(out))
     if out.suffix.lower() not in IMAGE_SUFFIXES:
         raise SceneError(f"unknown image format {out.suffix or '(none)'!r}; use one of {', '.join(IMAGE_SUFFIXES)}",
                          str(out))
-    source = Path(args.input)
-    if out.exists() and source.exists() and out.resolve() == source.resolve():
-        raise SceneError("refusing to overwrite the input file", str(out))
-    aovs = [a.strip() for a in args.aov.split(",") if a.strip()]
     for name in aovs:
         if name not in AOVS:
             raise SceneError(f"unknown AOV {name!r}; choose from {', '.join(AOVS)}", where="--aov")
     scene = load_scene(source)
     overrides = {k: getattr(args, k) for k in ("width", "height", "shading", "reflection", "encoding", "threads")
                  if getattr(args, k) is not None}
+    try:                                          # before framing or allocating anything
+        dataclasses.replace(scene.render, **overrides).check()
+    except SceneError as error:
+        key = error.where.rpartition(".")[2]
+        flag = key if key in overrides else "height" if key == "width" and "height" in overrides else None
+        raise SceneError(error.what, "" if flag else scene.source, f"--{flag}" if flag else error.where) from None
     if source.suffix.lower() not in (".toml", ".json") and ("width" in overrides or "height" in overrides):
         scene.render.width = overrides.pop("width", scene.render.width)
         scene.render.height = overrides.pop("height", scene.render.height)
@@ -74,9 +105,16 @@ def _render(args) -> None:
 def main(argv=None) -> int:
     """Entry point of the console script; returns the exit status."""
     parser = _parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SystemExit as done:                   # --help, --version
+        return done.code if isinstance(done.code, int) else 0
     if args.command is None:
-        parser.print_help()
+        print("error: no command given; usage: ombrage render SCENE|MESH -o OUT (see 'ombrage --help')",
+              file=sys.stderr)
         return EXIT_BAD_INPUT
     from .errors import OmbrageError
 
@@ -86,7 +124,10 @@ def main(argv=None) -> int:
             _render(args)
             status = 0
         except OmbrageError as error:
-            print(f"error: {error.line()}", file=sys.stderr)
+            print(f"error: {_one_line(error.line())}", file=sys.stderr)
+            status = EXIT_BAD_INPUT
+        except OSError as error:                  # e.g. the output folder is not writable
+            print(f"error: {error.filename or args.output}: {error.strerror or error}", file=sys.stderr)
             status = EXIT_BAD_INPUT
         except KeyboardInterrupt:
             print("error: interrupted; nothing was written", file=sys.stderr)
@@ -95,9 +136,13 @@ def main(argv=None) -> int:
             print(f"error: {args.input}: not enough memory for this render", file=sys.stderr)
             status = EXIT_BAD_INPUT
     for w in caught:
-        if not issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning)):
-            print(f"warning: {w.message}", file=sys.stderr)
+        if issubclass(w.category, UserWarning):
+            print(f"warning: {_one_line(str(w.message))}", file=sys.stderr)
     return status
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.splitlines())
 
 
 if __name__ == "__main__":

@@ -86,8 +86,9 @@ def load_mesh(path) -> list[MeshPart]:
     except OSError as e:
         raise MeshError(f"cannot read: {e.strerror or e}", file) from None
     except Exception as e:  # whatever trimesh/numpy say about a malformed file
-        msg = (str(e).strip().splitlines() or [type(e).__name__])[0][:200]
-        raise MeshError(f"not a valid {ext[1:].upper()} file ({msg})", file) from None
+        msg = (str(e).strip().splitlines() or [""])[0][:200]
+        raise MeshError(f"not a valid {ext[1:].upper()} file ({type(e).__name__}: {msg})",
+                        file) from None
 
 
 def _part(file, name, positions, faces, normals=None, uvs=None, colors=None, material=None):
@@ -113,14 +114,16 @@ def _part(file, name, positions, faces, normals=None, uvs=None, colors=None, mat
                     material, name)
 
 
-def _fan(counts) -> np.ndarray:
-    """(T, 3) int64 corner numbers fanning polygons of `counts` corners stored one after another."""
+def _fan(values, counts) -> np.ndarray:
+    """(T, 3) triangles fanning polygons: `counts` corners each, `values` stored one after another."""
     counts = np.asarray(counts, np.int64)
+    if (counts == 3).all():
+        return np.asarray(values).reshape(-1, 3)
     ntri = counts - 2
     owner = np.repeat(np.arange(len(counts)), ntri)
     k = np.arange(len(owner)) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
     first = (np.cumsum(counts) - counts)[owner]
-    return np.stack([first, first + k, first + k + 1], axis=1)
+    return np.asarray(values)[np.stack([first, first + k, first + k + 1], axis=1)]
 
 
 def _polygons(file, flat, counts, nverts, what="face") -> np.ndarray:
@@ -135,7 +138,7 @@ def _polygons(file, flat, counts, nverts, what="face") -> np.ndarray:
         i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
         raise MeshError(f"{what} {i} refers to vertex {flat[bad[0]]} (there are {nverts})",
                         file, f"{what} {i}")
-    return flat[_fan(counts)]
+    return _fan(flat, counts)
 
 
 def _text(p: Path, file, kind: str) -> str:
@@ -159,11 +162,31 @@ def _nth_line(p: Path, key: str, i: int) -> int:
     return 0
 
 
+def _obj_face(parts, line, tables, corners) -> None:
+    """Append one "f v/vt/vn ..." line's 1-based indices (negative ones made absolute)."""
+    slashes = parts[-1].count("/")
+    has = (True, slashes > 0 and "//" not in parts[-1], slashes == 2)
+    nums = [int(s) for s in " ".join(parts[1:]).replace("/", " ").split()]
+    per = sum(has)
+    if len(nums) != per * (len(parts) - 1) or line.count("/") != slashes * (len(parts) - 1):
+        raise ValueError("face corners mix the v, v/vt, v//vn forms")
+    k = 0
+    for table, out, width, what, present in zip(tables, corners, (3, 2, 3),
+                                                ("vertex", "texture coordinate", "normal"), has):
+        if present:
+            size = len(table) // width
+            for i in nums[k::per]:
+                if i < 0 and i + size < 0:
+                    raise ValueError(f"{what} index {i} out of range (there are {size} so far)")
+                out.append(i if i >= 0 else i + size + 1)
+            k += 1
+
+
 def _parse_obj(p: Path, file):
     """Stream the OBJ into compact arrays (no copy of the text is kept in memory)."""
     v, vt, vn, rgb = (array("d") for _ in range(4))
     cv, ct, cn = (array("i") for _ in range(3))  # per corner: raw v / vt / vn numbers
-    counts, seen = array("i"), array("i")  # per polygon: size; v, vt, vn defined so far
+    counts = array("i")  # per polygon: its number of corners
     runs, libs = [], []  # (first polygon, material name); mtllib names
     try:
         with open(p, encoding="utf-8-sig") as fh:
@@ -178,23 +201,19 @@ def _parse_obj(p: Path, file):
                         v.extend(x[:3])
                         rgb.extend(x[3:] if len(x) == 6 else ())
                     elif key == "f":
-                        n, slashes = len(parts) - 1, parts[-1].count("/")
-                        has_t, has_n = slashes > 0 and "//" not in parts[-1], slashes == 2
-                        nums = [int(s) for s in " ".join(parts[1:]).replace("/", " ").split()]
-                        per = 1 + has_t + has_n
+                        n = len(parts) - 1
                         if n < 3:
                             raise ValueError(f"a face has {n} vertices, needs at least 3")
-                        if len(nums) != per * n or line.count("/") != slashes * n:
-                            raise ValueError("face corners mix the v, v/vt, v//vn forms")
-                        cv.extend(nums[0::per])
-                        if has_t:
-                            ct.extend(nums[1::per])
-                        if has_n:
-                            cn.extend(nums[per - 1::per])
+                        if "/" not in line and "-" not in line:  # the common "f 1 2 3"
+                            cv.extend(map(int, parts[1:]))
+                        else:
+                            _obj_face(parts, line, (v, vt, vn), (cv, ct, cn))
                         counts.append(n)
-                        seen.extend((len(v) // 3, len(vt) // 2, len(vn) // 3))
                     elif key == "vt":
-                        vt.extend(([float(s) for s in parts[1:3]] + [0.0])[:2])
+                        x = [float(s) for s in parts[1:]]
+                        if not 1 <= len(x) <= 3:
+                            raise ValueError("a texture coordinate needs 1 to 3 numbers")
+                        vt.extend((x + [0.0])[:2])
                     elif key == "vn":
                         x = [float(s) for s in parts[1:]]
                         if len(x) != 3:
@@ -212,18 +231,18 @@ def _parse_obj(p: Path, file):
         _text(p, file, "OBJ")  # raises, naming the line
     if not counts:
         raise MeshError("no faces in the file", file)
-    return v, vt, vn, rgb, (cv, ct, cn), counts, seen, runs, libs
+    return v, vt, vn, rgb, (cv, ct, cn), counts, runs, libs
 
 
 def _read_obj(p: Path, file) -> list[MeshPart]:
-    v, vt, vn, rgb, corners, counts, seen, runs, libs = _parse_obj(p, file)
+    v, vt, vn, rgb, corners, counts, runs, libs = _parse_obj(p, file)
     counts = np.frombuffer(counts, np.int32)
-    seen = np.frombuffer(seen, np.int32).reshape(-1, 3)
     tables = [np.frombuffer(t).reshape(-1, w) for t, w in ((v, 3), (vt, 2), (vn, 3))]
-    for table, key in zip(tables, ("v", "vt", "vn")):
+    for table, key, what in zip(tables, ("v", "vt", "vn"), ("vertex", "texture coordinate",
+                                                            "normal")):
         bad = np.flatnonzero(~np.isfinite(table).all(axis=1))
         if bad.size:
-            raise MeshError(f"{key} {bad[0] + 1} has a non-finite number", file,
+            raise MeshError(f"{what} {bad[0] + 1} has a non-finite number", file,
                             f"line {_nth_line(p, key, bad[0])}")
     idx = [None, None, None]  # 0-based per-corner v, vt, vn (None: not every corner has one)
     for k, (raw, what) in enumerate(zip(corners, ("vertex", "texture coordinate", "normal"))):
@@ -231,13 +250,12 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
             if raw:
                 warnings.warn(f"{file}: only some faces have {what}s: ignored", MeshWarning)
             continue
-        raw, limit = np.frombuffer(raw, np.int32), np.repeat(seen[:, k], counts)
-        idx[k] = np.where(raw > 0, raw - 1, limit + raw)  # negative: relative to the last
-        bad = np.flatnonzero((raw == 0) | (idx[k] < 0) | (idx[k] >= limit))
+        idx[k] = np.frombuffer(raw, np.int32) - 1
+        bad = np.flatnonzero((idx[k] < 0) | (idx[k] >= len(tables[k])))
         if bad.size:
             i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
-            raise MeshError(f"{what} index {raw[bad[0]]} out of range (there are "
-                            f"{limit[bad[0]]} so far)", file, f"line {_nth_line(p, 'f', i)}")
+            raise MeshError(f"{what} index {idx[k][bad[0]] + 1} out of range (there are "
+                            f"{len(tables[k])})", file, f"line {_nth_line(p, 'f', i)}")
     positions, nv = tables[0], len(tables[0])
     colors = np.frombuffer(rgb).reshape(-1, 3) if len(rgb) == len(v) else None
     if rgb and colors is None:
@@ -260,7 +278,7 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
                 extra[k - 1] = np.zeros((len(src), tables[k].shape[1]))
                 extra[k - 1][slot] = tables[k][uniq[:, col]]
                 col += 1
-    faces = corner[_fan(counts)]
+    faces = _fan(corner, counts)
 
     names, ids = {None: 0}, [0]
     for _, name in runs:
@@ -444,7 +462,8 @@ def _read_trimesh(p: Path, file) -> list[MeshPart]:
     """STL, glTF, GLB via trimesh: one part per scene node, its transform applied."""
     loaded = trimesh.load(str(p), file_type=p.suffix[1:].lower(), process=False,
                           maintain_order=True)
-    scene = loaded if isinstance(loaded, trimesh.Scene) else trimesh.Scene(loaded)
+    single = not isinstance(loaded, trimesh.Scene)
+    scene = trimesh.Scene(loaded) if single else loaded
     parts = []
     for node in scene.graph.nodes_geometry:
         transform, geometry = scene.graph[node]
@@ -461,7 +480,7 @@ def _read_trimesh(p: Path, file) -> list[MeshPart]:
         vis = g.visual
         uvs = getattr(vis, "uv", None)
         colors = vis.vertex_colors[:, :3] / 255.0 if vis.kind == "vertex" else None
-        parts.append(_part(file, str(node), positions, g.faces, normals, uvs, colors,
+        parts.append(_part(file, p.stem if single else str(node), positions, g.faces, normals, uvs, colors,
                            _pbr(getattr(vis, "material", None))))
     if not parts:
         raise MeshError("no faces in the file", file)

@@ -2,7 +2,26 @@
 
 Every key is checked: an unknown key names the closest valid one, a wrong type or a
 value out of range names its place (``lights[2].cutoff``). Files are data only: nothing
-in them is ever executed.
+in them is ever executed. Every key is optional (the defaults are those of the classes
+named); paths are relative to the scene file's folder. "vec3" is an array of 3 numbers.
+
+``[render]`` (RenderSettings): width, height (pixels), shading ("flat", "gouraud",
+"phong"), reflection ("lambert", "phong", "blinn-phong"), background (vec3, linear),
+encoding ("linear" or "srgb"), cull_backfaces, two_sided (light back faces with the
+flipped normal), perspective_correct (interpolation), threads.
+``[camera]`` (Camera): projection ("perspective" or "orthographic"), position, target,
+up (vec3), fov_y (degrees, perspective), height (world units seen, orthographic), near, far.
+``[[lights]]``: type (required) and color (vec3), intensity; then by type:
+ambient: nothing more; point: position, attenuation (vec3: constant, linear, quadratic),
+direction + exponent (optional: anisotropic); directional: direction (of travel);
+spot: position, direction, cutoff (half-angle, degrees), exponent, attenuation;
+area: position, u and v (rectangle edges) or radius (a sphere), samples, attenuation.
+Without a ``lights`` key, the default lights; ``lights = []`` means none.
+``[[objects]]``: mesh (a file) or primitive (one of ``PRIMITIVES``, with that function's
+parameters as keys, e.g. segments, rings), name, fit (centre, largest side 1), then
+scale (a number or vec3), rotate (vec3, degrees about X, then Y, then Z), translate;
+``[objects.material]`` (Material): ambient, diffuse, specular, emission (vec3 or one
+number), shininess, opacity; keys given override those of the mesh's own MTL/glTF material.
 """
 
 from __future__ import annotations
@@ -11,13 +30,14 @@ import difflib
 import inspect
 import json
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..camera import Camera
-from ..errors import MeshError, SceneError
-from ..lights import LIGHT_TYPES, AmbientLight
+from ..errors import SceneError
+from ..lights import LIGHT_TYPES
 from ..material import Material
 from ..mesh import Mesh
 from ..primitives import PRIMITIVES
@@ -50,6 +70,9 @@ PRIMITIVE_KEYS = {name: {p: (int if isinstance(v.default, int) else float)
                          for p, v in inspect.signature(fn).parameters.items()}
                   for name, fn in PRIMITIVES.items()}
 TOP_KEYS = {"render": dict, "camera": dict, "lights": list, "objects": list}
+# (smallest, largest) value of each integer primitive parameter: enough faces to be a
+# shape, not so many that building the mesh exhausts memory.
+PRIMITIVE_INT_RANGE = {"segments": (3, 1024), "rings": (2, 1024), "divisions": (1, 1024), "subdivisions": (0, 7)}
 
 
 class _Where:
@@ -86,9 +109,13 @@ class _Where:
         if kind is float:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 self.fail(where, f"expected a number, got {_kind(value)}")
+            try:
+                value = float(value)
+            except OverflowError:
+                self.fail(where, f"number too large: {value}")
             if not np.isfinite(value):
                 self.fail(where, f"expected a finite number, got {value}")
-            return float(value)
+            return value
         if kind is str:
             if not isinstance(value, str):
                 self.fail(where, f"expected a string, got {_kind(value)}")
@@ -97,18 +124,23 @@ class _Where:
             if not isinstance(value, kind):
                 self.fail(where, f"expected {'a table' if kind is dict else 'an array of tables'}, got {_kind(value)}")
             return value
-        if kind == "scale" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if kind == "scale" and number:
             return self.convert(where, value, float)
         if kind in (VEC3, "scale"):
-            if isinstance(value, (int, float)) and not isinstance(value, bool) and where.split(".")[-1] in MATERIAL_KEYS:
-                value = [value] * 3                                   # a grey coefficient
+            grey = where.split(".")[-1] in MATERIAL_KEYS                # a material coefficient
+            if number and grey:
+                value = [value] * 3
             if not isinstance(value, list) or len(value) != 3:
-                self.fail(where, f"expected 3 numbers [x, y, z], got {_kind(value)}")
+                expected = "a number or 3 numbers [x, y, z]" if kind == "scale" or grey else "3 numbers [x, y, z]"
+                self.fail(where, f"expected {expected}, got {_kind(value)}")
             return tuple(self.convert(f"{where}[{i}]", v, float) for i, v in enumerate(value))
         raise AssertionError(kind)
 
 
 def _kind(value) -> str:
+    if value is None:
+        return "null"
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, (int, float)):
@@ -125,15 +157,18 @@ def _kind(value) -> str:
 def read_document(path: Path) -> dict:
     """Parses a .toml or .json file into a dict; syntax errors name line and column."""
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise SceneError("no such file", str(path)) from None
     except IsADirectoryError:
         raise SceneError("is a directory, not a scene file", str(path)) from None
-    except UnicodeDecodeError as e:
-        raise SceneError(f"not UTF-8 text (byte {e.start})", str(path)) from None
     except OSError as e:
-        raise SceneError(e.strerror or str(e), str(path)) from None
+        raise SceneError(f"cannot read: {e.strerror or e}", str(path)) from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise SceneError("not a text file (invalid UTF-8)", str(path), f"line {line}") from None
     if path.suffix.lower() == ".json":
         try:
             doc = json.loads(text)
@@ -145,12 +180,12 @@ def read_document(path: Path) -> dict:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        msg = str(e)
-        where = ""
-        if "(at line" in msg:
-            msg, _, rest = msg.partition(" (at ")
-            where = rest.rstrip(")")
-        raise SceneError(f"invalid TOML: {msg}", str(path), where) from None
+        msg, _, at = str(e).partition(" (at ")
+        at = at.rstrip(")")
+        if at == "end of document":
+            lines = text.split("\n")
+            at = f"line {len(lines)}, column {len(lines[-1]) + 1} (end of file)"
+        raise SceneError(f"invalid TOML: {msg}", str(path), at) from None
 
 
 def load_scene(path) -> Scene:
@@ -163,13 +198,21 @@ def load_scene(path) -> Scene:
                          f"or a mesh ({', '.join(MESH_SUFFIXES)})", str(path))
     doc = read_document(path)
     w = _Where(str(path))
-    top = w.table("", doc, TOP_KEYS)
-    render = RenderSettings(**w.table("render", top.get("render", {}), RENDER_KEYS))
-    camera = Camera(**w.table("camera", top.get("camera", {}), CAMERA_KEYS))
-    lights = [_light(w, f"lights[{i}]", item) for i, item in enumerate(top.get("lights", []))]
-    objects, cache = [], {}
-    for i, item in enumerate(top.get("objects", [])):
-        objects.extend(_objects(w, f"objects[{i}]", item, path.parent, cache))
+    try:
+        top = w.table("", doc, TOP_KEYS)
+        render_values = w.table("render", top.get("render", {}), RENDER_KEYS)
+        if any(c < 0 for c in render_values.get("background", ())):
+            w.fail("render.background", f"must be >= 0, got {list(render_values['background'])}")
+        render = RenderSettings(**render_values)
+        camera = Camera(**w.table("camera", top.get("camera", {}), CAMERA_KEYS))
+        lights = [_light(w, f"lights[{i}]", item) for i, item in enumerate(top.get("lights", []))]
+        objects, cache = [], {}
+        for i, item in enumerate(top.get("objects", [])):
+            objects.extend(_objects(w, f"objects[{i}]", item, path.parent, cache))
+    except SceneError as error:                        # checks of the parts do not know the file
+        raise SceneError(error.what, error.file or str(path), error.where) from None
+    if not objects:
+        warnings.warn(f"{path}: the scene has no objects: the image will be only the background", UserWarning)
     scene = Scene(objects, lights if "lights" in top else Scene.default_lights(), camera, render, str(path))
     scene.check()
     return scene
@@ -178,13 +221,17 @@ def load_scene(path) -> Scene:
 def _light(w: _Where, where: str, item):
     if not isinstance(item, dict):
         w.fail(where, f"expected a table, got {_kind(item)}")
-    kind = item.get("type")
-    if kind not in LIGHT_TYPES:
-        near = difflib.get_close_matches(str(kind), list(LIGHT_TYPES), n=1)
+    if "type" not in item:
+        w.fail(where, f"missing key 'type': one of {', '.join(map(repr, LIGHT_TYPES))}")
+    kind = item["type"]
+    if not isinstance(kind, str) or kind not in LIGHT_TYPES:
+        near = difflib.get_close_matches(kind, list(LIGHT_TYPES), n=1) if isinstance(kind, str) else []
         hint = f"; did you mean {near[0]!r}?" if near else ""
-        w.fail(f"{where}.type", f"expected one of {', '.join(map(repr, LIGHT_TYPES))}, got {kind!r}{hint}")
+        w.fail(f"{where}.type", f"expected one of {', '.join(map(repr, LIGHT_TYPES))}, got {_kind(kind)}{hint}")
     values = w.table(where, item, {**COMMON_LIGHT_KEYS, **LIGHT_KEYS[kind]})
     values.pop("type")
+    if kind == "area" and "radius" in values and ("u" in values or "v" in values):
+        warnings.warn(f"{w.file}: {where}: 'radius' makes a spherical light: 'u' and 'v' are ignored", UserWarning)
     light = LIGHT_TYPES[kind](**values)
     light.check(where)
     return light
@@ -193,33 +240,38 @@ def _light(w: _Where, where: str, item):
 def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[SceneObject]:
     if not isinstance(item, dict):
         w.fail(where, f"expected a table, got {_kind(item)}")
-    primitive = item.get("primitive")
     schema = dict(OBJECT_KEYS)
-    if isinstance(primitive, str) and primitive in PRIMITIVES:
-        schema.update(PRIMITIVE_KEYS[primitive])
+    name = w.convert(f"{where}.primitive", item["primitive"], str) if "primitive" in item else None
+    if name is not None:
+        if name not in PRIMITIVES:
+            near = difflib.get_close_matches(name, list(PRIMITIVES), n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            w.fail(f"{where}.primitive", f"unknown primitive {name!r}; choose from {', '.join(PRIMITIVES)}{hint}")
+        schema.update(PRIMITIVE_KEYS[name])
     values = w.table(where, item, schema)
     if ("mesh" in values) == ("primitive" in values):
         w.fail(where, "give exactly one of 'mesh' (a file) or 'primitive' (a name)")
     material_values = w.table(f"{where}.material", values.pop("material", {}), MATERIAL_KEYS)
     placement = {k: values[k] for k in ("fit", "translate", "rotate", "scale", "name") if k in values}
-    if "primitive" in values:
-        name = values.pop("primitive")
-        if name not in PRIMITIVES:
-            near = difflib.get_close_matches(name, list(PRIMITIVES), n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else f"; choose from {', '.join(PRIMITIVES)}"
-            w.fail(f"{where}.primitive", f"unknown primitive {name!r}{hint}")
+    if name is not None:
         sizes = {k: values[k] for k in PRIMITIVE_KEYS[name] if k in values}
         for key, value in sizes.items():
-            if value <= 0:
+            lo, hi = PRIMITIVE_INT_RANGE.get(key, (None, None))
+            if lo is not None and not lo <= value <= hi:
+                w.fail(f"{where}.{key}", f"must be an integer in [{lo}, {hi}], got {value}")
+            if lo is None and value <= 0:
                 w.fail(f"{where}.{key}", f"must be > 0, got {value}")
-        mesh = PRIMITIVES[name](**sizes)
-        return [SceneObject(mesh, Material(**material_values), **placement)]
-    mesh_path = folder / values["mesh"]
-    if not mesh_path.is_file():
-        w.fail(f"{where}.mesh", f"no such mesh file: {mesh_path}")
-    if mesh_path not in cache:
-        cache[mesh_path] = load_mesh(mesh_path)
-    return _from_parts(cache[mesh_path], material_values, placement)
+        objects = [SceneObject(PRIMITIVES[name](**sizes), Material(**material_values), **placement)]
+    else:
+        mesh_path = folder / values["mesh"]
+        if not mesh_path.is_file():
+            w.fail(f"{where}.mesh", f"no such mesh file: {mesh_path}")
+        if mesh_path not in cache:
+            cache[mesh_path] = load_mesh(mesh_path)
+        objects = _from_parts(cache[mesh_path], material_values, placement)
+    for obj in objects:           # here, where the place in the file is known (a mesh may give several)
+        obj.check(where)
+    return objects
 
 
 def _from_parts(parts, material_values: dict, placement: dict) -> list[SceneObject]:
@@ -242,10 +294,7 @@ def _from_parts(parts, material_values: dict, placement: dict) -> list[SceneObje
 
 def scene_from_mesh(path: Path, **settings) -> Scene:
     """A scene for a bare mesh file: fitted to the unit box, default lights, camera framing it."""
-    try:
-        parts = load_mesh(path)
-    except MeshError:
-        raise
+    parts = load_mesh(path)
     scene = Scene(_from_parts(parts, {}, {"fit": True}), Scene.default_lights(), Camera(),
                   RenderSettings(**settings), str(path))
     scene.frame_objects()

@@ -1,0 +1,140 @@
+"""One measurement in a fresh process (run by run.py with the ombrage interpreter).
+
+    python worker.py TASK JSON_ARGS SPAWN_TIME
+
+Tasks: ``frames`` (first frame, steady state, peak memory; optionally exports the scene and
+the first image for the GL reference), ``import``, ``cold`` (first frame; run.py points
+NUMBA_CACHE_DIR to an empty folder), ``determinism`` (threads 1 vs 2), ``warm`` (fills the
+numba cache). Prints one line ``RESULT {json}`` on stdout.
+"""
+import time
+
+T0 = time.perf_counter()  # before any import below
+
+import hashlib  # noqa: E402
+import json  # noqa: E402
+import resource  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+
+
+def jit_compiles() -> int:
+    """Kernels numba compiled in this process (cache misses) so far: 0 means the cache was warm."""
+    import importlib
+    misses = 0
+    for name in ("clipping", "raster", "shading", "vertex"):
+        module = importlib.import_module(f"ombrage.kernels.{name}")
+        for obj in vars(module).values():
+            stats = getattr(obj, "stats", None)
+            if stats is not None and hasattr(stats, "cache_misses"):
+                misses += sum(stats.cache_misses.values())
+    return misses
+
+
+def import_ombrage() -> float:
+    t = time.perf_counter()
+    import ombrage  # noqa: F401
+    return time.perf_counter() - t
+
+
+def first_frame(cfg: dict, spawn: float) -> tuple:
+    """Import, build the scene, render once: (scene, frame, timings dict)."""
+    import_s = import_ombrage()
+    import ombrage
+    from scenes import build_scene
+    t = time.perf_counter()
+    scene = build_scene(cfg)
+    setup_s = time.perf_counter() - t
+    setup_rss = rss_mib()
+    t = time.perf_counter()
+    frame = ombrage.render(scene, threads=cfg["threads"])
+    first_ms = (time.perf_counter() - t) * 1e3
+    info = dict(import_s=import_s, setup_s=setup_s, first_frame_ms=first_ms,
+                to_first_frame_s=time.time() - spawn, in_process_s=time.perf_counter() - T0,
+                jit_compiles=jit_compiles(), setup_rss_mib=setup_rss,
+                faces=int(sum(len(o.mesh.faces) for o in scene.objects)),
+                color_sha256=hashlib.sha256(frame.color.tobytes()).hexdigest())
+    return scene, frame, info
+
+
+def task_frames(args: dict, spawn: float) -> dict:
+    import numpy as np
+    import ombrage
+    from scenes import gl_inputs, rotate_first_light
+    cfg = args["cfg"]
+    scene, frame, out = first_frame(cfg, spawn)
+    if args.get("export"):
+        folder = Path(args["export"])
+        arrays, params = gl_inputs(scene)
+        np.savez(folder / "scene.npz", **arrays)
+        (folder / "scene.json").write_text(json.dumps(params))
+        np.save(folder / "ombrage.npy", frame.color[..., :3])
+    del frame
+    for _ in range(args["warmup"]):
+        rotate_first_light(scene)
+        ombrage.render(scene, threads=cfg["threads"])
+    times = []
+    for _ in range(args["frames"]):
+        rotate_first_light(scene)
+        t = time.perf_counter()
+        ombrage.render(scene, threads=cfg["threads"])
+        times.append((time.perf_counter() - t) * 1e3)
+    out.update(median_ms=statistics.median(times), min_ms=min(times), max_ms=max(times), times_ms=times,
+               peak_rss_mib=rss_mib())
+    return out
+
+
+def task_import(args: dict, spawn: float) -> dict:
+    return dict(import_s=import_ombrage(), peak_rss_mib=rss_mib())
+
+
+def task_cold(args: dict, spawn: float) -> dict:
+    import os
+    _, _, out = first_frame(args["cfg"], spawn)
+    out.update(numba_cache_dir=os.environ.get("NUMBA_CACHE_DIR"), peak_rss_mib=rss_mib())
+    return out
+
+
+def task_determinism(args: dict, spawn: float) -> dict:
+    import numpy as np
+    import ombrage
+    from scenes import build_scene, label
+    checks = []
+    for cfg in args["cfgs"]:
+        scene = build_scene(cfg)
+        one, two = (ombrage.render(scene, threads=t) for t in (1, 2))
+        diff = np.abs(one.color.astype(np.float64) - two.color)
+        checks.append(dict(cfg=cfg, label=label(cfg), identical=bool(np.array_equal(one.color, two.color)),
+                           depth_identical=bool(np.array_equal(one.depth, two.depth)),
+                           max_abs_diff=float(diff.max()), differing_pixels=int(np.any(diff > 0, axis=2).sum())))
+    return dict(checks=checks)
+
+
+def task_warm(args: dict, spawn: float) -> dict:
+    """Render a small scene in every mode so every kernel is in the numba cache."""
+    import ombrage
+    from scenes import build_scene
+    for shading in ("flat", "gouraud", "phong"):
+        for reflection in ("lambert", "phong", "blinn-phong"):
+            for lights in (1, 8):
+                for threads in (1, 2):
+                    cfg = dict(mesh="sphere-10k", size=[64, 48], shading=shading, reflection=reflection,
+                               lights=lights, threads=threads)
+                    ombrage.render(build_scene(cfg), threads=threads)
+    return dict(jit_compiles=jit_compiles())
+
+
+TASKS = {"frames": task_frames, "import": task_import, "cold": task_cold,
+         "determinism": task_determinism, "warm": task_warm}
+
+if __name__ == "__main__":
+    task, args, spawn = sys.argv[1], json.loads(sys.argv[2]), float(sys.argv[3])
+    result = TASKS[task](args, spawn)
+    print("RESULT " + json.dumps(result), flush=True)

@@ -1,0 +1,182 @@
+"""Slow, obvious pure-Python twins of every numba kernel, for parity tests.
+
+Each function computes what its kernel computes, pixel by pixel or triangle by triangle,
+with no tiles, no incremental stepping and no cleverness.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+SUBPIXEL, HALF, TILE = 256, 128, 32
+
+
+# --- vertex stage -------------------------------------------------------------------
+def transform_vertices(positions, normals, world_from_object, clip_from_world, eye, forward):
+    """-> p_world (N, 3), n_world (N, 3) unit, clip (N, 4), view_depth (N,)."""
+    homogeneous = np.hstack([positions, np.ones((len(positions), 1))])
+    p_world = (homogeneous @ world_from_object.T)[:, :3]
+    clip = np.hstack([p_world, np.ones((len(p_world), 1))]) @ clip_from_world.T
+    n = normals @ np.linalg.inv(world_from_object[:3, :3])
+    n_world = np.array([v / np.linalg.norm(v) if np.linalg.norm(v) > 0 else v for v in n])
+    return p_world, n_world, clip, (p_world - eye) @ forward
+
+
+# --- clipping -----------------------------------------------------------------------
+def classify(clip, tris, planes):
+    """0 inside every plane, 1 entirely outside one plane, 2 crossing."""
+    codes = []
+    for tri in tris:
+        code = 0
+        for plane in planes:
+            outside = [not float(np.dot(plane, clip[v])) >= 0 for v in tri]
+            if all(outside):
+                code = 1
+                break
+            if any(outside):
+                code = 2
+        codes.append(code)
+    return np.array(codes)
+
+
+def clip_triangles(verts, planes):
+    """Sutherland-Hodgman on Python lists; -> (pieces (M, 3, 8), source (M,))."""
+    pieces, source = [], []
+    for t, tri in enumerate(verts):
+        poly = [np.array(v, dtype=float) for v in tri]
+        for plane in planes:
+            out = []
+            for a, b in zip(poly, poly[1:] + poly[:1]):
+                da, db = float(np.dot(plane, a[:4])), float(np.dot(plane, b[:4]))
+                if da >= 0:
+                    out.append(a)
+                if (da >= 0) != (db >= 0):
+                    out.append(a + da / (da - db) * (b - a))
+            poly = out
+        for k in range(1, len(poly) - 1):
+            pieces.append([poly[0], poly[k], poly[k + 1]])
+            source.append(t)
+    return np.array(pieces, dtype=float).reshape(-1, 3, 8), np.array(source, dtype=np.int32)
+
+
+# --- rasterization ------------------------------------------------------------------
+def snap(clip_vertex, width, height):
+    x, y, _, w = clip_vertex
+    return (math.floor((x / w + 1.0) * 0.5 * width * SUBPIXEL + 0.5),
+            math.floor((1.0 - y / w) * 0.5 * height * SUBPIXEL + 0.5))
+
+
+def edge(a, b, p):
+    """The cross product (b - a) x (p - a) in y-down integer coordinates."""
+    return (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+
+
+def covers(xy, p):
+    """Does the triangle xy (3 integer points) own the integer point p (top-left rule)?"""
+    area = edge(xy[0], xy[1], xy[2])
+    if area == 0:
+        return False
+    sign = 1 if area > 0 else -1
+    for k in range(3):
+        a, b = xy[(k + 1) % 3], xy[(k + 2) % 3]
+        e = sign * edge(a, b, p)
+        da, db = sign * (a[1] - b[1]), sign * (b[0] - a[0])      # d e / dx, d e / dy
+        top_left = da > 0 or (da == 0 and db > 0)
+        if e < 0 or (e == 0 and not top_left):
+            return False
+    return True
+
+
+def rasterize(clip, tris, skip, width, height, cull_back=False):
+    """-> (tri (H, W) int32, depth (H, W) float32): the nearest triangle of every pixel."""
+    tri_buf = np.full((height, width), -1, np.int32)
+    depth = np.full((height, width), np.inf, np.float32)
+    for t, corners in enumerate(tris):
+        if skip[t]:
+            continue
+        xy = [snap(clip[v], width, height) for v in corners]
+        area = edge(xy[0], xy[1], xy[2])
+        if area == 0 or (cull_back and area > 0):
+            continue
+        z = [clip[v][2] / clip[v][3] for v in corners]
+        for i in range(height):
+            for j in range(width):
+                p = (j * SUBPIXEL + HALF, i * SUBPIXEL + HALF)
+                if covers(xy, p):
+                    lam = [edge(xy[(k + 1) % 3], xy[(k + 2) % 3], p) / area for k in range(3)]
+                    zp = np.float32(sum(lk * zk for lk, zk in zip(lam, z)))
+                    if zp < depth[i, j]:
+                        depth[i, j], tri_buf[i, j] = zp, t
+    return tri_buf, depth
+
+
+def screen_barycentrics(clip, corners, i, j, width, height):
+    xy = [snap(clip[v], width, height) for v in corners]
+    area = edge(xy[0], xy[1], xy[2])
+    p = (j * SUBPIXEL + HALF, i * SUBPIXEL + HALF)
+    return [edge(xy[(k + 1) % 3], xy[(k + 2) % 3], p) / area for k in range(3)]
+
+
+def resolve(tri_buf, clip, tris, view_depth, n_direct, parent, piece_bary, n_vertices,
+            perspective_correct=True):
+    """-> face (H, W), bary (H, W, 3), depth (H, W): the Fragments of a triangle buffer."""
+    height, width = tri_buf.shape
+    face = np.full((height, width), -1, np.int32)
+    bary = np.zeros((height, width, 3))
+    depth = np.full((height, width), np.inf)
+    for i in range(height):
+        for j in range(width):
+            t = tri_buf[i, j]
+            if t < 0:
+                continue
+            corners = tris[t]
+            lam = screen_barycentrics(clip, corners, i, j, width, height)
+            if perspective_correct:
+                q = [lam[k] / clip[corners[k]][3] for k in range(3)]
+                lam = [qk / sum(q) for qk in q]
+            depth[i, j] = sum(lam[k] * view_depth[corners[k]] for k in range(3))
+            if t < n_direct:
+                face[i, j], bary[i, j] = t, lam
+            else:
+                face[i, j] = parent[t - n_direct]
+                bary[i, j] = sum(lam[k] * piece_bary[corners[k] - n_vertices] for k in range(3))
+    return face, bary, depth
+
+
+# --- shading ------------------------------------------------------------------------
+def light_sums(p, n, v, shininess, reflection, lights):
+    """Per point (N, 3) arrays -> (N, 3) diffuse sums, (N, 3) specular sums, from the
+    light classes' ``emitters`` and the formulas of reflection.py, one light at a time."""
+    from ombrage import reflection as refl
+    from ombrage.lights import AmbientLight
+
+    diffuse, spec = np.zeros_like(p), np.zeros_like(p)
+    for light in lights:
+        if isinstance(light, AmbientLight):
+            continue
+        for kind, position, axis, radiance, attenuation, cos_cut, exponent in light.emitters():
+            for i in range(len(p)):
+                if kind == 1:
+                    l, f = -np.asarray(axis), 1.0
+                else:
+                    to_light = np.asarray(position) - p[i]
+                    d = float(np.linalg.norm(to_light))
+                    if d == 0:
+                        continue
+                    l = to_light / d
+                    c, lin, q = attenuation
+                    f = 1.0 / max(c + lin * d + q * d * d, 1e-30)
+                    if np.any(axis):
+                        cos_a = -float(np.dot(l, axis))
+                        if cos_a < cos_cut:
+                            continue
+                        f *= max(cos_a, 0.0) ** exponent
+                ndotl = float(np.dot(n[i], l))
+                if ndotl <= 0:
+                    continue
+                diffuse[i] += f * np.asarray(radiance) * ndotl
+                s = refl.specular(reflection, n[i:i + 1], l[None], v[i:i + 1], shininess)[0]
+                spec[i] += f * np.asarray(radiance) * s
+    return diffuse, spec
