@@ -25,17 +25,29 @@ def rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
 
 
-def jit_compiles() -> int:
-    """Kernels numba compiled in this process (cache misses) so far: 0 means the cache was warm."""
+def cpu_times() -> tuple[int, int, int]:
+    """Whole machine, from /proc/stat: (total, idle + iowait, steal) jiffies; zeros if unavailable."""
+    try:
+        with open("/proc/stat") as f:
+            v = [int(x) for x in f.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return 0, 0, 0
+    return sum(v), v[3] + v[4], v[7]
+
+
+def jit_compiled() -> list[str]:
+    """Kernels numba compiled in this process (cache misses) so far: [] means the cache was warm."""
     import importlib
-    misses = 0
-    for name in ("clipping", "raster", "shading", "vertex"):
-        module = importlib.import_module(f"ombrage.kernels.{name}")
-        for obj in vars(module).values():
+    import pkgutil
+    import ombrage.kernels
+    names = []
+    for info in pkgutil.iter_modules(ombrage.kernels.__path__):
+        module = importlib.import_module(f"ombrage.kernels.{info.name}")
+        for key, obj in vars(module).items():
             stats = getattr(obj, "stats", None)
-            if stats is not None and hasattr(stats, "cache_misses"):
-                misses += sum(stats.cache_misses.values())
-    return misses
+            if getattr(obj, "__module__", None) == module.__name__ and hasattr(stats, "cache_misses"):
+                names += [f"{info.name}.{key}"] * sum(stats.cache_misses.values())
+    return names
 
 
 def import_ombrage() -> float:
@@ -58,18 +70,18 @@ def first_frame(cfg: dict, spawn: float) -> tuple:
     first_ms = (time.perf_counter() - t) * 1e3
     info = dict(import_s=import_s, setup_s=setup_s, first_frame_ms=first_ms,
                 to_first_frame_s=time.time() - spawn, in_process_s=time.perf_counter() - T0,
-                jit_compiles=jit_compiles(), setup_rss_mib=setup_rss,
+                jit_compiled=jit_compiled(), setup_rss_mib=setup_rss,
                 faces=int(sum(len(o.mesh.faces) for o in scene.objects)),
                 color_sha256=hashlib.sha256(frame.color.tobytes()).hexdigest())
     return scene, frame, info
 
 
 def task_frames(args: dict, spawn: float) -> dict:
+    cfg = args["cfg"]
+    scene, frame, out = first_frame(cfg, spawn)  # first: it times `import ombrage`
     import numpy as np
     import ombrage
     from scenes import gl_inputs, rotate_first_light
-    cfg = args["cfg"]
-    scene, frame, out = first_frame(cfg, spawn)
     if args.get("export"):
         folder = Path(args["export"])
         arrays, params = gl_inputs(scene)
@@ -80,12 +92,14 @@ def task_frames(args: dict, spawn: float) -> dict:
     for _ in range(args["warmup"]):
         rotate_first_light(scene)
         ombrage.render(scene, threads=cfg["threads"])
-    times = []
+    times, before = [], cpu_times()
     for _ in range(args["frames"]):
         rotate_first_light(scene)
         t = time.perf_counter()
         ombrage.render(scene, threads=cfg["threads"])
         times.append((time.perf_counter() - t) * 1e3)
+    after = cpu_times()
+    out["steal_pct"] = 100 * (after[2] - before[2]) / max(after[0] - before[0], 1)
     out.update(median_ms=statistics.median(times), min_ms=min(times), max_ms=max(times), times_ms=times,
                peak_rss_mib=rss_mib())
     return out
@@ -128,7 +142,7 @@ def task_warm(args: dict, spawn: float) -> dict:
                     cfg = dict(mesh="sphere-10k", size=[64, 48], shading=shading, reflection=reflection,
                                lights=lights, threads=threads)
                     ombrage.render(build_scene(cfg), threads=threads)
-    return dict(jit_compiles=jit_compiles())
+    return dict(jit_compiled=jit_compiled())
 
 
 TASKS = {"frames": task_frames, "import": task_import, "cold": task_cold,

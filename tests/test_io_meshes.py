@@ -271,7 +271,8 @@ def test_utf8_and_spaces_in_paths(tmp_path):
     folder = tmp_path / "dossier à espaces ü"
     write(folder / "matériau 1.mtl", "newmtl rouge é\nKd 1 0 0\nmap_Kd tëx.png\n")
     write(folder / "tëx.png", b"png")
-    path = write(folder / "maillage été.obj", "\ufeffmtllib matériau 1.mtl\nusemtl rouge é\n" + TRI)
+    path = write(folder / "maillage été.obj",
+                 "\ufeffmtllib matériau 1.mtl\nusemtl rouge é\n" + TRI)
     part = load_quiet(path)[0]
     assert part.name == "rouge é" and part.material["texture"] == str(folder / "tëx.png")
     assert len(part.positions) == 3  # the BOM did not hide the first vertex
@@ -317,6 +318,18 @@ def test_ply_ascii_attributes_and_polygons(tmp_path):
     assert np.allclose(part.colors, [[1, 0, 0.2]] * 5)
     plain = load_quiet(write(tmp_path / "b.ply", ply_ascii(XYZ, SQUARE, [[0, 1, 2]])))[0]
     assert plain.normals is None and plain.uvs is None and plain.colors is None
+
+
+def test_ply_texture_file(tmp_path):
+    text = ply_ascii(XYZ + [("float", "u"), ("float", "v")], [v + [0.5, 1] for v in SQUARE],
+                     [[0, 1, 2]]).replace("format ascii 1.0\n",
+                                          "format ascii 1.0\ncomment TextureFile my tex.png\n")
+    with pytest.warns(MeshWarning, match="my tex.png"):
+        part = load_mesh(write(tmp_path / "t.ply", text))[0]
+    assert part.material is None and np.allclose(part.uvs, [[0.5, 1]] * 5)
+    write(tmp_path / "my tex.png", b"png")
+    part = load_quiet(tmp_path / "t.ply")[0]
+    assert part.material == {"texture": str(tmp_path / "my tex.png")}
 
 
 def test_ply_triangle_strips(tmp_path):
@@ -390,6 +403,18 @@ def test_glb_scene_nodes_and_transforms(tmp_path):
     assert len(parts["B"].faces) == 2
 
 
+def test_glb_material(tmp_path):
+    from trimesh.visual import TextureVisuals
+    from trimesh.visual.material import PBRMaterial
+
+    mesh = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], process=False)
+    mesh.visual = TextureVisuals(material=PBRMaterial(baseColorFactor=[255, 0, 0, 51],
+                                                      emissiveFactor=[0.0, 0.5, 0.0]))
+    part = load_quiet(write(tmp_path / "m.glb", mesh.export(file_type="glb")))[0]
+    assert part.material == {"diffuse": [1.0, 0.0, 0.0], "opacity": 0.2,
+                             "emission": [0.0, 0.5, 0.0]}
+
+
 # ---------------------------------------------------------------- bad input
 
 
@@ -453,8 +478,12 @@ def test_bad_ply_values(tmp_path):
     normal = [v + [0, 0, "inf"] for v in SQUARE]
     props = XYZ + [("float", "nx"), ("float", "ny"), ("float", "nz")]
     bad(write(tmp_path / "m.ply", ply_ascii(props, normal, [[0, 1, 2]])), "vertex 0", "normal")
-    bad(write(tmp_path / "h.ply", "plyx\nformat nonsense\nend_header\n"))
+    bad(write(tmp_path / "h.ply", "ply\nformat nonsense 1.0\nend_header\n"), "line 2", "format")
+    header = ply_ascii(XYZ, SQUARE, [[0, 1, 2]])
+    bad(write(tmp_path / "t.ply", header.replace("float y", "flaot y")), "line 5", "flaot")
+    bad(write(tmp_path / "l.ply", header.replace("list uchar int", "list uchar")), "line 8")
     bad(write(tmp_path / "x.ply", "not a ply\n"), "line 1", "PLY")
+    bad(write(tmp_path / "d.ply", header.replace("-1 0.5 0\n", "-1 0.5\n")), "", "PLY")
     no_xyz = ply_ascii([("float", "a")], [[1], [2], [3]], [[0, 1, 2]])
     bad(write(tmp_path / "a.ply", no_xyz), "", "'x'")
 
@@ -490,7 +519,10 @@ def test_binary_garbage(tmp_path, ext):
     assert err.what and (err.where.startswith("line ") or ext not in (".obj", ".off"))
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+FUZZ = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+@settings(max_examples=60, **FUZZ)
 @given(data=st.binary(min_size=1, max_size=300),
        ext=st.sampled_from([".obj", ".ply", ".off", ".stl"]))
 def test_random_bytes_give_mesh_error_or_parts(tmp_path, data, ext):
@@ -510,7 +542,7 @@ OBJ_WORDS = ["v", "vt", "vn", "f", "usemtl", "mtllib", "#", "0", "1", "-1", "2",
              "2//1", "1/1/1", "nan", "0.5", "x", "g", "s"]
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=150, **FUZZ)
 @given(st.lists(st.lists(st.sampled_from(OBJ_WORDS), min_size=1, max_size=6), max_size=12))
 def test_random_obj_text_gives_mesh_error_or_valid_parts(tmp_path, lines):
     path = write(tmp_path / "fuzz.obj", "\n".join(" ".join(words) for words in lines) + "\n")

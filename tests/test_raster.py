@@ -143,17 +143,26 @@ def random_clip(rng, n_tris, width, height, spread=1.3):
     return clip, np.arange(n_tris * 3, dtype=np.int32).reshape(-1, 3)
 
 
-def kernel_raster(clip, tris, skip, width, height, cull=False):
-    t = len(tris)
+def kernel_raster(ri: RasterInput, width, height, cull=False, perspective_correct=True):
+    """The kernels one by one: setup, binning, tile rasterization -> Fragments arrays."""
+    t = len(ri.tris)
     edges, bias = np.empty((t, 3, 3), np.int64), np.empty((t, 3), np.int64)
     area2, zplane, bbox = np.empty(t, np.int64), np.empty((t, 3)), np.empty((t, 4), np.int32)
-    kr.setup_triangles(clip, tris, skip, width, height, cull, edges, bias, area2, zplane, bbox)
+    kr.setup_triangles(ri.clip, ri.tris, ri.skip, width, height, cull, edges, bias, area2, zplane, bbox)
     tiles_x, tiles_y = -(-width // kr.TILE), -(-height // kr.TILE)
     start, items = kr.bin_triangles(bbox, tiles_x, tiles_y)
-    depth = np.full((height, width), np.inf, np.float32)
-    tri = np.full((height, width), -1, np.int32)
-    kr.rasterize_tiles(start, items, tiles_x, edges, bias, zplane, bbox, depth, tri)
-    return tri, depth, (edges, area2)
+    face = np.empty((height, width), np.int32)
+    bary = np.empty((height, width, 3), np.float32)
+    depth = np.empty((height, width), np.float32)
+    kr.rasterize_tiles(start, items, tiles_x, ri.tris, edges, bias, area2, zplane, bbox, ri.inv_w, ri.view_depth,
+                       ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices, perspective_correct, face, bary, depth)
+    return face, bary, depth
+
+
+def twin_raster(ri: RasterInput, width, height, cull=False, perspective_correct=True):
+    tri, _ = ref.rasterize(ri.clip, ri.tris, ri.skip, width, height, cull)
+    return ref.resolve(tri, ri.clip, ri.tris, ri.view_depth, ri.n_faces, ri.parent, ri.piece_bary,
+                       ri.n_vertices, perspective_correct)
 
 
 @pytest.mark.parametrize("cull", [False, True])
@@ -161,11 +170,14 @@ def test_setup_bin_and_rasterize_match_the_python_twin(cull):
     rng = np.random.default_rng(7)
     width, height = 45, 37                       # not a multiple of the tile size
     clip, tris = random_clip(rng, 40, width, height)
-    skip = rng.random(len(tris)) < 0.1
-    tri, depth, _ = kernel_raster(clip, tris, skip, width, height, cull)
-    ref_tri, ref_depth = ref.rasterize(clip, tris, skip, width, height, cull)
-    assert np.array_equal(tri, ref_tri)
-    assert np.array_equal(depth, ref_depth)
+    ri = RasterInput(clip, 1 / clip[:, 3], clip[:, 3].copy(), tris, rng.random(len(tris)) < 0.1,
+                     np.empty(0, np.int32), np.empty((0, 3)), len(tris), len(clip))
+    face, bary, depth = kernel_raster(ri, width, height, cull)
+    ref_face, ref_bary, ref_depth = twin_raster(ri, width, height, cull)
+    assert np.array_equal(face, ref_face)
+    assert (face >= 0).sum() > 300
+    assert np.allclose(bary, ref_bary, atol=1e-6)
+    assert np.allclose(depth, ref_depth, rtol=1e-6)
 
 
 def test_resolve_matches_the_python_twin_with_clipped_pieces():
@@ -173,20 +185,12 @@ def test_resolve_matches_the_python_twin_with_clipped_pieces():
     width, height = 24, 20
     clip, faces = random_clip(rng, 12, width, height)
     clip[0, 3] = -0.5                                # makes face 0 cross the near plane
-    view_depth = clip[:, 3].copy()
-    planes = clip_planes(width, height)
-    ri = clip_faces(clip, view_depth, faces, planes)
+    ri = clip_faces(clip, clip[:, 3].copy(), faces, clip_planes(width, height))
     assert ri.skip[0] and len(ri.tris) > len(faces)
-    tri, _, (edges, area2) = kernel_raster(ri.clip, ri.tris, ri.skip, width, height)
     for correct in (True, False):
-        face = np.empty((height, width), np.int32)
-        bary = np.empty((height, width, 3), np.float32)
-        depth = np.empty((height, width), np.float32)
-        kr.resolve_fragments(tri, ri.tris, edges, area2, ri.inv_w, ri.view_depth, ri.n_faces, ri.parent,
-                             ri.piece_bary, ri.n_vertices, correct, face, bary, depth)
-        rf, rb, rd = ref.resolve(tri, ri.clip, ri.tris, ri.view_depth, ri.n_faces, ri.parent, ri.piece_bary,
-                                 ri.n_vertices, correct)
-        assert np.array_equal(face, rf)
+        face, bary, depth = kernel_raster(ri, width, height, perspective_correct=correct)
+        rf, rb, rd = twin_raster(ri, width, height, perspective_correct=correct)
+        assert np.array_equal(face, rf) and (face == 0).sum() > 0
         assert np.allclose(bary, rb, atol=1e-6)
         assert np.allclose(depth[face >= 0], rd[face >= 0], rtol=1e-6)
 

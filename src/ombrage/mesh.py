@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .kernels.vertex import used_bounds
 from .transforms import normalize
 
 __all__ = ["Mesh", "face_normals", "vertex_normals"]
@@ -69,7 +70,9 @@ class Mesh:
 
     def bounds(self) -> np.ndarray:
         """(2, 3) float64: min and max corner of the vertices used by faces."""
-        used = self.positions[np.unique(self.faces)] if len(self.faces) else self.positions
-        if len(used) == 0:
-            return np.zeros((2, 3))
-        return np.stack([used.min(axis=0), used.max(axis=0)])
+        out = np.zeros((2, 3))
+        if len(self.faces) and (self.faces.min() < 0 or self.faces.max() >= len(self.positions)):
+            return out                                      # invalid faces: reported when rendered
+        if used_bounds(self.positions, self.faces, out) == 0 and len(self.positions):
+            out[:] = self.positions.min(axis=0), self.positions.max(axis=0)
+        return out

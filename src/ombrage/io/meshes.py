@@ -23,7 +23,7 @@ import numpy as np
 import trimesh
 from trimesh.exchange.ply import load_ply
 
-from ombrage.errors import MeshError
+from ..errors import MeshError
 
 __all__ = ["MeshPart", "MeshWarning", "load_mesh", "SUPPORTED_EXTENSIONS", "MAX_FILE_BYTES"]
 
@@ -78,7 +78,8 @@ def load_mesh(path) -> list[MeshPart]:
                         f"{MAX_FILE_BYTES / 2**30:.0f} GiB)", file)
     reader = {".obj": _read_obj, ".ply": _read_ply, ".off": _read_off}.get(ext, _read_trimesh)
     try:
-        return reader(p, file)
+        with np.errstate(all="ignore"):
+            return reader(p, file)
     except MeshError:
         raise
     except MemoryError:
@@ -115,7 +116,7 @@ def _part(file, name, positions, faces, normals=None, uvs=None, colors=None, mat
 
 
 def _fan(values, counts) -> np.ndarray:
-    """(T, 3) triangles fanning polygons: `counts` corners each, `values` stored one after another."""
+    """(T, 3) fan triangles of polygons whose corner `values` are stored one after another."""
     counts = np.asarray(counts, np.int64)
     if (counts == 3).all():
         return np.asarray(values).reshape(-1, 3)
@@ -126,18 +127,18 @@ def _fan(values, counts) -> np.ndarray:
     return np.asarray(values)[np.stack([first, first + k, first + k + 1], axis=1)]
 
 
-def _polygons(file, flat, counts, nverts, what="face") -> np.ndarray:
+def _polygons(file, flat, counts, nverts) -> np.ndarray:
     """Validate polygons (`flat` indices, `counts` per polygon) and fan them into (T, 3) int64."""
     flat, counts = np.asarray(flat, np.int64), np.asarray(counts, np.int64)
     small = np.flatnonzero(counts < 3)
     if small.size:
         i = small[0]
-        raise MeshError(f"{what} {i} has {counts[i]} vertices, needs at least 3", file, f"{what} {i}")
+        raise MeshError(f"face {i} has {counts[i]} vertices, needs at least 3", file, f"face {i}")
     bad = np.flatnonzero((flat < 0) | (flat >= nverts))
     if bad.size:
         i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
-        raise MeshError(f"{what} {i} refers to vertex {flat[bad[0]]} (there are {nverts})",
-                        file, f"{what} {i}")
+        raise MeshError(f"face {i} refers to vertex {flat[bad[0]]} (there are {nverts})",
+                        file, f"face {i}")
     return _fan(flat, counts)
 
 
@@ -309,13 +310,16 @@ def _read_mtls(obj: Path, file, libs) -> tuple[dict, bool]:
     """{material name: material dict} from the OBJ's mtllib files; warns and skips broken ones."""
     materials, loaded = {}, False
     for lib in libs:
-        names = [lib] if (obj.parent / lib).is_file() else lib.split()
-        for name in names:
+        split = lib.split()  # "mtllib a.mtl b.mtl", unless a file is named "a.mtl b.mtl"
+        if (obj.parent / lib).is_file() or not all((obj.parent / n).is_file() for n in split):
+            split = [lib]
+        for name in split:
             try:
                 materials.update(_read_mtl(obj.parent / name, file))
                 loaded = True
-            except OSError:
-                warnings.warn(f"{file}: material file '{name}' not found: loaded without it",
+            except OSError as e:
+                why = "not found" if isinstance(e, FileNotFoundError) else "unreadable"
+                warnings.warn(f"{file}: material file '{name}' {why}: loaded without it",
                               MeshWarning)
             except ValueError as e:
                 warnings.warn(f"{file}: material file '{name}' is broken ({e}): loaded without "
@@ -386,10 +390,36 @@ def _strips(file, flat, counts, nverts) -> np.ndarray:
     return tri
 
 
+_PLY_TYPES = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double", "int8",
+              "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"}
+_PLY_FORMATS = {"ascii", "binary_little_endian", "binary_big_endian"}
+
+
+def _check_ply_header(head: bytes, file) -> str | None:
+    """Name the first bad header line (trimesh's are cryptic); the TextureFile comment if any."""
+    end = head.find(b"end_header")
+    if not head.startswith(b"ply") or end < 0:
+        raise MeshError("not a PLY file (no 'ply' ... 'end_header' header)", file, "line 1")
+    element = texture = None
+    for no, line in enumerate(head[:end].decode("utf-8", "replace").splitlines(), 1):
+        w = line.split()
+        key = w[0] if w else ""
+        ok = {"ply": no == 1, "format": len(w) == 3 and w[1] in _PLY_FORMATS,
+              "element": len(w) == 3 and w[2].isdigit(), "comment": True, "obj_info": True,
+              "property": element is not None and (
+                  len(w) == 3 and w[1] in _PLY_TYPES or len(w) == 5 and w[1] == "list"
+                  and w[2] in _PLY_TYPES and w[3] in _PLY_TYPES)}.get(key, False)
+        if not ok:
+            raise MeshError(f"bad PLY header line '{line.strip()[:60]}'", file, f"line {no}")
+        element = w[1] if key == "element" else element
+        if w[:2] == ["comment", "TextureFile"]:
+            texture = line.split("TextureFile", 1)[1].strip()
+    return texture
+
+
 def _read_ply(p: Path, file) -> list[MeshPart]:
     with open(p, "rb") as fh:
-        if fh.read(3) != b"ply":
-            raise MeshError("not a PLY file (it does not start with 'ply')", file, "line 1")
+        texture = _check_ply_header(fh.read(1 << 16), file)
         fh.seek(0)
         raw = load_ply(fh, fix_texture=False, skip_materials=True)["metadata"]["_ply_raw"]
     vd = raw.get("vertex", {}).get("data")
@@ -419,43 +449,64 @@ def _read_ply(p: Path, file) -> list[MeshPart]:
         tris.append(_polygons(file, flat, counts, len(positions)) if elem == "face"
                     else _strips(file, flat, counts, len(positions)))
     faces = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
-    return [_part(file, p.stem, positions, faces, normals, uvs, colors)]
+    material = None
+    if texture and (p.parent / texture).is_file():
+        material = {"texture": str((p.parent / texture).resolve())}
+    elif texture:
+        warnings.warn(f"{file}: texture '{texture}' not found: loaded without it", MeshWarning)
+    return [_part(file, p.stem, positions, faces, normals, uvs, colors, material)]
 
 
 def _read_off(p: Path, file) -> list[MeshPart]:
-    rows = ((no, s.split("#", 1)[0].split()) for no, s in
-            enumerate(_text(p, file, "OFF").splitlines(), 1))
-    rows = iter([(no, t) for no, t in rows if t])
+    try:
+        with open(p, encoding="utf-8-sig") as fh:  # streamed, like the OBJ
+            rows = ((no, s.split("#", 1)[0].split()) for no, s in enumerate(fh, 1))
+            return _parse_off(file, p.stem, ((no, t) for no, t in rows if t))
+    except UnicodeDecodeError:
+        _text(p, file, "OFF")  # raises, naming the line
+
+
+def _parse_off(file, name, rows) -> list[MeshPart]:
     no, head = next(rows, (1, [""]))
     kind = re.fullmatch(r"(ST)?(C)?(N)?OFF", head[0])
     if not kind:
-        raise MeshError("not an OFF file (it must start with OFF, COFF or NOFF)", file, f"line {no}")
-    positions, normals, colors, flat, counts = [], [], [], [], []
+        raise MeshError("not an OFF file (it must start with OFF, COFF or NOFF)", file,
+                        f"line {no}")
+    positions, normals, colors, flat, counts = (array("d"), array("d"), array("d"),
+                                                 array("q"), array("q"))
+    need = 3 + 3 * bool(kind[3]) + 3 * bool(kind[2])  # x y z [nx ny nz] [r g b [a]]
     try:
-        nv, nf = (int(s) for s in (head[1:] or next(rows)[1])[:2])
+        sizes = head[1:] or next(rows)[1]
+        if len(sizes) < 2:
+            raise ValueError("the header needs the numbers of vertices and faces")
+        nv, nf = int(sizes[0]), int(sizes[1])
         for _ in range(nv):
             no, t = next(rows)
             x = [float(s) for s in t]
-            positions.append(x[:3])
-            normals.append(x[3:6])
-            colors.append(x[6 if kind[3] else 3:][:3])
+            if len(x) < need:
+                raise ValueError(f"a {kind[0]} vertex needs {need} numbers, got {len(x)}")
+            positions.extend(x[:3])
+            normals.extend(x[3:6] if kind[3] else ())
+            colors.extend(x[6 if kind[3] else 3:][:3] if kind[2] else ())
         for _ in range(nf):
             no, t = next(rows)
             n = int(t[0])
             if len(t) < n + 1:
-                raise ValueError(f"face needs {n} indices, got {len(t) - 1}")
+                raise ValueError(f"a face of {n} vertices needs {n} indices, got {len(t) - 1}")
             flat.extend(int(s) for s in t[1:n + 1])
             counts.append(n)
     except StopIteration:
         raise MeshError("file ends before all the vertices and faces its header promises",
                         file) from None
-    except ValueError as e:
-        raise MeshError(f"bad number: {e}", file, f"line {no}") from None
-    faces = _polygons(file, flat, counts, len(positions))
-    colors = np.array(colors, np.float64).reshape(-1, 3) if kind[2] else None
+    except UnicodeDecodeError:
+        raise
+    except (ValueError, OverflowError) as e:
+        raise MeshError(str(e), file, f"line {no}") from None
+    faces = _polygons(file, flat, counts, len(positions) // 3)
+    colors = np.frombuffer(colors).reshape(-1, 3) if kind[2] else None
     colors = colors / 255 if colors is not None and colors.size and colors.max() > 1 else colors
-    return [_part(file, p.stem, np.reshape(positions, (-1, 3)), faces,
-                  np.reshape(normals, (-1, 3)) if kind[3] else None, None, colors)]
+    return [_part(file, name, np.frombuffer(positions).reshape(-1, 3), faces,
+                  np.frombuffer(normals).reshape(-1, 3) if kind[3] else None, None, colors)]
 
 
 def _read_trimesh(p: Path, file) -> list[MeshPart]:
@@ -480,8 +531,8 @@ def _read_trimesh(p: Path, file) -> list[MeshPart]:
         vis = g.visual
         uvs = getattr(vis, "uv", None)
         colors = vis.vertex_colors[:, :3] / 255.0 if vis.kind == "vertex" else None
-        parts.append(_part(file, p.stem if single else str(node), positions, g.faces, normals, uvs, colors,
-                           _pbr(getattr(vis, "material", None))))
+        parts.append(_part(file, p.stem if single else str(node), positions, g.faces, normals,
+                           uvs, colors, _pbr(getattr(vis, "material", None))))
     if not parts:
         raise MeshError("no faces in the file", file)
     return parts

@@ -211,10 +211,10 @@ def load_scene(path) -> Scene:
             objects.extend(_objects(w, f"objects[{i}]", item, path.parent, cache))
     except SceneError as error:                        # checks of the parts do not know the file
         raise SceneError(error.what, error.file or str(path), error.where) from None
-    if not objects:
-        warnings.warn(f"{path}: the scene has no objects: the image will be only the background", UserWarning)
     scene = Scene(objects, lights if "lights" in top else Scene.default_lights(), camera, render, str(path))
     scene.check()
+    if not objects:
+        warnings.warn(f"{path}: the scene has no objects: the image will be only the background", UserWarning)
     return scene
 
 
@@ -245,8 +245,8 @@ def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[Sce
     if name is not None:
         if name not in PRIMITIVES:
             near = difflib.get_close_matches(name, list(PRIMITIVES), n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            w.fail(f"{where}.primitive", f"unknown primitive {name!r}; choose from {', '.join(PRIMITIVES)}{hint}")
+            hint = f"did you mean {near[0]!r}?" if near else f"choose from {', '.join(PRIMITIVES)}"
+            w.fail(f"{where}.primitive", f"unknown primitive {name!r}; {hint}")
         schema.update(PRIMITIVE_KEYS[name])
     values = w.table(where, item, schema)
     if ("mesh" in values) == ("primitive" in values):

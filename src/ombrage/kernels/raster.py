@@ -114,17 +114,21 @@ def bin_triangles(bbox, tiles_x, tiles_y):
 
 
 @njit(cache=True, parallel=True)
-def rasterize_tiles(start, items, tiles_x, edges, bias, zplane, bbox, depth, tri):
-    """Z-buffer rasterization, one tile per task (tiles never share pixels: no races).
+def rasterize_tiles(start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
+                    n_direct, parent, piece_bary, n_vertices, perspective_correct, face, bary, depth):
+    """Z-buffer rasterization into Fragments, one tile per task (no shared pixels, no races).
 
-    depth (H, W) float32 z_ndc, tri (H, W) int32 triangle index: both written in place,
-    starting from depth = +inf, tri = -1. A fragment wins when strictly nearer, so on a
-    tie the lower triangle index stays: the result is independent of the thread count.
+    Each tile keeps its own z-buffer (z_ndc) and triangle ids while its triangles are
+    drawn, then resolves every pixel once (see ``resolve_pixel``) into face (H, W) int32,
+    bary (H, W, 3) float32 and depth (H, W) float32. A fragment wins when strictly
+    nearer, so on a tie the lower triangle index stays, whatever the thread count.
     """
-    height, width = depth.shape
+    height, width = face.shape
     for k in prange(start.shape[0] - 1):
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
+        zbuf = np.full((TILE, TILE), np.inf, dtype=np.float32)
+        tbuf = np.full((TILE, TILE), -1, dtype=np.int32)
         for n in range(start[k], start[k + 1]):
             t = items[n]
             i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
@@ -143,53 +147,50 @@ def rasterize_tiles(start, items, tiles_x, edges, bias, zplane, bbox, depth, tri
                 for j in range(j0, j1 + 1):
                     if (w0 | w1 | w2) >= 0:
                         z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)
-                        if z < depth[i, j]:
-                            depth[i, j] = z
-                            tri[i, j] = t
+                        if z < zbuf[i - ti0, j - tj0]:
+                            zbuf[i - ti0, j - tj0] = z
+                            tbuf[i - ti0, j - tj0] = t
                     w0 += a0 * SUBPIXEL
                     w1 += a1 * SUBPIXEL
                     w2 += a2 * SUBPIXEL
+        for i in range(ti0, ti1 + 1):
+            for j in range(tj0, tj1 + 1):
+                resolve_pixel(i, j, tbuf[i - ti0, j - tj0], tris, edges, area2, inv_w, view_depth, n_direct,
+                              parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)
 
 
-@njit(cache=True, parallel=True)
-def resolve_fragments(tri, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
-                      n_vertices, perspective_correct, face, bary, depth):
-    """Turns the triangle-index buffer into Fragments: per pixel the face id, the
-    barycentrics in that face (perspective-correct unless asked otherwise) and the depth.
+@njit(cache=True, inline="always")
+def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
+                  n_vertices, perspective_correct, face, bary, depth):
+    """Writes pixel (i, j)'s Fragment: the face its triangle t comes from (-1 if t < 0), the
+    barycentrics in that face (perspective-correct unless asked otherwise), the view depth.
 
-    tri (H, W) int32 from rasterize_tiles; tris (T, 3) int32; inv_w, view_depth (V',)
-    float64 per raster vertex (1 / w_clip and -z_view). Triangles below ``n_direct`` are
-    the scene's faces themselves; triangle t >= n_direct is a clipped piece of face
-    parent[t - n_direct], and raster vertex v >= n_vertices has barycentrics
+    inv_w, view_depth (V',) float64 per raster vertex (1 / w_clip and -z_view). Triangles
+    below ``n_direct`` are the scene's faces themselves; triangle t >= n_direct is a clipped
+    piece of face parent[t - n_direct], and raster vertex v >= n_vertices has barycentrics
     piece_bary[v - n_vertices] (3,) in its face.
-    Writes face (H, W) int32 (-1 empty), bary (H, W, 3) float32, depth (H, W) float32 (+inf empty).
     """
-    height, width = tri.shape
-    for i in prange(height):
-        py = i * SUBPIXEL + HALF
-        for j in range(width):
-            t = tri[i, j]
-            if t < 0:
-                face[i, j] = -1
-                bary[i, j, 0] = bary[i, j, 1] = bary[i, j, 2] = 0.0
-                depth[i, j] = np.inf
-                continue
-            px = j * SUBPIXEL + HALF
-            v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
-            inv_area = 1.0 / area2[t]
-            l0 = (edges[t, 0, 0] * px + edges[t, 0, 1] * py + edges[t, 0, 2]) * inv_area
-            l1 = (edges[t, 1, 0] * px + edges[t, 1, 1] * py + edges[t, 1, 2]) * inv_area
-            l2 = 1.0 - l0 - l1
-            if perspective_correct:
-                q0, q1, q2 = l0 * inv_w[v0], l1 * inv_w[v1], l2 * inv_w[v2]
-                s = 1.0 / (q0 + q1 + q2)
-                l0, l1, l2 = q0 * s, q1 * s, q2 * s
-            depth[i, j] = l0 * view_depth[v0] + l1 * view_depth[v1] + l2 * view_depth[v2]
-            if t < n_direct:
-                face[i, j] = t
-                bary[i, j, 0], bary[i, j, 1], bary[i, j, 2] = l0, l1, l2
-            else:
-                face[i, j] = parent[t - n_direct]
-                u0, u1, u2 = v0 - n_vertices, v1 - n_vertices, v2 - n_vertices
-                for c in range(3):
-                    bary[i, j, c] = l0 * piece_bary[u0, c] + l1 * piece_bary[u1, c] + l2 * piece_bary[u2, c]
+    if t < 0:
+        face[i, j] = -1
+        bary[i, j, 0] = bary[i, j, 1] = bary[i, j, 2] = 0.0
+        depth[i, j] = np.inf
+        return
+    px, py = j * SUBPIXEL + HALF, i * SUBPIXEL + HALF
+    v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
+    inv_area = 1.0 / area2[t]
+    l0 = (edges[t, 0, 0] * px + edges[t, 0, 1] * py + edges[t, 0, 2]) * inv_area
+    l1 = (edges[t, 1, 0] * px + edges[t, 1, 1] * py + edges[t, 1, 2]) * inv_area
+    l2 = 1.0 - l0 - l1
+    if perspective_correct:
+        q0, q1, q2 = l0 * inv_w[v0], l1 * inv_w[v1], l2 * inv_w[v2]
+        s = 1.0 / (q0 + q1 + q2)
+        l0, l1, l2 = q0 * s, q1 * s, q2 * s
+    depth[i, j] = l0 * view_depth[v0] + l1 * view_depth[v1] + l2 * view_depth[v2]
+    if t < n_direct:
+        face[i, j] = t
+        bary[i, j, 0], bary[i, j, 1], bary[i, j, 2] = l0, l1, l2
+    else:
+        face[i, j] = parent[t - n_direct]
+        u0, u1, u2 = v0 - n_vertices, v1 - n_vertices, v2 - n_vertices
+        for c in range(3):
+            bary[i, j, c] = l0 * piece_bary[u0, c] + l1 * piece_bary[u1, c] + l2 * piece_bary[u2, c]

@@ -183,3 +183,16 @@ def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, 
                 components[1, i, j, 0], components[1, i, j, 1], components[1, i, j, 2] = ar, ag, ab
                 components[2, i, j, 0], components[2, i, j, 1], components[2, i, j, 2] = dr, dg, db
                 components[3, i, j, 0], components[3, i, j, 1], components[3, i, j, 2] = sr, sg, sb
+
+
+@njit(cache=True, parallel=True)
+def face_frames(p_world, faces, centre, normal):
+    """Per face: centre (F, 3) its centroid, normal (F, 3) its unit geometric normal (0 if degenerate)."""
+    for f in prange(faces.shape[0]):
+        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+        for r in range(3):
+            centre[f, r] = (p_world[a, r] + p_world[b, r] + p_world[c, r]) / 3.0
+        e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
+        e2x, e2y, e2z = p_world[c, 0] - p_world[a, 0], p_world[c, 1] - p_world[a, 1], p_world[c, 2] - p_world[a, 2]
+        normal[f, 0], normal[f, 1], normal[f, 2] = _unit(e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z,
+                                                         e1x * e2y - e1y * e2x)

@@ -36,3 +36,21 @@ def transform_vertices(positions, normals, world_from_object, normal_matrix, cli
         if length > 0.0:
             ax, ay, az = ax / length, ay / length, az / length
         n_world[o, 0], n_world[o, 1], n_world[o, 2] = ax, ay, az
+
+
+@njit(cache=True)
+def used_bounds(positions, faces, out):
+    """out (2, 3): min and max corner of the vertices that faces (F, 3) use.
+    Returns the number of faces (0: out untouched)."""
+    for f in range(faces.shape[0]):
+        for k in range(3):
+            v = faces[f, k]
+            for r in range(3):
+                x = positions[v, r]
+                if f == 0 and k == 0:
+                    out[0, r] = out[1, r] = x
+                elif x < out[0, r]:
+                    out[0, r] = x
+                elif x > out[1, r]:
+                    out[1, r] = x
+    return faces.shape[0]

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, resolve_fragments, setup_triangles
+from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, setup_triangles
 from .clipping import RasterInput
 
 __all__ = ["Fragments", "rasterize"]
@@ -41,10 +41,8 @@ def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
                     edges, bias, area2, zplane, bbox)
     tiles_x, tiles_y = -(-width // TILE), -(-height // TILE)
     start, items = bin_triangles(bbox, tiles_x, tiles_y)
-    zbuffer = np.full((height, width), np.inf, np.float32)
-    tri = np.full((height, width), -1, np.int32)
-    rasterize_tiles(start, items, tiles_x, edges, bias, zplane, bbox, zbuffer, tri)
     out = out or Fragments.empty(width, height)
-    resolve_fragments(tri, ri.tris, edges, area2, ri.inv_w, ri.view_depth, ri.n_faces, ri.parent,
-                      ri.piece_bary, ri.n_vertices, perspective_correct, out.face, out.bary, out.depth)
+    rasterize_tiles(start, items, tiles_x, ri.tris, edges, bias, area2, zplane, bbox, ri.inv_w, ri.view_depth,
+                    ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices, perspective_correct,
+                    out.face, out.bary, out.depth)
     return out

@@ -11,7 +11,6 @@ import numpy as np
 
 from ..kernels import shading as k
 from ..lights import LightArrays
-from ..transforms import normalize
 from .raster import Fragments
 from .vertex import Geometry
 
@@ -45,9 +44,8 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     forward = np.asarray(forward, dtype=np.float64)
     face_light = vertex_light = np.zeros((1, 12))
     if mode == k.FLAT and len(geo.faces):
-        corners = geo.p_world[geo.faces]
-        centre = np.ascontiguousarray(corners.mean(axis=1))
-        n = np.ascontiguousarray(normalize(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])))
+        centre, n = np.empty((len(geo.faces), 3)), np.empty((len(geo.faces), 3))
+        k.face_frames(geo.p_world, geo.faces, centre, n)
         face_light = _light_at(centre, n, geo.face_material, geo, lights, refl, eye, ortho, forward, two_sided)
     elif mode == k.GOURAUD and len(geo.p_world):
         vertex_light = _light_at(geo.p_world, geo.n_world, geo.vertex_material, geo, lights, refl,

@@ -1,0 +1,422 @@
+"""ombrage benchmark suite: steady-state frame time, first frame, import time, peak memory, and the
+same scenes on OpenGL (Mesa llvmpipe) side by side with PSNR. See benchmarks/README.md.
+
+    python benchmarks/run.py [--quick] [--out benchmarks/results] [--frames 10] [--no-gl]
+
+Every measurement runs in a fresh child process (worker.py; gl_worker.py for GL), so first-frame
+latency, import time and peak memory (ru_maxrss of the child) are those of a new process.
+Targets are reported, never asserted.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import importlib.metadata as md
+import json
+import math
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from scenes import REPO, SPHERES, label, missing_mesh  # noqa: E402
+
+SHADINGS = ("flat", "gouraud", "phong")
+REFLECTIONS = ("lambert", "phong", "blinn-phong")
+VGA, HD, UHD = [640, 480], [1920, 1080], [3840, 2160]
+BASE = dict(mesh="bunny", size=HD, shading="phong", reflection="blinn-phong", lights=1, threads=2)
+GL_PYTHONS = [os.environ.get("OMBRAGE_BENCH_GL_PYTHON", ""), "/tmp/glvenv/bin/python", sys.executable]
+
+
+def vary(**changes) -> dict:
+    return {**BASE, **changes}
+
+
+def dedupe(cfgs: list[dict]) -> list[dict]:
+    seen, out = set(), []
+    for cfg in cfgs:
+        key = json.dumps(cfg, sort_keys=True)
+        if key not in seen:
+            seen.add(key)
+            out.append(cfg)
+    return out
+
+
+def default_matrix() -> list[dict]:
+    """Every axis varied one at a time from BASE, plus the side-by-side scenes (bunny, ogre)."""
+    return dedupe([BASE]
+                  + [vary(mesh=m) for m in ("ogre", *SPHERES)]
+                  + [vary(size=s) for s in (VGA, UHD)]
+                  + [vary(shading=s, reflection=r) for s in SHADINGS for r in REFLECTIONS]
+                  + [vary(lights=8), vary(threads=1)]
+                  + [vary(mesh=m, size=s, shading=sh) for m in ("bunny", "ogre") for s in (VGA, HD)
+                     for sh in ("phong", "gouraud", "flat")])
+
+
+def quick_matrix() -> list[dict]:
+    return dedupe([BASE, vary(size=VGA), vary(shading="gouraud"), vary(shading="flat", reflection="lambert"),
+                   vary(lights=8), vary(threads=1), vary(mesh="sphere-10k"), vary(mesh="sphere-100k")])
+
+
+def available(cfgs):
+    return [c for c in cfgs if missing_mesh(c["mesh"]) is None]
+
+
+# ---------------------------------------------------------------- child processes
+
+def child(cmd: list[str], env: dict | None = None, timeout: float = 1800) -> tuple[dict | None, str]:
+    """Run a child; return (its RESULT json, "") or (None, why it failed)."""
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+                           env={**os.environ, **(env or {})})
+    except subprocess.TimeoutExpired:
+        return None, f"timed out after {timeout:.0f} s"
+    for line in reversed(p.stdout.splitlines()):
+        if line.startswith("RESULT "):
+            return json.loads(line[len("RESULT "):]), ""
+    tail = " | ".join(p.stderr.strip().splitlines()[-3:]) or "no output"
+    return None, f"exit status {p.returncode}: {tail}"
+
+
+def ombrage_child(task: str, args: dict, env: dict | None = None):
+    return child([sys.executable, str(HERE / "worker.py"), task, json.dumps(args), repr(time.time())], env)
+
+
+def find_gl() -> dict:
+    """The interpreter with moderngl, and whether gl_available() holds there."""
+    for python in dict.fromkeys(p for p in GL_PYTHONS if p):
+        if not (Path(python).exists() or shutil.which(python)):
+            continue
+        if subprocess.run([python, "-c", "import moderngl"], capture_output=True).returncode:
+            continue
+        res, err = child([python, str(HERE / "gl_worker.py"), "check"], timeout=120)
+        if res is None:
+            return dict(ok=False, python=python, reason=f"GL check failed: {err}")
+        return dict(python=python, **res)
+    return dict(ok=False, python=None, reason="no interpreter with moderngl found (tried "
+                + ", ".join(p for p in GL_PYTHONS if p) + "); install the 'bench' extra or /tmp/glvenv")
+
+
+# ---------------------------------------------------------------- one row
+
+def psnr(a: np.ndarray, b: np.ndarray) -> dict:
+    """Agreement of two (H, W, 3) linear images in [0, 1], over the whole image."""
+    d = np.abs(a.astype(np.float64) - b.astype(np.float64))
+    mse = float(np.mean(d * d))
+    return dict(psnr_db=math.inf if mse == 0 else 10 * math.log10(1.0 / mse), max_abs_diff=float(d.max()),
+                pixels_over_1_255=float(np.mean(d.max(axis=2) > 1 / 255)))
+
+
+def save_images(folder: Path, slug: str, ours: np.ndarray, gl: np.ndarray) -> None:
+    from PIL import Image
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, img in (("ombrage", ours), ("llvmpipe", gl), ("diff-x8", 8 * np.abs(ours - gl))):
+        q = (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
+        Image.fromarray(q).save(folder / f"{slug}-{name}.png")
+
+
+def gl_skip_reason(cfg: dict, gl: dict) -> str | None:
+    if not gl["ok"]:
+        return gl["reason"]
+    if cfg["reflection"] == "phong":
+        return "the GL reference implements Lambert and Blinn-Phong only, not Phong (R.V)"
+    return None
+
+
+def run_row(cfg: dict, args, gl: dict, images: Path) -> dict:
+    row = dict(cfg=cfg, label=label(cfg), source=source_hash(), cpu_busy_before=cpu_busy())
+    if (why := missing_mesh(cfg["mesh"])) is not None:
+        row["skipped"] = why
+        return row
+    with_gl = args.gl and gl_skip_reason(cfg, gl) is None and (not args.quick or cfg["mesh"] == "bunny")
+    with tempfile.TemporaryDirectory(prefix="ombrage-bench-") as tmp:
+        res, err = ombrage_child("frames", dict(cfg=cfg, frames=args.frames, warmup=args.warmup,
+                                                export=tmp if with_gl else None))
+        if res is None:
+            row["error"] = err
+            return row
+        row.update(res)
+        if not with_gl:
+            row["gl_skipped"] = gl_skip_reason(cfg, gl) or ("--no-gl" if not args.gl else "not in --quick")
+            return row
+        res, err = child([gl["python"], str(HERE / "gl_worker.py"), tmp, str(args.frames)],
+                         env={"LP_NUM_THREADS": str(cfg["threads"])})
+        if res is None:
+            row["gl_error"] = err
+            return row
+        ours, theirs = np.load(Path(tmp) / "ombrage.npy"), np.load(Path(tmp) / "gl.npy")
+        row["gl"] = res
+        row["ratio"] = row["median_ms"] / res["median_ms"]
+        row.update(psnr(ours, theirs))
+        save_images(images, label(cfg).replace(" ", "_").replace("/", "-"), ours, theirs)
+    return row
+
+
+# ---------------------------------------------------------------- derived checks and targets
+
+def find(rows, cfg):
+    return next((r for r in rows if r["cfg"] == cfg and "median_ms" in r), None)
+
+
+def ratio_check(rows, a, b, size_a, size_b) -> dict | None:
+    """Cost of b relative to a, and per doubling of the size (triangles or pixels)."""
+    ra, rb = find(rows, a), find(rows, b)
+    if ra is None or rb is None:
+        return None
+    ratio = rb["median_ms"] / ra["median_ms"]
+    doublings = math.log2(size_b(rb) / size_a(ra))
+    return dict(a=ra["label"], b=rb["label"], size_factor=2 ** doublings, time_ratio=ratio,
+                per_doubling=ratio ** (1 / doublings))
+
+
+def derived(rows, extra) -> dict:
+    faces = lambda r: r["faces"]  # noqa: E731
+    pixels = lambda r: r["cfg"]["size"][0] * r["cfg"]["size"][1]  # noqa: E731
+    spheres = [vary(mesh=m) for m in SPHERES]
+    out = dict(
+        triangle_scaling=[c for a, b in zip(spheres, spheres[1:]) if (c := ratio_check(rows, a, b, faces, faces))],
+        pixel_scaling=[c for s, t in ((VGA, HD), (HD, UHD))
+                       if (c := ratio_check(rows, vary(size=s), vary(size=t), pixels, pixels))])
+    one, eight = find(rows, BASE), find(rows, vary(lights=8))
+    if one and eight:
+        out["lights_8_vs_1"] = eight["median_ms"] / one["median_ms"]
+    t1 = find(rows, vary(threads=1))
+    if one and t1:
+        out["threads_1_vs_2"] = t1["median_ms"] / one["median_ms"]
+        out["threads_rows_identical"] = t1["color_sha256"] == one["color_sha256"]
+    out.update(extra)
+    ok_rows = [r for r in rows if "median_ms" in r]
+    out["rows_with_jit_compiles"] = [r["label"] for r in ok_rows if r["jit_compiled"]]
+    out["max_first_frame_ms"] = max((r["first_frame_ms"] for r in ok_rows), default=None)
+    return out
+
+
+def targets(rows, d) -> list[dict]:
+    t = []
+
+    def add(name, value, limit, unit="", aim=None):
+        if value is not None:
+            t.append(dict(target=name, value=value, limit=limit, unit=unit, ok=value <= limit, aim=aim))
+
+    for cfg in (BASE, vary(size=VGA)):
+        r = find(rows, cfg)
+        add(f"{label(cfg)}: ombrage/llvmpipe", r and r.get("ratio"), 1.0, "x", 0.7 if cfg is BASE else None)
+    r = find(rows, vary(mesh="sphere-1m"))
+    add("sphere-1m 1920x1080 phong: ms/frame", r and r["median_ms"], 250, "ms")
+    r = find(rows, vary(mesh="sphere-4m"))
+    add("sphere-4m: peak memory (2 GB = 1907 MiB)", r and r["peak_rss_mib"], 2e9 / 2**20, "MiB")
+    for c in d["triangle_scaling"] + d["pixel_scaling"]:
+        add(f"{c['a']} -> {c['b']}: cost per doubling", c["per_doubling"], 2.1, "x")
+    add("8 point lights / 1 light at 1920x1080", d.get("lights_8_vs_1"), 3.0, "x")
+    add("import ombrage (median)", d.get("import_s"), 0.5, "s")
+    r = find(rows, BASE)
+    add("fresh process -> first frame done, warm cache (baseline)", r and r["to_first_frame_s"], 1.5, "s")
+    cold = d.get("cold_cache") or {}
+    add("fresh process -> first frame done, cold cache", cold.get("to_first_frame_s"), 20, "s")
+    checks = d.get("determinism", [])
+    if checks:
+        differ = sum(not c["identical"] for c in checks)
+        t.append(dict(target="threads 1 vs 2: bit-identical colour", value=f"{len(checks) - differ}/{len(checks)}",
+                      limit="all", unit="", ok=differ == 0, aim=None))
+    return t
+
+
+# ---------------------------------------------------------------- report
+
+def fmt(x, nd=1) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float) and math.isinf(x):
+        return "inf"
+    return f"{x:.{nd}f}" if isinstance(x, float) else str(x)
+
+
+def markdown(meta, rows, d, tgts) -> str:
+    L = [f"# ombrage benchmarks ({meta['mode']})", "",
+         f"{meta['date']} | {meta['cpu']} ({meta['cpus']} CPUs) | Python {meta['python']} | numba {meta['numba']} "
+         f"| numpy {meta['numpy']} | GL: {meta['gl'].get('renderer') or meta['gl'].get('reason')}", "",
+         f"Median of {meta['frames']} frames after {meta['warmup']} warm-up frames, first point light turned "
+         "0.01 rad about Y each frame. Every row is a fresh process; first frame = the first `render` call "
+         "(warm numba cache); fresh->1st = process spawn to first frame done (import + scene load + render). "
+         "Peak = ru_maxrss of the child. llvmpipe uses LP_NUM_THREADS = ombrage threads. PSNR: linear RGB "
+         "of the first frame, whole image.", "",
+         "| scene | faces | size | shading | reflection | lights | threads | median ms | min ms | first frame ms "
+         "| fresh->1st s | peak MiB | llvmpipe ms | ombrage/llvmpipe | PSNR dB |",
+         "|" + "---|" * 15]
+    notes = []
+    for r in rows:
+        c = r["cfg"]
+        head = f"| {c['mesh']} | {fmt(r.get('faces'))} | {c['size'][0]}x{c['size'][1]} | {c['shading']} | " \
+               f"{c['reflection']} | {c['lights']} | {c['threads']} |"
+        if "median_ms" not in r:
+            L.append(head + f" {'skipped: ' + r['skipped'] if 'skipped' in r else 'FAILED: ' + r['error']} |"
+                     + " |" * 7)
+            continue
+        gl = r.get("gl", {})
+        L.append(head + f" {fmt(r['median_ms'])} | {fmt(r['min_ms'])} | {fmt(r['first_frame_ms'])} | "
+                 f"{fmt(r['to_first_frame_s'], 2)} | {fmt(r['peak_rss_mib'], 0)} | {fmt(gl.get('median_ms'))} | "
+                 f"{fmt(r.get('ratio'), 2)} | {fmt(r.get('psnr_db'), 1)} |")
+        if "gl_error" in r:
+            notes.append(f"- {r['label']}: GL failed: {r['gl_error']}")
+        if r.get("jit_compiled"):
+            notes.append(f"- {r['label']}: first frame includes numba compiling {', '.join(r['jit_compiled'])} "
+                         "(cache not warm: was the source edited during the run?)")
+    gl_skips = sorted({r["gl_skipped"] for r in rows if "gl_skipped" in r})
+    versions = list(dict.fromkeys(r["source"] for r in rows))
+    if len(versions) > 1:
+        notes.append(f"- src/ombrage changed during the run: rows measured {len(versions)} versions "
+                     f"({', '.join(versions)}; see `source` in results.json)")
+    busy = [f"{r['label']} ({100 * r['cpu_busy_before']:.0f}% busy before, {r.get('steal_pct', 0):.0f}% steal)"
+            for r in rows if r["cpu_busy_before"] > 0.1 or r.get("steal_pct", 0) > 5]
+    if busy:
+        notes.append("- other work on the machine around these rows (CPU busy in the 0.3 s before the row, "
+                     "or hypervisor steal during its timed frames): " + "; ".join(busy))
+    L += [""] + [f"- GL column empty where: {s}" for s in gl_skips] + notes
+    L += ["", "## Derived checks", "", "| check | value |", "|---|---|"]
+    for c in d["triangle_scaling"] + d["pixel_scaling"]:
+        L.append(f"| {c['a']} -> {c['b']} ({c['size_factor']:.2f}x size) | {c['time_ratio']:.2f}x time, "
+                 f"{c['per_doubling']:.2f}x per doubling |")
+    for key, text in (("lights_8_vs_1", "8 lights / 1 light (baseline)"),
+                      ("threads_1_vs_2", "1 thread / 2 threads (baseline)")):
+        if key in d:
+            L.append(f"| {text} | {d[key]:.2f}x |")
+    if "threads_rows_identical" in d:
+        L.append(f"| baseline T1 row vs T2 row, first frame sha256 equal | {d['threads_rows_identical']} |")
+    for c in d.get("determinism", []):
+        L.append(f"| threads 1 vs 2 array_equal: {c['label']} | {c['identical']}"
+                 + ("" if c["identical"] else f" ({c['differing_pixels']} px, max diff {c['max_abs_diff']:.3g})")
+                 + " |")
+    if "import_s" in d:
+        L.append(f"| import ombrage, median of {len(d['import_runs_s'])} fresh processes | {d['import_s']:.3f} s |")
+    if (cold := d.get("cold_cache")):
+        if "error" in cold:
+            L.append(f"| cold cache first frame | FAILED: {cold['error']} |")
+        else:
+            L.append(f"| cold cache ({cold['label']}): spawn -> first frame | {cold['to_first_frame_s']:.1f} s "
+                     f"(import {cold['import_s']:.2f} s, render {cold['first_frame_ms'] / 1e3:.1f} s, "
+                     f"{len(cold['jit_compiled'])} kernels compiled) |")
+    L += ["", "## Targets (reported, not asserted)", "", "| target | value | limit | met |", "|---|---|---|---|"]
+    for t in tgts:
+        v = t["value"] if isinstance(t["value"], str) else f"{t['value']:.3g} {t['unit']}"
+        aim = f" (aim {t['aim']})" if t["aim"] else ""
+        limit = t["limit"] if isinstance(t["limit"], str) else f"{t['limit']:.4g}"
+        L.append(f"| {t['target']} | {v} | {limit}{aim} | {'yes' if t['ok'] else '**no**'} |")
+    return "\n".join(L) + "\n"
+
+
+def cpu_busy(seconds: float = 0.3) -> float:
+    """Fraction of all CPUs busy (or stolen) over ``seconds`` while none of our children runs."""
+    from worker import cpu_times
+    a = cpu_times()
+    time.sleep(seconds)
+    b = cpu_times()
+    total = b[0] - a[0]
+    return 1.0 - (b[1] - a[1]) / total if total > 0 else 0.0
+
+
+def source_hash() -> str:
+    """sha256 (12 hex) of src/ombrage/**/*.py: which version of the renderer a row measured."""
+    h = hashlib.sha256()
+    for f in sorted((REPO / "src" / "ombrage").rglob("*.py")):
+        h.update(f.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def metadata(args, gl) -> dict:
+    cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                if ln.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").exists() else ""
+    return dict(mode="quick" if args.quick else "default", date=time.strftime("%Y-%m-%d %H:%M:%S"), cpu=cpu,
+                cpus=os.cpu_count(), python=platform.python_version(), numba=md.version("numba"),
+                numpy=md.version("numpy"), ombrage=md.version("ombrage"),
+                frames=args.frames, warmup=args.warmup, gl=gl)
+
+
+def jsonable(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    if isinstance(x, dict):
+        return {k: jsonable(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [jsonable(v) for v in x]
+    return x
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="a subset that runs in about 2 minutes")
+    ap.add_argument("--out", type=Path, default=HERE / "results", help="folder for results.md / results.json")
+    ap.add_argument("--frames", type=int, default=10, help="timed frames per row (at least 10)")
+    ap.add_argument("--warmup", type=int, default=2, help="untimed frames after the first one")
+    ap.add_argument("--no-gl", dest="gl", action="store_false", help="skip the OpenGL side by side")
+    args = ap.parse_args()
+    args.frames = max(args.frames, 10)
+    started = time.perf_counter()
+    log = lambda *a: print(*a, flush=True)  # noqa: E731
+
+    gl = find_gl() if args.gl else dict(ok=False, reason="--no-gl")
+    log("GL reference:", gl.get("renderer") or f"SKIPPED ({gl['reason']})")
+    for name in ("bunny", "ogre"):
+        if (why := missing_mesh(name)) is not None:
+            log(f"SKIPPING {name} rows: {why}")
+
+    res, err = ombrage_child("warm", {})
+    log("numba cache warmed" if res else f"cache warm-up failed: {err}",
+        f"({len(res['jit_compiled'])} kernels compiled)" if res else "")
+
+    extra = {}
+    runs = [r["import_s"] for _ in range(3 if args.quick else 7) if (r := ombrage_child("import", {})[0])]
+    if runs:
+        extra.update(import_s=statistics.median(runs), import_runs_s=runs)
+        log(f"import ombrage: median {extra['import_s']:.3f} s over {len(runs)} processes")
+
+    rows = []
+    matrix = quick_matrix() if args.quick else default_matrix()
+    for i, cfg in enumerate(matrix, 1):
+        row = run_row(cfg, args, gl, args.out / "images")
+        rows.append(row)
+        status = row.get("skipped") or row.get("error") or (
+            f"{row['median_ms']:.1f} ms, first {row['first_frame_ms']:.0f} ms, peak {row['peak_rss_mib']:.0f} MiB"
+            + (f", llvmpipe {row['gl']['median_ms']:.1f} ms, ratio {row['ratio']:.2f}, PSNR {row['psnr_db']:.1f} dB"
+               if "gl" in row else ""))
+        log(f"[{i}/{len(matrix)}] {row['label']}: {status}")
+
+    cold_cfg = next(iter(available([BASE, vary(mesh="sphere-100k")])))
+    with tempfile.TemporaryDirectory(prefix="ombrage-cold-cache-") as cache:
+        res, err = ombrage_child("cold", dict(cfg=cold_cfg), env={"NUMBA_CACHE_DIR": cache})
+    extra["cold_cache"] = dict(label=label(cold_cfg), **res) if res else dict(label=label(cold_cfg), error=err)
+    log("cold cache:", f"{res['to_first_frame_s']:.1f} s to first frame" if res else err)
+
+    size = VGA if args.quick else HD
+    det = [vary(size=size, shading=s) for s in SHADINGS] + [vary(size=size, mesh="sphere-100k")]
+    if not args.quick:
+        det += [vary(reflection="lambert"), vary(reflection="phong"), vary(lights=8), vary(mesh="ogre"),
+                vary(mesh="sphere-1m")]
+    res, err = ombrage_child("determinism", dict(cfgs=available(det)))
+    extra["determinism"] = res["checks"] if res else []
+    log("threads 1 vs 2:", err or ", ".join(f"{c['label']}: {'identical' if c['identical'] else 'DIFFERENT'}"
+                                           for c in res["checks"]))
+
+    d = derived(rows, extra)
+    tgts = targets(rows, d)
+    meta = metadata(args, gl)
+    meta["elapsed_s"] = time.perf_counter() - started
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps(jsonable(dict(meta=meta, rows=rows, checks=d, targets=tgts)),
+                                                      indent=1))
+    text = markdown(meta, rows, d, tgts)
+    (args.out / "results.md").write_text(text)
+    log("\n" + text)
+    log(f"wrote {args.out / 'results.md'} and {args.out / 'results.json'} in {meta['elapsed_s']:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
