@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "gl"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from cpuload import OtherLoad  # noqa: E402
 from gl_reference import GLRenderer, gl_available, time_frames  # noqa: E402
 
 
@@ -38,10 +40,11 @@ def run(folder: Path, frames: int) -> dict:
         image = renderer.render(**scene)   # first frame: context, shader JIT, upload
         first_ms = (time.perf_counter() - t) * 1e3
         np.save(folder / "gl.npy", image)
-        times = time_frames(renderer, frames=frames, **scene)
+        with OtherLoad() as load:
+            times = time_frames(renderer, frames=frames, **scene)
         name = renderer.renderer_name
     return dict(median_ms=statistics.median(times), min_ms=min(times), times_ms=times,
-                first_frame_ms=first_ms, renderer=name)
+                first_frame_ms=first_ms, renderer=name, other_cpu_pct=load.pct)
 
 
 if __name__ == "__main__":

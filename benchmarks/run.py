@@ -17,6 +17,7 @@ import math
 import os
 import platform
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -83,8 +84,9 @@ def child(cmd: list[str], env: dict | None = None, timeout: float = 1800) -> tup
     for line in reversed(p.stdout.splitlines()):
         if line.startswith("RESULT "):
             return json.loads(line[len("RESULT "):]), ""
-    tail = " | ".join(p.stderr.strip().splitlines()[-3:]) or "no output"
-    return None, f"exit status {p.returncode}: {tail}"
+    lines = [ln.strip() for ln in p.stderr.splitlines() if ln.strip()]
+    errors = [ln for ln in lines if ln.split(":")[0].endswith(("Error", "Exception", "Interrupt"))]
+    return None, f"exit status {p.returncode}: " + (errors[-1] if errors else " | ".join(lines[-3:]) or "no output")
 
 
 def ombrage_child(task: str, args: dict, env: dict | None = None):
@@ -133,7 +135,7 @@ def gl_skip_reason(cfg: dict, gl: dict) -> str | None:
 
 
 def run_row(cfg: dict, args, gl: dict, images: Path) -> dict:
-    row = dict(cfg=cfg, label=label(cfg), source=source_hash(), cpu_busy_before=cpu_busy())
+    row = dict(cfg=cfg, label=label(cfg), source=source_hash())
     if (why := missing_mesh(cfg["mesh"])) is not None:
         row["skipped"] = why
         return row
@@ -240,6 +242,12 @@ def fmt(x, nd=1) -> str:
     return f"{x:.{nd}f}" if isinstance(x, float) else str(x)
 
 
+def other_load(row) -> float | None:
+    """CPU other processes used during the timed frames (ombrage or GL, the larger), % of the machine."""
+    loads = [x["other_cpu_pct"] for x in (row, row.get("gl", {})) if "other_cpu_pct" in x]
+    return max(loads) if loads else None
+
+
 def markdown(meta, rows, d, tgts) -> str:
     L = [f"# ombrage benchmarks ({meta['mode']})", "",
          f"{meta['date']} | {meta['cpu']} ({meta['cpus']} CPUs) | Python {meta['python']} | numba {meta['numba']} "
@@ -248,10 +256,11 @@ def markdown(meta, rows, d, tgts) -> str:
          "0.01 rad about Y each frame. Every row is a fresh process; first frame = the first `render` call "
          "(warm numba cache); fresh->1st = process spawn to first frame done (import + scene load + render). "
          "Peak = ru_maxrss of the child. llvmpipe uses LP_NUM_THREADS = ombrage threads. PSNR: linear RGB "
-         "of the first frame, whole image.", "",
+         "of the first frame, whole image. Other load: CPU time other processes used while the frames were "
+         "timed, % of all CPUs.", "",
          "| scene | faces | size | shading | reflection | lights | threads | median ms | min ms | first frame ms "
-         "| fresh->1st s | peak MiB | llvmpipe ms | ombrage/llvmpipe | PSNR dB |",
-         "|" + "---|" * 15]
+         "| fresh->1st s | peak MiB | llvmpipe ms | ombrage/llvmpipe | PSNR dB | other load % |",
+         "|" + "---|" * 16]
     notes = []
     for r in rows:
         c = r["cfg"]
@@ -259,12 +268,12 @@ def markdown(meta, rows, d, tgts) -> str:
                f"{c['reflection']} | {c['lights']} | {c['threads']} |"
         if "median_ms" not in r:
             L.append(head + f" {'skipped: ' + r['skipped'] if 'skipped' in r else 'FAILED: ' + r['error']} |"
-                     + " |" * 7)
+                     + " |" * 8)
             continue
         gl = r.get("gl", {})
         L.append(head + f" {fmt(r['median_ms'])} | {fmt(r['min_ms'])} | {fmt(r['first_frame_ms'])} | "
                  f"{fmt(r['to_first_frame_s'], 2)} | {fmt(r['peak_rss_mib'], 0)} | {fmt(gl.get('median_ms'))} | "
-                 f"{fmt(r.get('ratio'), 2)} | {fmt(r.get('psnr_db'), 1)} |")
+                 f"{fmt(r.get('ratio'), 2)} | {fmt(r.get('psnr_db'), 1)} | {fmt(other_load(r), 0)} |")
         if "gl_error" in r:
             notes.append(f"- {r['label']}: GL failed: {r['gl_error']}")
         if r.get("jit_compiled"):
@@ -275,11 +284,10 @@ def markdown(meta, rows, d, tgts) -> str:
     if len(versions) > 1:
         notes.append(f"- src/ombrage changed during the run: rows measured {len(versions)} versions "
                      f"({', '.join(versions)}; see `source` in results.json)")
-    busy = [f"{r['label']} ({100 * r['cpu_busy_before']:.0f}% busy before, {r.get('steal_pct', 0):.0f}% steal)"
-            for r in rows if r["cpu_busy_before"] > 0.1 or r.get("steal_pct", 0) > 5]
+    busy = [r["label"] for r in rows if (other_load(r) or 0) > 10]
     if busy:
-        notes.append("- other work on the machine around these rows (CPU busy in the 0.3 s before the row, "
-                     "or hypervisor steal during its timed frames): " + "; ".join(busy))
+        notes.append(f"- {len(busy)} rows ran while other processes used more than 10% of the machine "
+                     "(column 'other load'): their times are noisy")
     L += [""] + [f"- GL column empty where: {s}" for s in gl_skips] + notes
     L += ["", "## Derived checks", "", "| check | value |", "|---|---|"]
     for c in d["triangle_scaling"] + d["pixel_scaling"]:
@@ -311,16 +319,6 @@ def markdown(meta, rows, d, tgts) -> str:
         limit = t["limit"] if isinstance(t["limit"], str) else f"{t['limit']:.4g}"
         L.append(f"| {t['target']} | {v} | {limit}{aim} | {'yes' if t['ok'] else '**no**'} |")
     return "\n".join(L) + "\n"
-
-
-def cpu_busy(seconds: float = 0.3) -> float:
-    """Fraction of all CPUs busy (or stolen) over ``seconds`` while none of our children runs."""
-    from worker import cpu_times
-    a = cpu_times()
-    time.sleep(seconds)
-    b = cpu_times()
-    total = b[0] - a[0]
-    return 1.0 - (b[1] - a[1]) / total if total > 0 else 0.0
 
 
 def source_hash() -> str:
@@ -359,6 +357,7 @@ def main() -> None:
     ap.add_argument("--no-gl", dest="gl", action="store_false", help="skip the OpenGL side by side")
     args = ap.parse_args()
     args.frames = max(args.frames, 10)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # so children are killed and temp folders removed
     started = time.perf_counter()
     log = lambda *a: print(*a, flush=True)  # noqa: E731
 
@@ -368,9 +367,6 @@ def main() -> None:
         if (why := missing_mesh(name)) is not None:
             log(f"SKIPPING {name} rows: {why}")
 
-    res, err = ombrage_child("warm", {})
-    log("numba cache warmed" if res else f"cache warm-up failed: {err}",
-        f"({len(res['jit_compiled'])} kernels compiled)" if res else "")
 
     extra = {}
     runs = [r["import_s"] for _ in range(3 if args.quick else 7) if (r := ombrage_child("import", {})[0])]
@@ -378,9 +374,14 @@ def main() -> None:
         extra.update(import_s=statistics.median(runs), import_runs_s=runs)
         log(f"import ombrage: median {extra['import_s']:.3f} s over {len(runs)} processes")
 
-    rows = []
+    rows, warmed = [], None
     matrix = quick_matrix() if args.quick else default_matrix()
     for i, cfg in enumerate(matrix, 1):
+        if warmed != (version := source_hash()):  # (re)fill the numba cache: first frames are warm-cache ones
+            res, err = ombrage_child("warm", {})
+            log(f"numba cache warmed for source {version}" if res else f"cache warm-up failed: {err}",
+                f"({len(res['jit_compiled'])} kernels compiled)" if res else "")
+            warmed = version
         row = run_row(cfg, args, gl, args.out / "images")
         rows.append(row)
         status = row.get("skipped") or row.get("error") or (

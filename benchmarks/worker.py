@@ -19,20 +19,11 @@ import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from cpuload import OtherLoad  # noqa: E402
 
 
 def rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
-
-
-def cpu_times() -> tuple[int, int, int]:
-    """Whole machine, from /proc/stat: (total, idle + iowait, steal) jiffies; zeros if unavailable."""
-    try:
-        with open("/proc/stat") as f:
-            v = [int(x) for x in f.readline().split()[1:9]]
-    except (OSError, ValueError):
-        return 0, 0, 0
-    return sum(v), v[3] + v[4], v[7]
 
 
 def jit_compiled() -> list[str]:
@@ -92,14 +83,14 @@ def task_frames(args: dict, spawn: float) -> dict:
     for _ in range(args["warmup"]):
         rotate_first_light(scene)
         ombrage.render(scene, threads=cfg["threads"])
-    times, before = [], cpu_times()
-    for _ in range(args["frames"]):
-        rotate_first_light(scene)
-        t = time.perf_counter()
-        ombrage.render(scene, threads=cfg["threads"])
-        times.append((time.perf_counter() - t) * 1e3)
-    after = cpu_times()
-    out["steal_pct"] = 100 * (after[2] - before[2]) / max(after[0] - before[0], 1)
+    times = []
+    with OtherLoad() as load:
+        for _ in range(args["frames"]):
+            rotate_first_light(scene)
+            t = time.perf_counter()
+            ombrage.render(scene, threads=cfg["threads"])
+            times.append((time.perf_counter() - t) * 1e3)
+    out["other_cpu_pct"] = load.pct
     out.update(median_ms=statistics.median(times), min_ms=min(times), max_ms=max(times), times_ms=times,
                peak_rss_mib=rss_mib())
     return out

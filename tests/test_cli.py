@@ -108,7 +108,7 @@ def test_size_from_the_file_and_flags_override_it(tmp_path, capsys):
     scene = write(tmp_path / "scene.toml", "[render]\nwidth = 20\nheight = 10\n" + SPHERE)
     assert run(capsys, "render", scene, "-o", tmp_path / "a.png")[0] == 0
     assert Image.open(tmp_path / "a.png").size == (20, 10)
-    assert run(capsys, "render", scene, "-o", tmp_path / "b.png", "--height", "16")[0] == 0
+    assert run(capsys, "render", scene, "-o", tmp_path / "b.png", "--height", "16", "--threads", "1")[0] == 0
     assert Image.open(tmp_path / "b.png").size == (20, 16)
 
 
@@ -179,7 +179,7 @@ def test_cull_backfaces_and_two_sided(tmp_path, capsys):
     culled = render_npy(tmp_path, capsys, "[render]\ncull_backfaces = true\n" + back)
     two = render_npy(tmp_path, capsys, "[render]\ntwo_sided = true\n" + back)
     assert lit_front[12, 16, 0] > 0.3
-    assert not culled.any() and plain[12, 16].any() is not None
+    assert not culled.any()                               # the back is culled
     assert plain[12, 16, 0] < 0.05                        # the back, lit from behind its normal: dark
     assert two[12, 16, 0] > 0.3                           # two-sided: the back is lit as a front
     np.testing.assert_allclose(two[12, 16], lit_front[12, 16], rtol=1e-4)
@@ -268,6 +268,19 @@ def test_bare_mesh_is_framed_and_flags_apply(tmp_path, capsys):
         assert np.all(lo > 0) and np.all(hi < [h - 1, w - 1])              # wholly in view ...
         assert np.all(np.abs((lo + hi) / 2 - [(h - 1) / 2, (w - 1) / 2]) <= 1.5)   # ... and centred
         assert np.max((hi - lo + 1) / [h, w]) >= 0.4                       # ... and not tiny
+
+
+@pytest.mark.parametrize("name,text", [
+    ("t.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+    ("t.stl", "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+              "endloop\nendfacet\nendsolid t\n"),
+    ("t.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+              "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+])
+def test_other_mesh_formats(tmp_path, capsys, name, text):
+    status, _, err = run(capsys, "render", write(tmp_path / name, text), "-o", tmp_path / "o.npy", *SMALL)
+    assert (status, err) == (0, "")
+    assert np.count_nonzero(np.load(tmp_path / "o.npy").sum(axis=2)) > 20
 
 
 def test_aovs_are_written_beside_the_output(tmp_path, capsys):
@@ -394,6 +407,14 @@ def test_bad_mesh_file(tmp_path, capsys, old_output, obj, expected):
         assert line.startswith(f"error: {mesh}: {head}") and tail in line, line
 
 
+def test_bare_mesh_too_large_to_frame(tmp_path, capsys, old_output):
+    mesh = write(tmp_path / "m.obj", "v 1e308 0 0\nv -1e308 0 0\nv 0 1 0\nf 1 2 3\n")
+    before = sorted(tmp_path.iterdir())
+    status, _, err = run(capsys, "render", mesh, "-o", old_output)
+    line = check_failed(tmp_path, before, old_output, status, err)
+    assert line.startswith(f"error: {mesh}: cannot be placed: its coordinates are too large")
+
+
 def test_binary_garbage_mesh(tmp_path, capsys, old_output):
     mesh = tmp_path / "m.obj"
     mesh.write_bytes(b"v 0 0 0\n\xff\xfe\x00\x01garbage\n")
@@ -472,3 +493,16 @@ def test_subprocess_success_and_version(tmp_path):
     assert Image.open(tmp_path / "out.png").size == (32, 24)
     done = _python_m("--version", cwd=tmp_path)
     assert done.returncode == 0 and done.stdout.strip() == f"ombrage {__version__}"
+
+
+def test_os_errors_while_writing_are_one_line(tmp_path, capsys, monkeypatch):
+    """Whatever the OS refuses (permissions, a full disk) ends as one line naming the output."""
+    import ombrage.io.images as images
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied", str(tmp_path / ".o.png.x.part"))
+    monkeypatch.setattr(images.tempfile, "mkstemp", refuse)
+    scene = write(tmp_path / "s.toml", SPHERE)
+    status, _, err = run(capsys, "render", scene, "-o", tmp_path / "o.png", *SMALL)
+    assert status == 2 and one_error_line(err) == f"error: {tmp_path / 'o.png'}: cannot write: Permission denied"
+    assert not (tmp_path / "o.png").exists()

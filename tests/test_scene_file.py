@@ -555,3 +555,41 @@ def test_bad_mesh_in_a_scene_names_the_mesh_file(tmp_path, obj, where, words):
 def test_area_light_radius_with_u_v_warns(tmp_path):
     with pytest.warns(UserWarning, match=r"lights\[0\]: 'radius'.*ignored"):
         load_scene(write(tmp_path / "s.toml", '[[lights]]\ntype = "area"\nradius = 1\nu = [1, 0, 0]\n' + SPHERE))
+
+
+HUGE_OBJ = "v 1e308 0 0\nv -1e308 0 0\nv 0 1 0\nv 0 0 1\n"
+
+
+def test_coordinates_too_large_to_fit(tmp_path):
+    mesh = write(tmp_path / "huge.obj", HUGE_OBJ + "f 1 2 3\n")
+    with pytest.raises(MeshError) as info:                       # a bare mesh is always fitted
+        load_scene(mesh)
+    assert info.value.file == str(mesh) and "too large" in info.value.what
+    _, e = error(tmp_path, '[[objects]]\nmesh = "huge.obj"\nfit = true\n')
+    assert e.where == "objects[0]" and "too large" in e.what
+    assert len(load(tmp_path, '[[objects]]\nmesh = "huge.obj"\n').objects) == 1     # unfitted: fine
+    two = write(tmp_path / "two.obj", "mtllib m.mtl\n" + HUGE_OBJ + "usemtl red\nf 1 2 3\nusemtl blue\nf 1 2 4\n")
+    write(tmp_path / "m.mtl", MTL)
+    _, e = error(tmp_path, '[[objects]]\nmesh = "two.obj"\nfit = true\n', kind=MeshError)
+    assert e.file == str(two) and "too large" in e.what
+
+
+@pytest.mark.parametrize("text,where", [
+    ("[render]\nwidth = " + "9" * 30 + "\n", "render.width"),
+    ('[[lights]]\ntype = "area"\nsamples = ' + "9" * 30 + "\n", "lights[0].samples"),
+    ("[camera]\nfov_y = " + "9" * 400 + "\n", "camera.fov_y"),
+])
+def test_huge_integers(tmp_path, text, where):
+    _, e = error(tmp_path, text)
+    assert e.where == where and "too large" in e.what and len(str(e)) < 200
+
+
+@pytest.mark.parametrize("name,text", [
+    ("s.json", '{"a": ' + "9" * 5000 + "}"),
+    ("s.toml", "a = " + "9" * 5000 + "\n"),
+    ("s.json", "[" * 100000),
+    ("s.toml", "a = " + "[" * 5000 + "]" * 5000 + "\n"),
+])
+def test_pathological_documents(tmp_path, name, text):
+    path, e = error(tmp_path, text, name)
+    assert e.file == str(path) and e.what.startswith("invalid ") and len(str(e)) < 300

@@ -127,7 +127,7 @@ def main(argv=None) -> int:
             print(f"error: {_one_line(error.line())}", file=sys.stderr)
             status = EXIT_BAD_INPUT
         except OSError as error:                  # e.g. the output folder is not writable
-            print(f"error: {error.filename or args.output}: {error.strerror or error}", file=sys.stderr)
+            print(f"error: {args.output}: cannot write: {error.strerror or error}", file=sys.stderr)
             status = EXIT_BAD_INPUT
         except KeyboardInterrupt:
             print("error: interrupted; nothing was written", file=sys.stderr)

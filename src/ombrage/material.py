@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from .errors import SceneError
+from .texture import Texture
 
 __all__ = ["Material"]
 
@@ -25,6 +27,16 @@ class Material:
     shininess: float = 32.0
     emission: tuple = (0.0, 0.0, 0.0)
     opacity: float = 1.0
+    texture: Texture | None = None        # modulates p_a and p_d (GL_MODULATE); its alpha, the opacity
+    specular_map: Texture | None = None   # modulates p_s
+    emission_map: Texture | None = None   # modulates the emission
+    opacity_map: Texture | None = None    # its first channel modulates the opacity
+
+    MAPS: ClassVar[tuple] = ("texture", "specular_map", "emission_map", "opacity_map")
+
+    def maps(self) -> list:
+        """The four texture slots, in the kernels' order (None where empty)."""
+        return [getattr(self, name) for name in self.MAPS]
 
     def check(self, where: str = "material") -> None:
         """Raise SceneError naming the first coefficient out of range."""
@@ -38,6 +50,11 @@ class Material:
             raise SceneError(f"must be a finite number >= 0, got {self.shininess!r}", where=f"{where}.shininess")
         if not (0.0 <= self.opacity <= 1.0):
             raise SceneError(f"must be in [0, 1], got {self.opacity!r}", where=f"{where}.opacity")
+        for name, tex in zip(self.MAPS, self.maps()):
+            if tex is not None and not isinstance(tex, Texture):
+                raise SceneError(f"expected a Texture, got {type(tex).__name__}", where=f"{where}.{name}")
+            if tex is not None:
+                tex.check(f"{where}.texture")
 
     def packed(self) -> np.ndarray:
         """(14,) float64: ambient(3) diffuse(3) specular(3) emission(3) shininess opacity."""

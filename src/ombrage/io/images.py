@@ -105,3 +105,48 @@ def _write_exr(path: Path, pixels: np.ndarray) -> None:
     channels = {n: np.ascontiguousarray(pixels[..., i] if pixels.ndim == 3 else pixels) for i, n in enumerate(names)}
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     atomic_write(path, lambda tmp: OpenEXR.File(header, channels).write(tmp))
+
+
+def decode_srgb(encoded: np.ndarray) -> np.ndarray:
+    """The inverse of ``encode_srgb``: sRGB-encoded values in [0, 1] -> linear."""
+    x = np.clip(encoded, 0.0, 1.0)
+    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
+
+
+def read_image(path, srgb: bool = False) -> np.ndarray:
+    """An image file as (H, W, C) float32 in [0, 1], row 0 = top; C = 1 to 4.
+
+    ``srgb``: the file's colour channels are sRGB-encoded, decode them to linear (alpha
+    is always linear). Corrupt files and decompression bombs (beyond Pillow's pixel
+    limit) raise ImageError naming the file.
+    """
+    import warnings
+
+    from PIL import Image, UnidentifiedImageError
+
+    path = Path(path)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(path) as image:
+                image.load()
+                mode = image.mode
+                if mode in ("I;16", "I;16B", "I;16L", "I"):
+                    data = np.asarray(image, dtype=np.float64) / (65535.0 if mode.startswith("I;16") else 2**31 - 1)
+                    data = data[..., None]
+                else:
+                    target = {"L": "L", "LA": "LA", "RGB": "RGB", "RGBA": "RGBA", "1": "L"}.get(mode, "RGBA")
+                    data = np.asarray(image.convert(target), dtype=np.float64) / 255.0
+    except FileNotFoundError:
+        raise ImageError("no such image file", file=str(path)) from None
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
+        raise ImageError(f"image too large to decode safely ({e})", file=str(path)) from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as e:
+        raise ImageError(f"not a readable image ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})",
+                         file=str(path)) from None
+    if data.ndim == 2:
+        data = data[..., None]
+    if srgb:
+        colour = 1 if data.shape[2] <= 2 else 3
+        data[..., :colour] = decode_srgb(data[..., :colour])
+    return data.astype(np.float32)

@@ -2,7 +2,9 @@
 
 Vertices are never merged or reordered (the renderer computes its own normals); the only
 change is that an OBJ vertex used with several ``vt``/``vn`` is split, the extra copies
-going after the file's vertices. Polygons are fan-triangulated in file order.
+going after the file's vertices (a vertex no face uses gets uv/normal 0). Polygons are
+fan-triangulated in file order. An OBJ with several materials gives one part each, with
+only the vertices that part uses, in file order.
 
 Every bad input raises MeshError(what, file, where). ``where`` is ``line N`` (from 1) for
 OBJ/OFF/MTL text problems, else ``face i`` / ``vertex i`` counting from 0 in file order.
@@ -11,7 +13,6 @@ Recoverable problems (missing or broken MTL, missing texture) give a MeshWarning
 
 from __future__ import annotations
 
-import math
 import os
 import re
 import warnings
@@ -43,7 +44,8 @@ class MeshPart:
     in the file), normals (V, 3) float64 | None (only if the file had vertex normals),
     uvs (V, 2) float64 | None, colors (V, 3) float64 in [0, 1] | None, material: dict with
     some of "ambient", "diffuse", "specular", "emission" (3-lists), "shininess", "opacity"
-    (floats), "texture" (absolute path str), or None; name: material or node name.
+    (floats), "texture" (absolute path str), or None; name: the material's, the glTF node's,
+    or the file's stem.
     """
 
     positions: np.ndarray
@@ -101,14 +103,14 @@ def _part(file, name, positions, faces, normals=None, uvs=None, colors=None, mat
     for what, a in arrays.items():
         bad = None if a is None else np.flatnonzero(~np.isfinite(a).all(axis=1))
         if bad is not None and bad.size:
-            raise MeshError(f"vertex {bad[0]} has a non-finite {what}", file, f"vertex {bad[0]}")
+            raise MeshError(f"non-finite {what} {a[bad[0]].tolist()}", file, f"vertex {bad[0]}")
     faces = np.asarray(faces, np.int64).reshape(-1, 3)
     if not len(faces):
         raise MeshError("no faces in the file", file)
     bad = np.flatnonzero(((faces < 0) | (faces >= len(positions))).any(axis=1))
     if bad.size:
-        raise MeshError(f"face {bad[0]} refers to a vertex out of range {faces[bad[0]].tolist()}"
-                        f" (there are {len(positions)})", file, f"face {bad[0]}")
+        raise MeshError(f"vertex index out of range in {faces[bad[0]].tolist()} (there are "
+                        f"{len(positions)} vertices)", file, f"face {bad[0]}")
     c = arrays["colour"]
     return MeshPart(arrays["coordinate"], np.ascontiguousarray(faces, np.int32), arrays["normal"],
                     arrays["texture coordinate"], None if c is None else np.clip(c, 0, 1),
@@ -133,12 +135,12 @@ def _polygons(file, flat, counts, nverts) -> np.ndarray:
     small = np.flatnonzero(counts < 3)
     if small.size:
         i = small[0]
-        raise MeshError(f"face {i} has {counts[i]} vertices, needs at least 3", file, f"face {i}")
+        raise MeshError(f"has {counts[i]} vertices, needs at least 3", file, f"face {i}")
     bad = np.flatnonzero((flat < 0) | (flat >= nverts))
     if bad.size:
         i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
-        raise MeshError(f"face {i} refers to vertex {flat[bad[0]]} (there are {nverts})",
-                        file, f"face {i}")
+        raise MeshError(f"vertex index {flat[bad[0]]} out of range (there are {nverts} "
+                        "vertices)", file, f"face {i}")
     return _fan(flat, counts)
 
 
@@ -255,7 +257,7 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
         bad = np.flatnonzero((idx[k] < 0) | (idx[k] >= len(tables[k])))
         if bad.size:
             i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
-            raise MeshError(f"{what} index {idx[k][bad[0]] + 1} out of range (there are "
+            raise MeshError(f"{what} index {idx[k][bad[0]] + 1} out of range (the file has "
                             f"{len(tables[k])})", file, f"line {_nth_line(p, 'f', i)}")
     positions, nv = tables[0], len(tables[0])
     colors = np.frombuffer(rgb).reshape(-1, 3) if len(rgb) == len(v) else None
@@ -267,7 +269,7 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
     if idx[1] is not None or idx[2] is not None:  # split v used with several vt/vn
         keys = np.stack([i for i in idx if i is not None], axis=1)
         uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-        first = np.r_[True, uniq[1:, 0] != uniq[:-1, 0]]  # first use keeps the v's place
+        first = np.r_[True, uniq[1:, 0] != uniq[:-1, 0]]  # one copy per v keeps its place
         slot = uniq[:, 0].copy()
         slot[~first] = nv + np.arange(np.count_nonzero(~first))
         src = np.concatenate([np.arange(nv), uniq[~first, 0]])
@@ -377,8 +379,8 @@ def _strips(file, flat, counts, nverts) -> np.ndarray:
     bad = np.flatnonzero((flat < -1) | (flat >= nverts))
     if bad.size:
         i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
-        raise MeshError(f"triangle strip {i} refers to vertex {flat[bad[0]]} (there are "
-                        f"{nverts})", file, f"tristrip {i}")
+        raise MeshError(f"vertex index {flat[bad[0]]} out of range (there are {nverts} "
+                        "vertices)", file, f"tristrip {i}")
     seq = np.insert(flat, np.cumsum(counts)[:-1], -1)
     idx = np.arange(len(seq))
     start = np.maximum.accumulate(np.where(seq < 0, idx, -1)) + 1
@@ -511,6 +513,14 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
 
 def _read_trimesh(p: Path, file) -> list[MeshPart]:
     """STL, glTF, GLB via trimesh: one part per scene node, its transform applied."""
+    if p.suffix.lower() == ".stl":  # trimesh's guesses at garbage give odd messages
+        with open(p, "rb") as fh:
+            head = fh.read(1024)
+        count = int.from_bytes(head[80:84], "little") if len(head) >= 84 else -1
+        binary = p.stat().st_size == 84 + 50 * count
+        if not binary and not (head.lstrip().lower().startswith(b"solid") and b"\0" not in head):
+            raise MeshError("not an STL file (neither 'solid' text nor binary STL of the size "
+                            "its triangle count gives)", file)
     loaded = trimesh.load(str(p), file_type=p.suffix[1:].lower(), process=False,
                           maintain_order=True)
     single = not isinstance(loaded, trimesh.Scene)

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..camera import Camera
-from ..errors import SceneError
+from ..errors import MeshError, SceneError
 from ..lights import LIGHT_TYPES
 from ..material import Material
 from ..mesh import Mesh
@@ -105,6 +105,8 @@ class _Where:
         if kind is int:
             if isinstance(value, bool) or not isinstance(value, int):
                 self.fail(where, f"expected an integer, got {_kind(value)}")
+            if abs(value) >= 2**63:
+                self.fail(where, f"integer too large ({len(str(abs(value)))} digits)")
             return value
         if kind is float:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -112,7 +114,7 @@ class _Where:
             try:
                 value = float(value)
             except OverflowError:
-                self.fail(where, f"number too large: {value}")
+                self.fail(where, f"number too large for a float ({len(str(abs(value)))} digits)")
             if not np.isfinite(value):
                 self.fail(where, f"expected a finite number, got {value}")
             return value
@@ -174,6 +176,8 @@ def read_document(path: Path) -> dict:
             doc = json.loads(text)
         except json.JSONDecodeError as e:
             raise SceneError(f"invalid JSON: {e.msg}", str(path), f"line {e.lineno}, column {e.colno}") from None
+        except (ValueError, RecursionError) as e:       # an integer of 4300 digits, arrays nested too deep
+            raise SceneError(f"invalid JSON: {_first_line(e)}", str(path)) from None
         if not isinstance(doc, dict):
             raise SceneError("the top level must be an object", str(path))
         return doc
@@ -186,6 +190,12 @@ def read_document(path: Path) -> dict:
             lines = text.split("\n")
             at = f"line {len(lines)}, column {len(lines[-1]) + 1} (end of file)"
         raise SceneError(f"invalid TOML: {msg}", str(path), at) from None
+    except (ValueError, RecursionError) as e:
+        raise SceneError(f"invalid TOML: {_first_line(e)}", str(path)) from None
+
+
+def _first_line(error: Exception) -> str:
+    return (str(error).split(";")[0].splitlines() or [type(error).__name__])[0]
 
 
 def load_scene(path) -> Scene:
@@ -268,20 +278,38 @@ def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[Sce
             w.fail(f"{where}.mesh", f"no such mesh file: {mesh_path}")
         if mesh_path not in cache:
             cache[mesh_path] = load_mesh(mesh_path)
-        objects = _from_parts(cache[mesh_path], material_values, placement)
+        objects = _from_parts(cache[mesh_path], material_values, placement, str(mesh_path))
     for obj in objects:           # here, where the place in the file is known (a mesh may give several)
         obj.check(where)
+        if not _placeable(obj):
+            w.fail(where, UNPLACEABLE)
     return objects
 
 
-def _from_parts(parts, material_values: dict, placement: dict) -> list[SceneObject]:
+UNPLACEABLE = "cannot be placed: its coordinates are too large (the size of its bounding box overflows)"
+
+
+def _placeable(obj: SceneObject) -> bool:
+    """Whether the object's world transform is finite and invertible (a box of side inf is not)."""
+    with np.errstate(all="ignore"):
+        m = obj.world_from_object()
+        try:
+            return bool(np.all(np.isfinite(m)) and np.all(np.isfinite(np.linalg.inv(m[:3, :3]))))
+        except np.linalg.LinAlgError:
+            return False
+
+
+def _from_parts(parts, material_values: dict, placement: dict, file: str) -> list[SceneObject]:
     """SceneObjects of a mesh file's parts: the file's materials, overridden per key.
     Several parts are fitted together (their common bounding box), by moving vertices."""
     meshes = [Mesh(p.positions, p.faces, p.normals, p.uvs, p.colors, p.name) for p in parts]
     if placement.get("fit", False) and len(meshes) > 1:
-        fit = SceneObject(Mesh(np.concatenate([m.positions for m in meshes]),
-                               np.concatenate([m.faces + sum(len(n.positions) for n in meshes[:i])
-                                               for i, m in enumerate(meshes)])), fit=True).fit_transform()
+        whole = SceneObject(Mesh(np.concatenate([m.positions for m in meshes]),
+                                 np.concatenate([m.faces + sum(len(n.positions) for n in meshes[:i])
+                                                 for i, m in enumerate(meshes)])), fit=True)
+        if not _placeable(whole):
+            raise MeshError(UNPLACEABLE, file)
+        fit = whole.fit_transform()
         for m in meshes:
             m.positions = m.positions @ fit[:3, :3].T + fit[:3, 3]
         placement = {**placement, "fit": False}
@@ -294,8 +322,10 @@ def _from_parts(parts, material_values: dict, placement: dict) -> list[SceneObje
 
 def scene_from_mesh(path: Path, **settings) -> Scene:
     """A scene for a bare mesh file: fitted to the unit box, default lights, camera framing it."""
-    parts = load_mesh(path)
-    scene = Scene(_from_parts(parts, {}, {"fit": True}), Scene.default_lights(), Camera(),
+    objects = _from_parts(load_mesh(path), {}, {"fit": True}, str(path))
+    if not all(_placeable(obj) for obj in objects):
+        raise MeshError(UNPLACEABLE, str(path))
+    scene = Scene(objects, Scene.default_lights(), Camera(),
                   RenderSettings(**settings), str(path))
     scene.frame_objects()
     scene.check()

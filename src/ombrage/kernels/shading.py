@@ -14,6 +14,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .texture import TRILINEAR, sample
+
 LAMBERT, PHONG, BLINN_PHONG = 0, 1, 2
 FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2
 MAT_SHININESS = 12
@@ -108,22 +110,101 @@ def shade_points(p, n, material_id, materials, reflection, eye, ortho, forward,
         out[i, 3], out[i, 4], out[i, 5] = materials[m, 6] * sr, materials[m, 7] * sg, materials[m, 8] * sb
 
 
+@njit(cache=True, inline="always")
+def _interp3(arr, a, b, c, w0, w1, w2, o=0):
+    """Barycentric interpolation of columns o..o+2 of arr at the face's vertices a, b, c."""
+    return (w0 * arr[a, o] + w1 * arr[b, o] + w2 * arr[c, o],
+            w0 * arr[a, o + 1] + w1 * arr[b, o + 1] + w2 * arr[c, o + 1],
+            w0 * arr[a, o + 2] + w1 * arr[b, o + 2] + w2 * arr[c, o + 2])
+
+
+@njit(cache=True)
+def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
+    """How many level-0 texels one pixel covers at NDC (x, y) (OpenGL's rho), exactly,
+    from the face's clip-space vertices (homogeneous barycentrics: valid even for w <= 0).
+
+    b ~ inverse([X; Y; W] of the vertices) @ (x, y, 1); u = sum b_i u_i; differentiate.
+    """
+    m00, m01, m02 = clip[a, 0], clip[b, 0], clip[c, 0]
+    m10, m11, m12 = clip[a, 1], clip[b, 1], clip[c, 1]
+    m20, m21, m22 = clip[a, 3], clip[b, 3], clip[c, 3]
+    # rows of the adjugate = rows of the inverse up to the determinant (which cancels)
+    i00, i01, i02 = m11 * m22 - m12 * m21, m02 * m21 - m01 * m22, m01 * m12 - m02 * m11
+    i10, i11, i12 = m12 * m20 - m10 * m22, m00 * m22 - m02 * m20, m02 * m10 - m00 * m12
+    i20, i21, i22 = m10 * m21 - m11 * m20, m01 * m20 - m00 * m21, m00 * m11 - m01 * m10
+    q0, q1, q2 = i00 * x_ndc + i01 * y_ndc + i02, i10 * x_ndc + i11 * y_ndc + i12, i20 * x_ndc + i21 * y_ndc + i22
+    s = q0 + q1 + q2
+    if s == 0.0:
+        return 0.0
+    u = (q0 * uv[a, 0] + q1 * uv[b, 0] + q2 * uv[c, 0]) / s
+    v = (q0 * uv[a, 1] + q1 * uv[b, 1] + q2 * uv[c, 1]) / s
+    # d/dx_ndc then d/dy_ndc of u and v; one pixel is 2/width (x) and 2/height (y) in NDC
+    sx, sy = i00 + i10 + i20, i01 + i11 + i21
+    dux = ((i00 * uv[a, 0] + i10 * uv[b, 0] + i20 * uv[c, 0]) - u * sx) / s * (2.0 / width)
+    dvx = ((i00 * uv[a, 1] + i10 * uv[b, 1] + i20 * uv[c, 1]) - v * sx) / s * (2.0 / width)
+    duy = ((i01 * uv[a, 0] + i11 * uv[b, 0] + i21 * uv[c, 0]) - u * sy) / s * (2.0 / height)
+    dvy = ((i01 * uv[a, 1] + i11 * uv[b, 1] + i21 * uv[c, 1]) - v * sy) / s * (2.0 / height)
+    rx = math.sqrt((dux * tex_w) ** 2 + (dvx * tex_h) ** 2)
+    ry = math.sqrt((duy * tex_w) ** 2 + (dvy * tex_h) ** 2)
+    return max(rx, ry)
+
+
+@njit(cache=True)
+def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
+               texels, levels, info, out, scratch):
+    """The texture and vertex-colour factors at one pixel of face f, into out (10,):
+    k_ad (3) multiplies p_a and p_d, k_s (3) p_s, k_e (3) the emission, then opacity."""
+    for n in range(9):
+        out[n] = 1.0
+    out[9] = 1.0
+    if maps[m, 4]:                                               # vertex colours
+        out[0], out[1], out[2] = _interp3(vcolor, a, b, c, w0, w1, w2)
+    if maps[m, 0] < 0 and maps[m, 1] < 0 and maps[m, 2] < 0 and maps[m, 3] < 0:
+        return
+    u = w0 * uv[a, 0] + w1 * uv[b, 0] + w2 * uv[c, 0]
+    v = w0 * uv[a, 1] + w1 * uv[b, 1] + w2 * uv[c, 1]
+    x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
+    texel = scratch[:4]
+    for slot in range(4):
+        tex = maps[m, slot]
+        if tex < 0:
+            continue
+        rho = 0.0
+        if info[tex, 2] == TRILINEAR:
+            lev = info[tex, 0]
+            rho = uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, levels[lev, 2], levels[lev, 1])
+        sample(texels, levels, info, tex, u, v, rho, texel, scratch[4:])
+        if slot == 3:                                            # opacity map: its first channel
+            out[9] *= texel[0]
+            continue
+        o = 3 * slot
+        out[o], out[o + 1], out[o + 2] = out[o] * texel[0], out[o + 1] * texel[1], out[o + 2] * texel[2]
+        if slot == 0:                                            # the texture's alpha is opacity
+            out[9] *= texel[3]
+
+
 @njit(cache=True, parallel=True)
 def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, ambient,
                  mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light,
                  kind, position, axis, radiance, attenuation, cos_cutoff, exponent,
+                 maps, uv, vcolor, clip, texels, levels, info,
                  background, color, components, want_components):
     """Deferred shading: each covered pixel once, whatever the overdraw.
 
     face (H, W) int32, bary (H, W, 3) float32: the Fragments. faces (F, 3) int32;
     p_world, n_world (V, 3) float64; face_material (F,) int32; materials (M, 14);
-    ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (front 6, back 6),
-    GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights here.
-    Writes color (H, W, 4) float32 (clamped, alpha = coverage) and, if want_components,
-    components (4, H, W, 3) float32: emission, ambient, diffuse, specular (unclamped).
+    ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (p_d*d, p_s*s for the
+    front, then the back), GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights.
+    maps (M, 5) int64: texture ids (diffuse, specular, emission, opacity; -1 none) and
+    a vertex-colour flag; uv (V, 2), vcolor (V, 3), clip (V, 4) float64; the TexturePack.
+    Writes color (H, W, 4) float32 (clamped, alpha = coverage * opacity) and, if
+    want_components, components (4, H, W, 3) float32: emission, ambient, diffuse,
+    specular (unclamped, so they add up to the colour before clamping).
     """
     height, width = face.shape
     for i in prange(height):
+        k = np.empty(10)
+        scratch = np.empty(8)
         for j in range(width):
             f = face[i, j]
             if f < 0:
@@ -138,9 +219,7 @@ def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, 
             m = face_material[f]
             back = 0
             if two_sided or mode == PHONG_SHADING:
-                px = w0 * p_world[a, 0] + w1 * p_world[b, 0] + w2 * p_world[c3, 0]
-                py = w0 * p_world[a, 1] + w1 * p_world[b, 1] + w2 * p_world[c3, 1]
-                pz = w0 * p_world[a, 2] + w1 * p_world[b, 2] + w2 * p_world[c3, 2]
+                px, py, pz = _interp3(p_world, a, b, c3, w0, w1, w2)
                 vx, vy, vz = view_vector(px, py, pz, eye, ortho, forward)
                 if two_sided:
                     e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
@@ -149,9 +228,7 @@ def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, 
                     if gx * vx + gy * vy + gz * vz < 0.0:
                         back = 1
             if mode == PHONG_SHADING:
-                nx = w0 * n_world[a, 0] + w1 * n_world[b, 0] + w2 * n_world[c3, 0]
-                ny = w0 * n_world[a, 1] + w1 * n_world[b, 1] + w2 * n_world[c3, 1]
-                nz = w0 * n_world[a, 2] + w1 * n_world[b, 2] + w2 * n_world[c3, 2]
+                nx, ny, nz = _interp3(n_world, a, b, c3, w0, w1, w2)
                 nx, ny, nz = _unit(nx, ny, nz)
                 if back:
                     nx, ny, nz = -nx, -ny, -nz
@@ -161,23 +238,21 @@ def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, 
                 dr, dg, db = materials[m, 3] * dr, materials[m, 4] * dg, materials[m, 5] * db
                 sr, sg, sb = materials[m, 6] * sr, materials[m, 7] * sg, materials[m, 8] * sb
             elif mode == GOURAUD:
-                o = 6 * back
-                dr = w0 * vertex_light[a, o] + w1 * vertex_light[b, o] + w2 * vertex_light[c3, o]
-                dg = w0 * vertex_light[a, o + 1] + w1 * vertex_light[b, o + 1] + w2 * vertex_light[c3, o + 1]
-                db = w0 * vertex_light[a, o + 2] + w1 * vertex_light[b, o + 2] + w2 * vertex_light[c3, o + 2]
-                sr = w0 * vertex_light[a, o + 3] + w1 * vertex_light[b, o + 3] + w2 * vertex_light[c3, o + 3]
-                sg = w0 * vertex_light[a, o + 4] + w1 * vertex_light[b, o + 4] + w2 * vertex_light[c3, o + 4]
-                sb = w0 * vertex_light[a, o + 5] + w1 * vertex_light[b, o + 5] + w2 * vertex_light[c3, o + 5]
+                dr, dg, db = _interp3(vertex_light, a, b, c3, w0, w1, w2, 6 * back)
+                sr, sg, sb = _interp3(vertex_light, a, b, c3, w0, w1, w2, 6 * back + 3)
             else:
                 o = 6 * back
                 dr, dg, db = face_light[f, o], face_light[f, o + 1], face_light[f, o + 2]
                 sr, sg, sb = face_light[f, o + 3], face_light[f, o + 4], face_light[f, o + 5]
-            ar, ag, ab = materials[m, 0] * ambient[0], materials[m, 1] * ambient[1], materials[m, 2] * ambient[2]
-            er, eg, eb = materials[m, 9], materials[m, 10], materials[m, 11]
+            surface_at(f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
+                       texels, levels, info, k, scratch)
+            dr, dg, db, sr, sg, sb = dr * k[0], dg * k[1], db * k[2], sr * k[3], sg * k[4], sb * k[5]
+            ar, ag, ab = materials[m, 0] * ambient[0] * k[0], materials[m, 1] * ambient[1] * k[1], materials[m, 2] * ambient[2] * k[2]
+            er, eg, eb = materials[m, 9] * k[6], materials[m, 10] * k[7], materials[m, 11] * k[8]
             color[i, j, 0] = min(max(er + ar + dr + sr, 0.0), 1.0)
             color[i, j, 1] = min(max(eg + ag + dg + sg, 0.0), 1.0)
             color[i, j, 2] = min(max(eb + ab + db + sb, 0.0), 1.0)
-            color[i, j, 3] = 1.0
+            color[i, j, 3] = min(max(materials[m, 13] * k[9], 0.0), 1.0)
             if want_components:
                 components[0, i, j, 0], components[0, i, j, 1], components[0, i, j, 2] = er, eg, eb
                 components[1, i, j, 0], components[1, i, j, 1], components[1, i, j, 2] = ar, ag, ab

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..kernels import shading as k
 from ..lights import LightArrays
+from ..texture import pack_textures
 from .raster import Fragments
 from .vertex import Geometry
 
@@ -52,11 +53,14 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
                                  eye, ortho, forward, two_sided)
     if color is None:
         color = np.empty((height, width, 4), np.float32)
+    pack = pack_textures(geo.textures)
+    maps = geo.maps if len(geo.maps) else np.full((1, 5), -1, np.int64)
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
     k.shade_pixels(frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
                    geo.materials if len(geo.materials) else np.zeros((1, 14)), lights.ambient,
                    mode, refl, two_sided, eye, ortho, forward, face_light, vertex_light,
                    lights.kind, lights.position, lights.axis, lights.radiance, lights.attenuation,
-                   lights.cos_cutoff, lights.exponent, np.asarray(background, np.float64), color,
+                   lights.cos_cutoff, lights.exponent, maps, geo.uv, geo.vcolor, geo.clip,
+                   pack.texels, pack.levels, pack.info, np.asarray(background, np.float64), color,
                    components, want_components)
     return color, (components if want_components else None)

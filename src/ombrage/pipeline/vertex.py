@@ -18,7 +18,10 @@ class Geometry:
 
     p_world, n_world: (V, 3) float64; clip: (V, 4) float64; view_depth: (V,) float64
     (-z_view); faces: (F, 3) int32 global indices; face_material: (F,) int32;
-    vertex_material: (V,) int32; materials: (M, 14) float64 (Material.packed rows).
+    vertex_material: (V,) int32; materials: (M, 14) float64 (Material.packed rows);
+    uv (V, 2), vcolor (V, 3) float64 (zeros where a mesh has none); maps (M, 5) int64:
+    per material the ids in ``textures`` of its four maps (-1: none) and whether its
+    mesh's vertex colours modulate p_a and p_d; textures: list of Texture.
     """
 
     p_world: np.ndarray
@@ -29,6 +32,10 @@ class Geometry:
     face_material: np.ndarray
     vertex_material: np.ndarray
     materials: np.ndarray
+    uv: np.ndarray
+    vcolor: np.ndarray
+    maps: np.ndarray
+    textures: list
 
 
 def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.ndarray) -> Geometry:
@@ -40,6 +47,9 @@ def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.nd
     faces = np.empty((n_f, 3), dtype=np.int32)
     face_material = np.empty(n_f, dtype=np.int32)
     vertex_material = np.empty(n_v, dtype=np.int32)
+    uv, vcolor = np.zeros((n_v, 2)), np.ones((n_v, 3))
+    maps = np.full((len(objects), 5), -1, dtype=np.int64)
+    textures, ids = [], {}
     eye_forward = np.ascontiguousarray([eye, forward], dtype=np.float64)
     v0 = f0 = 0
     for index, (obj, (nv, nf)) in enumerate(zip(objects, counts)):
@@ -57,6 +67,18 @@ def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.nd
         faces[f0:f0 + nf] = mesh.faces + v0
         face_material[f0:f0 + nf] = index
         vertex_material[v0:v0 + nv] = index
+        if mesh.uvs is not None:
+            uv[v0:v0 + nv] = mesh.uvs
+        maps[index, 4] = mesh.colors is not None
+        if mesh.colors is not None:
+            vcolor[v0:v0 + nv] = mesh.colors
+        for slot, tex in enumerate(obj.material.maps()):
+            if tex is not None:
+                if id(tex) not in ids:
+                    ids[id(tex)] = len(textures)
+                    textures.append(tex)
+                maps[index, slot] = ids[id(tex)]
         v0, f0 = v0 + nv, f0 + nf
     materials = np.array([o.material.packed() for o in objects]).reshape(-1, 14)
-    return Geometry(p_world, n_world, clip, view_depth, faces, face_material, vertex_material, materials)
+    return Geometry(p_world, n_world, clip, view_depth, faces, face_material, vertex_material, materials,
+                    uv, vcolor, maps, textures)
