@@ -346,14 +346,10 @@ BAD_SCENES = [
      "lights[0].direction: must not be the zero vector"),
     ("s.toml", SPHERE + "[objects.material]\nshininess = -1\n", [],
      "objects[0].material.shininess: must be a finite number >= 0, got -1.0"),
-    pytest.param("s.toml", SPHERE + "[objects.material]\ndiffuse = [1, -1, 1]\n", [],
-                 "objects[0].material.diffuse: must be >= 0, got [1.0, -1.0, 1.0]",
-                 marks=pytest.mark.xfail(strict=True, reason="material.py prints list(np.ndarray): "
-                                         "'got [np.float64(1.0), ...]' under numpy 2")),
-    pytest.param("s.toml", '[[lights]]\ntype = "point"\ncolor = [1, -1, 1]\n', [],
-                 "lights[0].color: must be >= 0, got [1.0, -1.0, 1.0]",
-                 marks=pytest.mark.xfail(strict=True, reason="lights.py prints list(np.ndarray): "
-                                         "'got [np.float64(1.0), ...]' under numpy 2")),
+    ("s.toml", SPHERE + "[objects.material]\ndiffuse = [1, -1, 1]\n", [],
+     "objects[0].material.diffuse: must be >= 0, got [1.0, -1.0, 1.0]"),
+    ("s.toml", '[[lights]]\ntype = "point"\ncolor = [1, -1, 1]\n', [],
+     "lights[0].color: must be >= 0, got [1.0, -1.0, 1.0]"),
     ("s.toml", '[render]\nwidth = "big"\n', [], "render.width: expected an integer, got the string 'big'"),
     ("s.toml", "[render]\nwidth = 0\n", [], "render.width: must be a positive integer, got 0"),
     ("s.toml", "[render]\nwidth = 1000000\nheight = 1000000\n", [],

@@ -186,3 +186,17 @@ def test_texture_modulates_per_pixel_with_every_shading_model(shading):
     covered = frame.color[..., 3] > 0
     colours = {tuple(np.round(c, 5)) for c in frame.color[covered][:, :3]}
     assert colours == {(1.0, 0.0, 0.0), (0.0, 0.0, 1.0)}
+
+
+def test_a_half_covered_pixel_with_16_samples_has_coverage_one_half():
+    # a big triangle whose edge x = 0 runs down the middle of column 4 of an 8x8 image
+    cam = ombrage.Camera(projection="orthographic", height=8.0, position=(0, 0, 1))
+    mesh = ombrage.Mesh([[-0.5, 10, 0], [-0.5, -10, 0], [10, 0, 0]], [[0, 1, 2]])
+    scene = ombrage.Scene([ombrage.SceneObject(mesh, ombrage.Material(emission=(1, 1, 1)))], [], cam)
+    frame = ombrage.render(scene, width=8, height=8, samples=16)
+    assert np.allclose(frame.color[:, 3, 3], 0.5)                    # column 3 spans x in [-1, 0]... in pixels [3, 4]
+    assert np.allclose(frame.color[:, 4:, 3], 1.0) and np.allclose(frame.color[:, :3, 3], 0.0)
+    assert np.allclose(frame.color[:, 3, 0], 0.5)                    # the colour is covered * white
+    assert np.all(np.isfinite(frame.depth[:, 3]))                    # depth: the nearest sample's
+    one = ombrage.render(scene, width=8, height=8, samples=1)
+    assert set(np.unique(one.color[..., 3])) <= {0.0, 1.0}

@@ -58,7 +58,22 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--aov", default="", metavar="LIST",
                         help=f"also write these, comma-separated, as OUT-stem.NAME.suffix: {','.join(AOVS)}")
     render.add_argument("--alpha", action="store_true", help="write an alpha channel (coverage)")
+    render.add_argument("--samples", type=int, choices=(1, 4, 9, 16), help="supersampling: samples per pixel")
+    figures = commands.add_parser("figures", help="render the course's figures into a gallery (PNG + index.html)",
+                                  description="Render every figure of the course that can be rendered, each from "
+                                  "its scene file under examples/figures/, into DIR with an index.html.")
+    figures.add_argument("-o", "--output", required=True, metavar="DIR", help="folder to write (created if needed)")
+    figures.add_argument("--only", default="", metavar="LIST", help="comma-separated figure ids, e.g. fig10,fig14")
+    figures.add_argument("--width", type=_positive_int, help="override every figure's width (height keeps the aspect)")
+    figures.add_argument("--list", action="store_true", help="list the figures and exit")
     return parser
+
+
+def _figures(args) -> None:
+    from .gallery import build_gallery
+
+    build_gallery(Path(args.output), only=[f.strip() for f in args.only.split(",") if f.strip()],
+                  width=args.width, list_only=args.list)
 
 
 def _render(args) -> None:
@@ -85,8 +100,8 @@ def _render(args) -> None:
         if name not in AOVS:
             raise SceneError(f"unknown AOV {name!r}; choose from {', '.join(AOVS)}", where="--aov")
     scene = load_scene(source)
-    overrides = {k: getattr(args, k) for k in ("width", "height", "shading", "reflection", "encoding", "threads")
-                 if getattr(args, k) is not None}
+    overrides = {k: getattr(args, k) for k in ("width", "height", "shading", "reflection", "encoding", "threads",
+                                               "samples") if getattr(args, k) is not None}
     try:                                          # before framing or allocating anything
         dataclasses.replace(scene.render, **overrides).check()
     except SceneError as error:
@@ -121,7 +136,7 @@ def main(argv=None) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            _render(args)
+            {"render": _render, "figures": _figures}[args.command](args)
             status = 0
         except OmbrageError as error:
             print(f"error: {_one_line(error.line())}", file=sys.stderr)

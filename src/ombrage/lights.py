@@ -43,7 +43,7 @@ class _Light:
     def check(self, where: str) -> None:
         c = _vec3(self.color, f"{where}.color")
         if np.any(c < 0):
-            raise SceneError(f"must be >= 0, got {list(c)}", where=f"{where}.color")
+            raise SceneError(f"must be >= 0, got {c.tolist()}", where=f"{where}.color")
         if not (np.isfinite(self.intensity) and self.intensity >= 0):
             raise SceneError(f"must be a finite number >= 0, got {self.intensity!r}", where=f"{where}.intensity")
 
@@ -65,7 +65,7 @@ class _Positional(_Light):
         _vec3(self.position, f"{where}.position")
         a = _vec3(self.attenuation, f"{where}.attenuation")
         if np.any(a < 0) or not np.any(a):
-            raise SceneError(f"coefficients must be >= 0 and not all 0, got {list(a)}",
+            raise SceneError(f"coefficients must be >= 0 and not all 0, got {a.tolist()}",
                              where=f"{where}.attenuation")
 
     def _cone(self):

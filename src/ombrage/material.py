@@ -45,7 +45,7 @@ class Material:
             if value.shape != (3,) or not np.all(np.isfinite(value)):
                 raise SceneError(f"expected 3 finite numbers, got {getattr(self, key)!r}", where=f"{where}.{key}")
             if np.any(value < 0):
-                raise SceneError(f"must be >= 0, got {list(value)}", where=f"{where}.{key}")
+                raise SceneError(f"must be >= 0, got {value.tolist()}", where=f"{where}.{key}")
         if not (np.isfinite(self.shininess) and self.shininess >= 0):
             raise SceneError(f"must be a finite number >= 0, got {self.shininess!r}", where=f"{where}.shininess")
         if not (0.0 <= self.opacity <= 1.0):

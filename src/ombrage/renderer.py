@@ -53,6 +53,30 @@ def render(scene: Scene, aovs=(), **overrides) -> Frame:
 
 
 def _render(scene: Scene, s, aovs) -> Frame:
+    n = int(round(s.samples ** 0.5))
+    if n == 1:
+        return _render_samples(scene, s, aovs)
+    fine = _render_samples(scene, dataclasses.replace(s, width=s.width * n, height=s.height * n, samples=1), aovs)
+    return _downsample(fine, n)
+
+
+def _downsample(fine: Frame, n: int) -> Frame:
+    """Box filter of n x n samples per pixel: colour and lighting AOVs averaged (alpha is
+    then the covered fraction), depth = the nearest sample, normals averaged and renormalised."""
+    def box(a):
+        h, w = a.shape[0] // n, a.shape[1] // n
+        return a.reshape(h, n, w, n, *a.shape[2:]).mean(axis=(1, 3), dtype=np.float64).astype(np.float32)
+
+    h, w = fine.depth.shape[0] // n, fine.depth.shape[1] // n
+    depth = fine.depth.reshape(h, n, w, n).min(axis=(1, 3))
+    aovs = {name: box(a) for name, a in fine.aovs.items()}
+    if "normal" in aovs:
+        length = np.linalg.norm(aovs["normal"], axis=2, keepdims=True)
+        aovs["normal"] = np.divide(aovs["normal"], length, out=np.zeros_like(aovs["normal"]), where=length > 0)
+    return Frame(box(fine.color), depth, aovs, fine.encoding)
+
+
+def _render_samples(scene: Scene, s, aovs) -> Frame:
     cam = scene.camera
     eye = np.asarray(cam.position, dtype=np.float64)
     forward = cam.forward()

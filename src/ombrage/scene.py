@@ -38,6 +38,7 @@ class RenderSettings:
     two_sided: bool = False
     perspective_correct: bool = True
     threads: int | None = None
+    samples: int = 1            # supersampling: 1, 4, 9 or 16 samples per pixel (a regular grid)
 
     def check(self, where: str = "render") -> None:
         for key in ("width", "height"):
@@ -55,6 +56,8 @@ class RenderSettings:
         bg = np.asarray(self.background, dtype=np.float64)
         if bg.shape != (3,) or not np.all(np.isfinite(bg)):
             raise SceneError(f"expected 3 finite numbers, got {self.background!r}", where=f"{where}.background")
+        if self.samples not in (1, 4, 9, 16):
+            raise SceneError(f"must be 1, 4, 9 or 16, got {self.samples!r}", where=f"{where}.samples")
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise SceneError(f"must be a positive integer, got {self.threads!r}", where=f"{where}.threads")
 

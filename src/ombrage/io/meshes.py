@@ -329,6 +329,9 @@ def _read_mtls(obj: Path, file, libs) -> tuple[dict, bool]:
     return materials, loaded
 
 
+_MTL_MAPS = {"map_Kd": "texture", "map_Ks": "specular_map", "map_Ke": "emission_map", "map_d": "opacity_map"}
+
+
 def _read_mtl(mtl: Path, file) -> dict:
     materials, cur = {}, None
     for no, line in enumerate(mtl.read_text(encoding="utf-8-sig").splitlines(), 1):
@@ -350,11 +353,11 @@ def _read_mtl(mtl: Path, file) -> dict:
                 cur["shininess"] = float(args[0])
             elif key in ("d", "Tr"):
                 cur["opacity"] = float(args[-1]) if key == "d" else 1.0 - float(args[-1])
-            elif key == "map_Kd" and args:
+            elif key in _MTL_MAPS and args:
                 rel = " ".join(args).replace("\\", "/")
                 tex = mtl.parent / rel if (mtl.parent / rel).is_file() else mtl.parent / args[-1]
                 if tex.is_file():
-                    cur["texture"] = str(tex.resolve())
+                    cur[_MTL_MAPS[key]] = str(tex.resolve())
                 else:
                     warnings.warn(f"{file}: texture '{rel}' (from {mtl.name}) not found: "
                                   "loaded without it", MeshWarning)

@@ -21,7 +21,10 @@ Without a ``lights`` key, the default lights; ``lights = []`` means none.
 parameters as keys, e.g. segments, rings), name, fit (centre, largest side 1), then
 scale (a number or vec3), rotate (vec3, degrees about X, then Y, then Z), translate;
 ``[objects.material]`` (Material): ambient, diffuse, specular, emission (vec3 or one
-number), shininess, opacity; keys given override those of the mesh's own MTL/glTF material.
+number), shininess, opacity, texture, specular_map, emission_map, opacity_map (an image
+file or a procedural table, see io/textures.py), texture_filter ("nearest", "bilinear",
+"trilinear"), texture_wrap ("repeat", "clamp", "mirror"); keys given override those of the
+mesh's own MTL/glTF material.
 """
 
 from __future__ import annotations
@@ -36,13 +39,14 @@ from pathlib import Path
 import numpy as np
 
 from ..camera import Camera
-from ..errors import MeshError, SceneError
+from ..errors import ImageError, MeshError, SceneError
 from ..lights import LIGHT_TYPES
 from ..material import Material
 from ..mesh import Mesh
 from ..primitives import PRIMITIVES
 from ..scene import RenderSettings, Scene, SceneObject
 from .meshes import load_mesh
+from .textures import texture_from_file, texture_from_spec
 
 __all__ = ["load_scene", "scene_from_mesh", "read_document", "MESH_SUFFIXES"]
 
@@ -51,11 +55,13 @@ MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 VEC3 = "3 numbers"
 RENDER_KEYS = {"width": int, "height": int, "shading": str, "reflection": str, "background": VEC3,
                "encoding": str, "cull_backfaces": bool, "two_sided": bool, "perspective_correct": bool,
-               "threads": int}
+               "threads": int, "samples": int}
 CAMERA_KEYS = {"projection": str, "position": VEC3, "target": VEC3, "up": VEC3, "fov_y": float,
                "height": float, "near": float, "far": float}
 MATERIAL_KEYS = {"ambient": VEC3, "diffuse": VEC3, "specular": VEC3, "emission": VEC3,
-                 "shininess": float, "opacity": float}
+                 "shininess": float, "opacity": float, "texture": "texture", "specular_map": "texture",
+                 "emission_map": "texture", "opacity_map": "texture", "texture_filter": str, "texture_wrap": str}
+TEXTURE_KEYS = ("texture", "specular_map", "emission_map", "opacity_map")
 COMMON_LIGHT_KEYS = {"type": str, "color": VEC3, "intensity": float}
 LIGHT_KEYS = {
     "ambient": {},
@@ -78,8 +84,10 @@ PRIMITIVE_INT_RANGE = {"segments": (3, 1024), "rings": (2, 1024), "divisions": (
 class _Where:
     """Builds error messages for one file."""
 
-    def __init__(self, file: str) -> None:
+    def __init__(self, file: str, srgb: bool = False) -> None:
         self.file = file
+        self.srgb = srgb                 # image textures are sRGB-encoded (encoding = "srgb")
+        self.images = {}                 # decoded image files, shared by the objects
 
     def fail(self, where: str, what: str):
         raise SceneError(what, self.file, where)
@@ -121,6 +129,10 @@ class _Where:
         if kind is str:
             if not isinstance(value, str):
                 self.fail(where, f"expected a string, got {_kind(value)}")
+            return value
+        if kind == "texture":
+            if not isinstance(value, (str, dict)):
+                self.fail(where, f"expected an image file name or a table like {{ checker = 8 }}, got {_kind(value)}")
             return value
         if kind is dict or kind is list:
             if not isinstance(value, kind):
@@ -211,6 +223,7 @@ def load_scene(path) -> Scene:
     try:
         top = w.table("", doc, TOP_KEYS)
         render_values = w.table("render", top.get("render", {}), RENDER_KEYS)
+        w.srgb = render_values.get("encoding") == "srgb"
         if any(c < 0 for c in render_values.get("background", ())):
             w.fail("render.background", f"must be >= 0, got {list(render_values['background'])}")
         render = RenderSettings(**render_values)
@@ -261,7 +274,7 @@ def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[Sce
     values = w.table(where, item, schema)
     if ("mesh" in values) == ("primitive" in values):
         w.fail(where, "give exactly one of 'mesh' (a file) or 'primitive' (a name)")
-    material_values = w.table(f"{where}.material", values.pop("material", {}), MATERIAL_KEYS)
+    material_values = _material(w, f"{where}.material", values.pop("material", {}), folder)
     placement = {k: values[k] for k in ("fit", "translate", "rotate", "scale", "name") if k in values}
     if name is not None:
         sizes = {k: values[k] for k in PRIMITIVE_KEYS[name] if k in values}
@@ -278,7 +291,7 @@ def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[Sce
             w.fail(f"{where}.mesh", f"no such mesh file: {mesh_path}")
         if mesh_path not in cache:
             cache[mesh_path] = load_mesh(mesh_path)
-        objects = _from_parts(cache[mesh_path], material_values, placement, str(mesh_path))
+        objects = _from_parts(cache[mesh_path], material_values, placement, str(mesh_path), w.srgb, w.images)
     for obj in objects:           # here, where the place in the file is known (a mesh may give several)
         obj.check(where)
         if not _placeable(obj):
@@ -299,7 +312,18 @@ def _placeable(obj: SceneObject) -> bool:
             return False
 
 
-def _from_parts(parts, material_values: dict, placement: dict, file: str) -> list[SceneObject]:
+def _material(w: _Where, where: str, value, folder: Path) -> dict:
+    """The keyword arguments of Material for a ``[objects.material]`` table (textures loaded)."""
+    values = w.table(where, value, MATERIAL_KEYS)
+    filter, wrap = values.pop("texture_filter", "trilinear"), values.pop("texture_wrap", "repeat")
+    for key in TEXTURE_KEYS:
+        if key in values:
+            values[key] = texture_from_spec(values[key], folder, w.srgb, filter, wrap, f"{where}.{key}", w.images)
+    return values
+
+
+def _from_parts(parts, material_values: dict, placement: dict, file: str, srgb: bool = False,
+                images=None) -> list[SceneObject]:
     """SceneObjects of a mesh file's parts: the file's materials, overridden per key.
     Several parts are fitted together (their common bounding box), by moving vertices."""
     meshes = [Mesh(p.positions, p.faces, p.normals, p.uvs, p.colors, p.name) for p in parts]
@@ -315,7 +339,13 @@ def _from_parts(parts, material_values: dict, placement: dict, file: str) -> lis
         placement = {**placement, "fit": False}
     objects = []
     for part, mesh in zip(parts, meshes):
-        file_material = {k: v for k, v in (part.material or {}).items() if k in MATERIAL_KEYS}
+        file_material = {k: v for k, v in (part.material or {}).items() if k in MATERIAL_KEYS and k not in TEXTURE_KEYS}
+        for key, tex_path in (part.material or {}).items():
+            if key in TEXTURE_KEYS and key not in material_values:
+                try:
+                    file_material[key] = texture_from_file(tex_path, srgb, cache=images)
+                except ImageError as error:
+                    warnings.warn(f"{error.line()}: rendering without this texture", UserWarning)
         objects.append(SceneObject(mesh, Material(**{**file_material, **material_values}), **placement))
     return objects
 

@@ -1,0 +1,73 @@
+"""Texture references of scene files and MTL materials -> ``Texture`` objects.
+
+A texture is an image file (relative to the scene file) or a procedural table:
+``{ checker = 8, colors = [[1, 1, 1], [0, 0, 0]] }`` or ``{ uv_grid = 8 }``.
+Image files are taken as sRGB-encoded, and decoded to linear, when the scene's
+``encoding = "srgb"``; with ``encoding = "linear"`` their values are used as they are, so
+a texture shown under unit light comes out with the bytes it went in with.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import ImageError, SceneError
+from ..texture import FILTERS, WRAPS, Texture, checker, uv_grid
+from .images import read_image
+
+__all__ = ["texture_from_spec", "texture_from_file"]
+
+_cache_key = tuple
+
+
+def texture_from_file(path, srgb: bool, filter: str = "trilinear", wrap: str = "repeat", cache=None) -> Texture:
+    """The texture of an image file (ImageError if it is missing or unreadable)."""
+    path = Path(path)
+    key = (str(path.resolve()), srgb)
+    if cache is not None and key in cache:
+        data = cache[key]
+    else:
+        data = read_image(path, srgb=srgb)
+        if cache is not None:
+            cache[key] = data
+    return Texture(data, filter=filter, wrap=wrap, name=str(path))
+
+
+def texture_from_spec(spec, folder: Path, srgb: bool, filter: str, wrap: str, where: str, cache=None) -> Texture:
+    """A scene file's texture value: a path string or a procedural table."""
+    if filter not in FILTERS:
+        raise SceneError(f"must be one of {', '.join(map(repr, FILTERS))}, got {filter!r}",
+                         where=where.rsplit(".", 1)[0] + ".texture_filter")
+    if wrap not in WRAPS:
+        raise SceneError(f"must be one of {', '.join(map(repr, WRAPS))}, got {wrap!r}",
+                         where=where.rsplit(".", 1)[0] + ".texture_wrap")
+    if isinstance(spec, str):
+        path = folder / spec
+        if not path.is_file():
+            raise SceneError(f"no such texture file: {path}", where=where)
+        try:
+            return texture_from_file(path, srgb, filter, wrap, cache)
+        except ImageError as error:
+            raise SceneError(error.what, where=f"{where} ({path})") from None
+    if not isinstance(spec, dict):
+        raise SceneError("expected an image file name or a table like { checker = 8 }", where=where)
+    keys = set(spec)
+    if keys <= {"checker", "colors"} and "checker" in keys:
+        n = spec["checker"]
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 1024:
+            raise SceneError(f"must be an integer in [1, 1024], got {n!r}", where=f"{where}.checker")
+        colors = spec.get("colors", [[1, 1, 1], [0, 0, 0]])
+        ok = (isinstance(colors, list) and len(colors) == 2 and all(
+            isinstance(c, list) and len(c) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                        and 0 <= x for x in c) for c in colors))
+        if not ok:
+            raise SceneError(f"expected two colours [[r, g, b], [r, g, b]] of numbers >= 0, got {colors!r}",
+                             where=f"{where}.colors")
+        return checker(n, colors, filter=filter, wrap=wrap)
+    if keys == {"uv_grid"}:
+        n = spec["uv_grid"]
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 256:
+            raise SceneError(f"must be an integer in [1, 256], got {n!r}", where=f"{where}.uv_grid")
+        return uv_grid(n, filter=filter, wrap=wrap)
+    raise SceneError(f"unknown procedural texture {sorted(keys)}; use {{ checker = N, colors = [...] }} "
+                     f"or {{ uv_grid = N }}", where=where)
