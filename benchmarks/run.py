@@ -1,7 +1,7 @@
 """ombrage benchmark suite: steady-state frame time, first frame, import time, peak memory, and the
 same scenes on OpenGL (Mesa llvmpipe) side by side with PSNR. See benchmarks/README.md.
 
-    python benchmarks/run.py [--quick] [--out benchmarks/results] [--frames 10] [--no-gl]
+    python benchmarks/run.py [--quick] [--out benchmarks/results] [--frames 10] [--retries 2] [--no-gl]
 
 Every measurement runs in a fresh child process (worker.py; gl_worker.py for GL), so first-frame
 latency, import time and peak memory (ru_maxrss of the child) are those of a new process.
@@ -24,8 +24,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -110,22 +108,6 @@ def find_gl() -> dict:
 
 # ---------------------------------------------------------------- one row
 
-def psnr(a: np.ndarray, b: np.ndarray) -> dict:
-    """Agreement of two (H, W, 3) linear images in [0, 1], over the whole image."""
-    d = np.abs(a.astype(np.float64) - b.astype(np.float64))
-    mse = float(np.mean(d * d))
-    return dict(psnr_db=math.inf if mse == 0 else 10 * math.log10(1.0 / mse), max_abs_diff=float(d.max()),
-                pixels_over_1_255=float(np.mean(d.max(axis=2) > 1 / 255)))
-
-
-def save_images(folder: Path, slug: str, ours: np.ndarray, gl: np.ndarray) -> None:
-    from PIL import Image
-    folder.mkdir(parents=True, exist_ok=True)
-    for name, img in (("ombrage", ours), ("llvmpipe", gl), ("diff-x8", 8 * np.abs(ours - gl))):
-        q = (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
-        Image.fromarray(q).save(folder / f"{slug}-{name}.png")
-
-
 def gl_skip_reason(cfg: dict, gl: dict) -> str | None:
     if not gl["ok"]:
         return gl["reason"]
@@ -134,18 +116,14 @@ def gl_skip_reason(cfg: dict, gl: dict) -> str | None:
     return None
 
 
-def run_row(cfg: dict, args, gl: dict, images: Path) -> dict:
-    row = dict(cfg=cfg, label=label(cfg), source=source_hash())
-    if (why := missing_mesh(cfg["mesh"])) is not None:
-        row["skipped"] = why
-        return row
-    with_gl = args.gl and gl_skip_reason(cfg, gl) is None and (not args.quick or cfg["mesh"] == "bunny")
+def measure(cfg: dict, args, gl: dict, with_gl: bool, images: Path) -> dict:
+    """One attempt at a row: the ombrage child, then the GL child and the image comparison."""
+    row = {}
     with tempfile.TemporaryDirectory(prefix="ombrage-bench-") as tmp:
         res, err = ombrage_child("frames", dict(cfg=cfg, frames=args.frames, warmup=args.warmup,
                                                 export=tmp if with_gl else None))
         if res is None:
-            row["error"] = err
-            return row
+            return dict(error=err)
         row.update(res)
         if not with_gl:
             row["gl_skipped"] = gl_skip_reason(cfg, gl) or ("--no-gl" if not args.gl else "not in --quick")
@@ -153,14 +131,29 @@ def run_row(cfg: dict, args, gl: dict, images: Path) -> dict:
         res, err = child([gl["python"], str(HERE / "gl_worker.py"), tmp, str(args.frames)],
                          env={"LP_NUM_THREADS": str(cfg["threads"])})
         if res is None:
-            row["gl_error"] = err
-            return row
-        ours, theirs = np.load(Path(tmp) / "ombrage.npy"), np.load(Path(tmp) / "gl.npy")
+            return dict(row, gl_error=err)
         row["gl"] = res
         row["ratio"] = row["median_ms"] / res["median_ms"]
-        row.update(psnr(ours, theirs))
-        save_images(images, label(cfg).replace(" ", "_").replace("/", "-"), ours, theirs)
+        # in a child too, so that this process stays small: a child's ru_maxrss starts at its parent's
+        res, err = ombrage_child("compare", dict(folder=tmp, images=str(images),
+                                                 slug=label(cfg).replace(" ", "_").replace("/", "-")))
+        row.update(res or dict(compare_error=err))
     return row
+
+
+def run_row(cfg: dict, args, gl: dict, images: Path) -> dict:
+    """A row; rerun (up to --retries times) while other processes disturbed it, keep the quietest."""
+    row = dict(cfg=cfg, label=label(cfg), source=source_hash())
+    if (why := missing_mesh(cfg["mesh"])) is not None:
+        return dict(row, skipped=why)
+    with_gl = args.gl and gl_skip_reason(cfg, gl) is None and (not args.quick or cfg["mesh"] == "bunny")
+    attempts = []
+    for _ in range(1 + args.retries):
+        attempts.append(measure(cfg, args, gl, with_gl, images))
+        if "median_ms" not in attempts[-1] or other_load(attempts[-1]) <= args.max_load:
+            break
+    best = min(attempts, key=lambda a: other_load(a) if "median_ms" in a else math.inf)
+    return dict(row, **best, attempts=len(attempts))
 
 
 # ---------------------------------------------------------------- derived checks and targets
@@ -284,10 +277,10 @@ def markdown(meta, rows, d, tgts) -> str:
     if len(versions) > 1:
         notes.append(f"- src/ombrage changed during the run: rows measured {len(versions)} versions "
                      f"({', '.join(versions)}; see `source` in results.json)")
-    busy = [r["label"] for r in rows if (other_load(r) or 0) > 10]
+    busy = [r["label"] for r in rows if (other_load(r) or 0) > meta["max_load"]]
     if busy:
-        notes.append(f"- {len(busy)} rows ran while other processes used more than 10% of the machine "
-                     "(column 'other load'): their times are noisy")
+        notes.append(f"- {len(busy)} rows ran while other processes used more than {meta['max_load']:.0f}% of the "
+                     f"machine (column 'other load'), even after {meta['retries']} reruns: their times are noisy")
     L += [""] + [f"- GL column empty where: {s}" for s in gl_skips] + notes
     L += ["", "## Derived checks", "", "| check | value |", "|---|---|"]
     for c in d["triangle_scaling"] + d["pixel_scaling"]:
@@ -303,6 +296,8 @@ def markdown(meta, rows, d, tgts) -> str:
         L.append(f"| threads 1 vs 2 array_equal: {c['label']} | {c['identical']}"
                  + ("" if c["identical"] else f" ({c['differing_pixels']} px, max diff {c['max_abs_diff']:.3g})")
                  + " |")
+    if "determinism_error" in d:
+        L.append(f"| threads 1 vs 2 array_equal | FAILED: {d['determinism_error']} |")
     if "import_s" in d:
         L.append(f"| import ombrage, median of {len(d['import_runs_s'])} fresh processes | {d['import_s']:.3f} s |")
     if (cold := d.get("cold_cache")):
@@ -335,7 +330,8 @@ def metadata(args, gl) -> dict:
     return dict(mode="quick" if args.quick else "default", date=time.strftime("%Y-%m-%d %H:%M:%S"), cpu=cpu,
                 cpus=os.cpu_count(), python=platform.python_version(), numba=md.version("numba"),
                 numpy=md.version("numpy"), ombrage=md.version("ombrage"),
-                frames=args.frames, warmup=args.warmup, gl=gl)
+                frames=args.frames, warmup=args.warmup,
+                retries=args.retries, max_load=args.max_load, gl=gl)
 
 
 def jsonable(x):
@@ -355,6 +351,9 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=10, help="timed frames per row (at least 10)")
     ap.add_argument("--warmup", type=int, default=2, help="untimed frames after the first one")
     ap.add_argument("--no-gl", dest="gl", action="store_false", help="skip the OpenGL side by side")
+    ap.add_argument("--retries", type=int, default=2, help="reruns of a row disturbed by other processes")
+    ap.add_argument("--max-load", type=float, default=10.0,
+                    help="other processes' CPU use (%% of the machine) above which a row is rerun")
     args = ap.parse_args()
     args.frames = max(args.frames, 10)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # so children are killed and temp folders removed
@@ -403,6 +402,8 @@ def main() -> None:
                 vary(mesh="sphere-1m")]
     res, err = ombrage_child("determinism", dict(cfgs=available(det)))
     extra["determinism"] = res["checks"] if res else []
+    if res is None:
+        extra["determinism_error"] = err
     log("threads 1 vs 2:", err or ", ".join(f"{c['label']}: {'identical' if c['identical'] else 'DIFFERENT'}"
                                            for c in res["checks"]))
 

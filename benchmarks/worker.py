@@ -23,7 +23,17 @@ from cpuload import OtherLoad  # noqa: E402
 
 
 def rss_mib() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+    """Peak resident memory of this process, MiB (ru_maxrss; Linux gives KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def hwm_mib() -> float | None:
+    """The same from /proc/self/status VmHWM (not inherited from the parent, unlike ru_maxrss)."""
+    try:
+        line = next(ln for ln in open("/proc/self/status") if ln.startswith("VmHWM:"))
+        return int(line.split()[1]) / 1024
+    except (OSError, StopIteration, ValueError):
+        return None
 
 
 def jit_compiled() -> list[str]:
@@ -92,7 +102,7 @@ def task_frames(args: dict, spawn: float) -> dict:
             times.append((time.perf_counter() - t) * 1e3)
     out["other_cpu_pct"] = load.pct
     out.update(median_ms=statistics.median(times), min_ms=min(times), max_ms=max(times), times_ms=times,
-               peak_rss_mib=rss_mib())
+               peak_rss_mib=rss_mib(), vm_hwm_mib=hwm_mib())
     return out
 
 
@@ -105,6 +115,22 @@ def task_cold(args: dict, spawn: float) -> dict:
     _, _, out = first_frame(args["cfg"], spawn)
     out.update(numba_cache_dir=os.environ.get("NUMBA_CACHE_DIR"), peak_rss_mib=rss_mib())
     return out
+
+
+def task_compare(args: dict, spawn: float) -> dict:
+    """PSNR of ombrage.npy vs gl.npy (linear RGB in [0, 1], whole image); PNGs of both and of |diff| x 8."""
+    import math
+    import numpy as np
+    from PIL import Image
+    folder, images = Path(args["folder"]), Path(args["images"])
+    ours, gl = np.load(folder / "ombrage.npy"), np.load(folder / "gl.npy")
+    d = np.abs(ours.astype(np.float64) - gl)
+    mse = float(np.mean(d * d))
+    images.mkdir(parents=True, exist_ok=True)
+    for name, img in (("ombrage", ours), ("llvmpipe", gl), ("diff-x8", 8 * d)):
+        Image.fromarray((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)).save(images / f"{args['slug']}-{name}.png")
+    return dict(psnr_db=10 * math.log10(1 / mse) if mse > 0 else math.inf, max_abs_diff=float(d.max()),
+                pixels_over_1_255=float(np.mean(d.max(axis=2) > 1 / 255)))
 
 
 def task_determinism(args: dict, spawn: float) -> dict:
@@ -136,7 +162,7 @@ def task_warm(args: dict, spawn: float) -> dict:
     return dict(jit_compiled=jit_compiled())
 
 
-TASKS = {"frames": task_frames, "import": task_import, "cold": task_cold,
+TASKS = {"frames": task_frames, "compare": task_compare, "import": task_import, "cold": task_cold,
          "determinism": task_determinism, "warm": task_warm}
 
 if __name__ == "__main__":

@@ -26,10 +26,20 @@ class Frame:
     depth: np.ndarray
     aovs: dict = field(default_factory=dict)
     encoding: str = "linear"
+    background: tuple = (0.0, 0.0, 0.0)
+
+    def rgba(self) -> np.ndarray:
+        """(H, W, 4) float32 for compositing over other images: the scene without its
+        background, straight (not premultiplied) colour, alpha = coverage * opacity."""
+        a = self.color[..., 3:4]
+        behind = (1.0 - a) * np.asarray(self.background, np.float32)
+        rgb = np.divide(self.color[..., :3] - behind, a, out=np.zeros_like(self.color[..., :3]), where=a > 0)
+        return np.concatenate([np.clip(rgb, 0.0, 1.0), a], axis=2)
 
     def save(self, path, encoding: str | None = None, bits: int = 8, alpha: bool = False) -> None:
-        """Writes the colour (RGB, or RGBA if ``alpha``) to a .png, .npy or .exr file."""
-        pixels = self.color if alpha else self.color[..., :3]
+        """Writes the colour (RGB over the background, or ``rgba()`` if ``alpha``) to a
+        .png, .npy or .exr file."""
+        pixels = self.rgba() if alpha else self.color[..., :3]
         write_image(path, pixels, encoding or self.encoding, bits)
 
     def aov_image(self, name: str) -> np.ndarray:

@@ -15,7 +15,7 @@ import numpy as np
 from .errors import SceneError
 from .transforms import normalize
 
-__all__ = ["AmbientLight", "PointLight", "DirectionalLight", "SpotLight", "AreaLight",
+__all__ = ["LightHalo", "AmbientLight", "PointLight", "DirectionalLight", "SpotLight", "AreaLight",
            "LightArrays", "pack_lights", "LIGHT_TYPES"]
 
 POSITIONAL, DIRECTIONAL = 0, 1
@@ -29,6 +29,22 @@ def _vec3(value, where: str, nonzero: bool = False) -> np.ndarray:
     if nonzero and not np.any(v):
         raise SceneError("must not be the zero vector", where=where)
     return v
+
+
+@dataclass
+class LightHalo:
+    """A glow around a point or spot light in the image (course 4.6): at distance r from
+    the light (measured across the pixel's ray) it adds colour * intensity * (1 - r/radius)^2,
+    at the light's depth: hidden by opaque surfaces in front of the light."""
+
+    radius: float = 0.3
+    intensity: float = 0.5
+
+    def check(self, where: str) -> None:
+        for key in ("radius", "intensity"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise SceneError(f"must be a finite number > 0, got {value!r}", where=f"{where}.{key}")
 
 
 @dataclass
@@ -92,6 +108,13 @@ class _Positional(_Light):
         return out_l, out_r
 
 
+def _check_halo(halo, where: str) -> None:
+    if halo is not None:
+        if not isinstance(halo, LightHalo):
+            raise SceneError(f"expected a LightHalo, got {type(halo).__name__}", where=f"{where}.halo")
+        halo.check(f"{where}.halo")
+
+
 @dataclass
 class PointLight(_Positional):
     """Point source (course 3). Isotropic; with ``direction`` and ``exponent`` anisotropic:
@@ -99,9 +122,11 @@ class PointLight(_Positional):
 
     direction: tuple | None = None
     exponent: float = 0.0
+    halo: LightHalo | None = None
 
     def check(self, where: str) -> None:
         super().check(where)
+        _check_halo(self.halo, where)
         if self.direction is not None:
             _vec3(self.direction, f"{where}.direction", nonzero=True)
         if not (np.isfinite(self.exponent) and self.exponent >= 0):
@@ -122,9 +147,11 @@ class SpotLight(_Positional):
     direction: tuple = (0.0, -1.0, 0.0)
     cutoff: float = 30.0
     exponent: float = 8.0
+    halo: LightHalo | None = None
 
     def check(self, where: str) -> None:
         super().check(where)
+        _check_halo(self.halo, where)
         _vec3(self.direction, f"{where}.direction", nonzero=True)
         if not (0.0 <= self.cutoff <= 90.0):
             raise SceneError(f"must be in [0, 90] degrees, got {self.cutoff!r}", where=f"{where}.cutoff")

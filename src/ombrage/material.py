@@ -10,7 +10,24 @@ import numpy as np
 from .errors import SceneError
 from .texture import Texture
 
-__all__ = ["Material"]
+__all__ = ["Material", "Halo"]
+
+
+@dataclass
+class Halo:
+    """A glowing volume (course 4.6): a closed mesh with this material adds, along each
+    pixel's ray, ``color * (1 - exp(-density * thickness))``, thickness being the length of
+    the ray inside the mesh. Its surface itself is not drawn."""
+
+    color: tuple = (1.0, 0.8, 0.3)
+    density: float = 4.0
+
+    def check(self, where: str) -> None:
+        c = np.asarray(self.color, dtype=np.float64)
+        if c.shape != (3,) or not np.all(np.isfinite(c)) or np.any(c < 0):
+            raise SceneError(f"expected 3 finite numbers >= 0, got {self.color!r}", where=f"{where}.color")
+        if not (np.isfinite(self.density) and self.density > 0):
+            raise SceneError(f"must be a finite number > 0, got {self.density!r}", where=f"{where}.density")
 
 
 @dataclass
@@ -31,6 +48,7 @@ class Material:
     specular_map: Texture | None = None   # modulates p_s
     emission_map: Texture | None = None   # modulates the emission
     opacity_map: Texture | None = None    # its first channel modulates the opacity
+    halo: Halo | None = None              # makes the object a glowing volume instead of a surface
 
     MAPS: ClassVar[tuple] = ("texture", "specular_map", "emission_map", "opacity_map")
 
@@ -55,6 +73,16 @@ class Material:
                 raise SceneError(f"expected a Texture, got {type(tex).__name__}", where=f"{where}.{name}")
             if tex is not None:
                 tex.check(f"{where}.texture")
+        if self.halo is not None:
+            if not isinstance(self.halo, Halo):
+                raise SceneError(f"expected a Halo, got {type(self.halo).__name__}", where=f"{where}.halo")
+            self.halo.check(f"{where}.halo")
+
+    @property
+    def transparent(self) -> bool:
+        """Whether light passes through: opacity < 1, an opacity map, a texture with alpha < 1."""
+        return (self.opacity < 1.0 or self.opacity_map is not None
+                or (self.texture is not None and float(self.texture.rgba[..., 3].min()) < 1.0))
 
     def packed(self) -> np.ndarray:
         """(14,) float64: ambient(3) diffuse(3) specular(3) emission(3) shininess opacity."""

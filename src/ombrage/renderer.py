@@ -12,12 +12,15 @@ from .frame import AOVS, Frame
 from .errors import SceneError
 from .lights import pack_lights
 from .pipeline.clipping import clip_faces, clip_planes
-from .pipeline.raster import rasterize
+from .pipeline.blending import composite, light_halos
+from .pipeline.raster import rasterize, rasterize_transparent
 from .pipeline.shading import shade
 from .pipeline.vertex import gather
 from .scene import Scene
 
 __all__ = ["render", "resolve_threads"]
+
+COMPONENTS = ("emission", "ambient", "diffuse", "specular")
 
 
 def resolve_threads(threads: int | None) -> int:
@@ -73,7 +76,7 @@ def _downsample(fine: Frame, n: int) -> Frame:
     if "normal" in aovs:
         length = np.linalg.norm(aovs["normal"], axis=2, keepdims=True)
         aovs["normal"] = np.divide(aovs["normal"], length, out=np.zeros_like(aovs["normal"]), where=length > 0)
-    return Frame(box(fine.color), depth, aovs, fine.encoding)
+    return Frame(box(fine.color), depth, aovs, fine.encoding, fine.background)
 
 
 def _render_samples(scene: Scene, s, aovs) -> Frame:
@@ -83,19 +86,44 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     clip_from_world = cam.clip_from_view(s.width / s.height) @ cam.view_from_world()
     geo = gather(scene.objects, clip_from_world, eye, forward)
     raster_input = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(s.width, s.height))
-    frags = rasterize(raster_input, s.width, s.height, s.cull_backfaces, s.perspective_correct)
+    layered = geo.layered[geo.face_material] if len(geo.faces) else np.zeros(0, bool)
+    layered_tri = np.concatenate([layered, layered[raster_input.parent]])
+    frags = rasterize(raster_input, s.width, s.height, s.cull_backfaces, s.perspective_correct,
+                      select=~layered_tri if layered.any() else None)
     lights = pack_lights(scene.lights)
-    want = any(a in ("emission", "ambient", "diffuse", "specular") for a in aovs)
-    color, components = shade(frags, geo, lights, s.shading, s.reflection, s.two_sided, eye, forward,
-                              cam.is_orthographic, s.background, want)
+    want = any(a in COMPONENTS for a in aovs)
+    shade_args = (geo, lights, s.shading, s.reflection)
+    view = (eye, forward, cam.is_orthographic, s.background)
+    color, components = shade(frags, *shade_args, s.two_sided, *view, want)
+    halos = light_halos(scene.lights, cam.view_from_world())
+    if layered.any() or len(halos):
+        color, components = _blend(raster_input, layered_tri, frags, geo, color, components, halos, s, scene,
+                                   shade_args, view, want)
     out = {}
     if want:
-        for index, name in enumerate(("emission", "ambient", "diffuse", "specular")):
+        for index, name in enumerate(COMPONENTS):
             if name in aovs:
                 out[name] = components[index]
     if "normal" in aovs:
         out["normal"] = _normals(frags, geo)
-    return Frame(color, frags.depth, out, s.encoding)
+    return Frame(color, frags.depth, out, s.encoding, tuple(s.background))
+
+
+def _blend(raster_input, layered_tri, frags, geo, color, components, halos, s, scene, shade_args, view, want):
+    """Transparent layers (both faces, lit on the side they show) over the opaque image."""
+    alpha_q = geo.alpha_q[geo.face_material][np.concatenate([np.arange(raster_input.n_faces), raster_input.parent])] \
+        if len(geo.faces) else np.zeros(0, np.int64)
+    layers = rasterize_transparent(raster_input, s.width, s.height, s.perspective_correct, layered_tri,
+                                   frags.zndc, alpha_q, s.max_layers)
+    used = int(min(layers.count.max(initial=0), s.max_layers))
+    shaded = [shade(layers.layer(k), *shade_args, True, *view, want) for k in range(used)]
+    extra = [([c[1][i] for c in shaded], components[i]) for i in range(4)] if want else []
+    color, composed, glow = composite(layers, [c[0] for c in shaded], geo, color, frags.depth, scene.camera,
+                                      s.width, s.height, halos, extra)
+    if want:
+        composed[0] = composed[0] + glow                 # halos glow: the emission AOV counts them
+        components = np.stack(composed)
+    return color, components
 
 
 def _normals(frags, geo) -> np.ndarray:

@@ -39,6 +39,7 @@ class RenderSettings:
     perspective_correct: bool = True
     threads: int | None = None
     samples: int = 1            # supersampling: 1, 4, 9 or 16 samples per pixel (a regular grid)
+    max_layers: int = 8         # transparent layers kept per pixel (beyond: merged into the last)
 
     def check(self, where: str = "render") -> None:
         for key in ("width", "height"):
@@ -56,6 +57,8 @@ class RenderSettings:
         bg = np.asarray(self.background, dtype=np.float64)
         if bg.shape != (3,) or not np.all(np.isfinite(bg)):
             raise SceneError(f"expected 3 finite numbers, got {self.background!r}", where=f"{where}.background")
+        if isinstance(self.max_layers, bool) or not isinstance(self.max_layers, int) or not 1 <= self.max_layers <= 64:
+            raise SceneError(f"must be an integer in [1, 64], got {self.max_layers!r}", where=f"{where}.max_layers")
         if self.samples not in (1, 4, 9, 16):
             raise SceneError(f"must be 1, 4, 9 or 16, got {self.samples!r}", where=f"{where}.samples")
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):

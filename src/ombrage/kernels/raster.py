@@ -115,12 +115,13 @@ def bin_triangles(bbox, tiles_x, tiles_y):
 
 @njit(cache=True, parallel=True)
 def rasterize_tiles(start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
-                    n_direct, parent, piece_bary, n_vertices, perspective_correct, face, bary, depth):
+                    n_direct, parent, piece_bary, n_vertices, perspective_correct, face, bary, depth, zndc):
     """Z-buffer rasterization into Fragments, one tile per task (no shared pixels, no races).
 
     Each tile keeps its own z-buffer (z_ndc) and triangle ids while its triangles are
     drawn, then resolves every pixel once (see ``resolve_pixel``) into face (H, W) int32,
-    bary (H, W, 3) float32 and depth (H, W) float32. A fragment wins when strictly
+    bary (H, W, 3) float32 and depth (H, W) float32, and writes its z-buffer to zndc (H, W)
+    float32 (+inf where empty). A fragment wins when strictly
     nearer, so on a tie the lower triangle index stays, whatever the thread count.
     """
     height, width = face.shape
@@ -155,6 +156,7 @@ def rasterize_tiles(start, items, tiles_x, tris, edges, bias, area2, zplane, bbo
                     w2 += a2 * SUBPIXEL
         for i in range(ti0, ti1 + 1):
             for j in range(tj0, tj1 + 1):
+                zndc[i, j] = zbuf[i - ti0, j - tj0]
                 resolve_pixel(i, j, tbuf[i - ti0, j - tj0], tris, edges, area2, inv_w, view_depth, n_direct,
                               parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)
 

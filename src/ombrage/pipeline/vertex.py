@@ -21,7 +21,9 @@ class Geometry:
     vertex_material: (V,) int32; materials: (M, 14) float64 (Material.packed rows);
     uv (V, 2), vcolor (V, 3) float64 (zeros where a mesh has none); maps (M, 5) int64:
     per material the ids in ``textures`` of its four maps (-1: none) and whether its
-    mesh's vertex colours modulate p_a and p_d; textures: list of Texture.
+    mesh's vertex colours modulate p_a and p_d; textures: list of Texture;
+    layered (M,) bool: drawn as layers (transparent or halo); halo (M, 4) float64 colour and
+    density (0: none); alpha_q (M,) int64: the opacity quantised for order-independent merging.
     """
 
     p_world: np.ndarray
@@ -36,6 +38,9 @@ class Geometry:
     vcolor: np.ndarray
     maps: np.ndarray
     textures: list
+    layered: np.ndarray
+    halo: np.ndarray
+    alpha_q: np.ndarray
 
 
 def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.ndarray) -> Geometry:
@@ -80,5 +85,16 @@ def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.nd
                 maps[index, slot] = ids[id(tex)]
         v0, f0 = v0 + nv, f0 + nf
     materials = np.array([o.material.packed() for o in objects]).reshape(-1, 14)
+    halo = np.array([[*o.material.halo.color, o.material.halo.density] if o.material.halo else [0.0] * 4
+                     for o in objects], dtype=np.float64).reshape(-1, 4)
+    layered = np.array([o.material.transparent or o.material.halo is not None for o in objects], dtype=bool)
     return Geometry(p_world, n_world, clip, view_depth, faces, face_material, vertex_material, materials,
-                    uv, vcolor, maps, textures)
+                    uv, vcolor, maps, textures, layered, halo, alpha_q(materials[:, 13], halo[:, 3] > 0))
+
+
+def alpha_q(opacity: np.ndarray, is_halo: np.ndarray) -> np.ndarray:
+    """(M,) int64: round(-log2(1 - t) * 2**24), an integer so that sums of it do not depend
+    on their order; opaque (t = 1) is capped at 2**40 (transmittance 2**-65536); halos: 0."""
+    with np.errstate(divide="ignore"):
+        q = -np.log2(np.maximum(1.0 - opacity, 0.0)) * 2.0 ** 24
+    return np.where(is_halo, 0, np.minimum(np.round(q), 2.0 ** 40)).astype(np.int64)

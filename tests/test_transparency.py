@@ -1,0 +1,194 @@
+"""Transparency and halos (course 4.6), exact whatever the drawing order."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import ombrage
+from ombrage import primitives
+from ombrage.material import Halo
+from ombrage.lights import LightHalo
+from ombrage.texture import Texture
+from analytic import camera_rays, hit_sphere, interior
+
+ORTHO = ombrage.Camera(projection="orthographic", height=2.0, position=(0, 0, 5), near=0.1, far=20)
+
+
+def glass(color, opacity, **kw):
+    """A surface of exactly this colour (emission only, no lighting) and opacity."""
+    return ombrage.Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(0, 0, 0), emission=color,
+                            opacity=opacity, **kw)
+
+
+def quad(z, material, size=1.2, offset=(0, 0)):
+    return ombrage.SceneObject(primitives.plane(size, 2), material, translate=(*offset, z))
+
+
+def render(objects, w=40, h=40, camera=ORTHO, **settings):
+    scene = ombrage.Scene(objects, [], camera, ombrage.RenderSettings(width=w, height=h, background=(0.1, 0.2, 0.3),
+                                                                       **settings))
+    return ombrage.render(scene)
+
+
+@pytest.mark.parametrize("swap", [False, True])
+def test_two_overlapping_quads_follow_the_course_formula_in_either_order(swap):
+    front = quad(0.5, glass((1.0, 0.0, 0.0), 0.6), offset=(-0.2, 0))
+    back = quad(0.0, glass((0.0, 0.0, 1.0), 0.3), offset=(0.2, 0))
+    frame = render([back, front] if swap else [front, back])
+    bg = np.array([0.1, 0.2, 0.3])
+    red, blue = np.array([1.0, 0, 0]), np.array([0, 0, 1.0])
+    behind_blue = 0.3 * blue + 0.7 * bg
+    overlap = 0.6 * red + 0.4 * behind_blue                     # I = t I(P) + (1 - t) I(behind P)
+    c = frame.color
+    assert np.allclose(c[20, 20, :3], overlap, atol=1e-6)         # the centre: both quads
+    assert np.allclose(c[20, 4, :3], 0.6 * red + 0.4 * bg, atol=1e-6)   # the red quad alone
+    assert np.allclose(c[20, 35, :3], behind_blue, atol=1e-6)     # the blue quad alone
+    assert np.allclose(c[20, 20, 3], 1 - 0.4 * 0.7) and np.allclose(c[1, 20, 3], 0)
+
+
+def test_shuffled_objects_and_triangles_give_a_bit_identical_image():
+    rng = np.random.default_rng(0)
+    spheres = []
+    for k in range(5):
+        mesh = primitives.icosphere(0.3, 2)
+        material = ombrage.Material(diffuse=tuple(rng.random(3)), opacity=float(0.2 + 0.15 * k), specular=(0.5,) * 3)
+        spheres.append(ombrage.SceneObject(mesh, material, translate=tuple(rng.uniform(-0.4, 0.4, 3))))
+    lights = [ombrage.AmbientLight(), ombrage.PointLight(position=(1, 2, 3))]
+    cam = ombrage.Camera(position=(0, 0, 3))
+
+    def frame(objs):
+        return ombrage.render(ombrage.Scene(objs, lights, cam), width=64, height=64).color
+
+    before = frame(spheres)
+    shuffled = []
+    for obj in reversed(spheres):
+        order = rng.permutation(len(obj.mesh.faces))
+        mesh = ombrage.Mesh(obj.mesh.positions, obj.mesh.faces[order], obj.mesh.normals)
+        shuffled.append(ombrage.SceneObject(mesh, obj.material, translate=obj.translate))
+    assert np.array_equal(before, frame(shuffled))
+    assert np.array_equal(before, ombrage.render(ombrage.Scene(spheres, lights, cam), width=64, height=64,
+                                                 threads=1).color)
+
+
+def test_interpenetrating_quads_are_composited_in_depth_order_on_each_side():
+    # two quads crossing along the line x = 0: A tilted one way, B the other
+    a = ombrage.SceneObject(primitives.plane(1.5, 8), glass((1.0, 0, 0), 0.5), rotate=(0, 30, 0))
+    b = ombrage.SceneObject(primitives.plane(1.5, 8), glass((0, 1.0, 0), 0.5), rotate=(0, -30, 0))
+    frame = render([a, b], w=48, h=48)
+    bg = np.array([0.1, 0.2, 0.3])
+    red, green = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+    red_in_front = 0.5 * red + 0.5 * (0.5 * green + 0.5 * bg)
+    green_in_front = 0.5 * green + 0.5 * (0.5 * red + 0.5 * bg)
+    # rotating +30 about Y brings A's -x side towards the camera (+z)
+    assert np.allclose(frame.color[24, 12, :3], red_in_front, atol=1e-6)
+    assert np.allclose(frame.color[24, 36, :3], green_in_front, atol=1e-6)
+
+
+def test_opacity_one_through_the_layers_equals_the_opaque_path():
+    mesh = primitives.torus()
+    lights = [ombrage.AmbientLight(), ombrage.PointLight(position=(1, 2, 3))]
+    opaque = ombrage.Material(diffuse=(0.6, 0.4, 0.2), specular=(0.4,) * 3)
+    layered = ombrage.Material(diffuse=(0.6, 0.4, 0.2), specular=(0.4,) * 3,
+                               opacity_map=Texture(np.ones((2, 2, 1)), filter="nearest"))
+    assert layered.transparent and not opaque.transparent
+    for shading in ("flat", "gouraud", "phong"):
+        one = ombrage.render(ombrage.Scene([ombrage.SceneObject(mesh, opaque, rotate=(40, 0, 0))], lights),
+                             width=64, height=48, shading=shading)
+        two = ombrage.render(ombrage.Scene([ombrage.SceneObject(mesh, layered, rotate=(40, 0, 0))], lights),
+                             width=64, height=48, shading=shading, two_sided=True)
+        assert np.array_equal(one.color, two.color), shading
+
+
+def test_a_glass_sphere_shows_its_front_and_its_back_lit_with_their_own_normals():
+    material = ombrage.Material(diffuse=(0.5, 0.5, 0.5), specular=(0, 0, 0), ambient=(0, 0, 0), opacity=0.5)
+    light = ombrage.DirectionalLight(direction=(0, 0, -1))         # lights faces turned to the camera
+    scene = ombrage.Scene([ombrage.SceneObject(primitives.sphere(0.5, 64, 32), material)], [light], ORTHO)
+    from ombrage.pipeline.raster import rasterize_transparent  # noqa: F401  (the path under test)
+    frame = ombrage.render(scene, width=40, height=40, aovs=("diffuse",))
+    # at the centre: front (N.L = 1) at weight 0.5, back: its flipped normal also faces the
+    # camera (two-sided), N.L = 1, weight 0.25
+    assert np.allclose(frame.color[20, 20, :3], 0.5 * 0.5 + 0.25 * 0.5, atol=2e-3)
+    assert np.allclose(frame.color[20, 20, 3], 0.75, atol=1e-6)
+
+
+def halo_scene(occluder=False, density=3.0, r=0.5):
+    material = ombrage.Material(halo=Halo(color=(1.0, 1.0, 1.0), density=density))
+    objs = [ombrage.SceneObject(primitives.sphere(r, 128, 64), material)]
+    if occluder:
+        objs.append(ombrage.SceneObject(primitives.plane(3.0), ombrage.Material(ambient=(0,) * 3, diffuse=(0,) * 3,
+                                                                               specular=(0,) * 3), translate=(0, 0, 1)))
+    scene = ombrage.Scene(objs, [], ORTHO, ombrage.RenderSettings(width=64, height=64))
+    return ombrage.render(scene)
+
+
+def test_halo_of_a_sphere_is_one_minus_exp_of_density_times_thickness():
+    density, r = 3.0, 0.5
+    frame = halo_scene(density=density, r=r)
+    origins, dirs = camera_rays(ORTHO, 64, 64)
+    hit, p, n = hit_sphere(origins, dirs, np.zeros(3), r)
+    inside = interior(hit, 2)
+    thickness = 2 * np.sqrt(np.maximum(r * r - (origins[..., 0] ** 2 + origins[..., 1] ** 2), 0))
+    expected = 1 - np.exp(-density * thickness)
+    # the tessellated sphere is slightly smaller than the exact one: allow its chord error
+    assert np.abs(frame.color[inside][:, 0] - expected[inside]).max() < 0.02
+    assert np.isclose(frame.color[32, 32, 0], 1 - np.exp(-density * 2 * r), atol=2e-3)
+    profile = frame.color[32, 32:, 0]                              # from the centre to the rim
+    assert np.all(np.diff(profile) <= 1e-6) and profile[-1] == 0
+    last = np.flatnonzero(profile > 0)[-1]
+    assert profile[last] < 0.6 * profile[0]                       # falling towards 0 at the rim
+    assert np.all(frame.color[~hit][:, 0] == 0)
+    assert np.all(halo_scene(occluder=True).color[..., :3] == 0)   # hidden behind an opaque quad
+
+
+def test_halo_with_the_camera_inside_the_volume():
+    material = ombrage.Material(halo=Halo(color=(1, 1, 1), density=1.0))
+    cam = ombrage.Camera(position=(0, 0, 0), target=(0, 0, -1), near=0.01, far=10)
+    frame = ombrage.render(ombrage.Scene([ombrage.SceneObject(primitives.sphere(1.0, 128, 64), material)], [], cam),
+                           width=32, height=32)
+    assert np.isclose(frame.color[16, 16, 0], 1 - np.exp(-1.0), atol=5e-3)   # one radius of glow
+
+
+def test_light_halo_glows_around_the_light_unless_an_opaque_surface_hides_it():
+    light = ombrage.PointLight(position=(0, 0, 0), color=(1, 0.5, 0), halo=LightHalo(radius=0.5, intensity=0.8))
+    frame = ombrage.render(ombrage.Scene([], [light], ORTHO), width=41, height=41)
+    assert np.allclose(frame.color[20, 20, :3], [0.8, 0.4, 0.0], atol=1e-3)
+    r = 10 * 2.0 / 41 / 0.5                                       # 10 pixels, over the radius
+    assert np.allclose(frame.color[20, 30, :3], np.array([0.8, 0.4, 0.0]) * (1 - r) ** 2, atol=1e-6)
+    assert np.all(frame.color[20, 31:, :3] == 0)                  # beyond the radius
+    assert 0 < frame.color[20, 25, 0] < 0.8
+    wall = ombrage.SceneObject(primitives.plane(3.0), ombrage.Material(ambient=(0,) * 3, diffuse=(0,) * 3, specular=(0,) * 3),
+                               translate=(0, 0, 1))
+    hidden = ombrage.render(ombrage.Scene([wall], [light], ORTHO), width=41, height=41)
+    assert np.all(hidden.color[..., :3] == 0)
+    behind = ombrage.SceneObject(primitives.plane(3.0), glass((0, 0, 0), 1.0), translate=(0, 0, -1))
+    shown = ombrage.render(ombrage.Scene([behind], [light], ORTHO), width=41, height=41)
+    assert np.allclose(shown.color[20, 20, :3], [0.8, 0.4, 0.0], atol=1e-3)
+
+
+def test_overflowing_the_layer_budget_warns_and_stays_order_independent():
+    quads = [quad(0.1 * k, glass((k / 10, 0.5, 1 - k / 10), 0.3)) for k in range(10)]
+    with pytest.warns(UserWarning, match="more than max_layers = 4"):
+        few = render(quads, max_layers=4).color
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        again = render(quads[::-1], max_layers=4).color
+    assert np.array_equal(few, again)
+    full = render(quads, max_layers=16).color
+    # the merged tail still attenuates exactly: the alpha is that of all ten layers
+    assert np.allclose(few[20, 20, 3], full[20, 20, 3], atol=1e-6)
+    assert np.allclose(few[20, 20, 3], 1 - 0.7 ** 10, atol=1e-6)
+    # the tail takes the colour of its nearest layer (k = 6): the error is at most the
+    # tail's weight times the spread of the tail's colours (red and blue from 0 to 0.6)
+    bound = 0.7 ** 3 * (1 - 0.7 ** 7) * 0.6
+    assert 0 < np.abs(few[20, 20, :3] - full[20, 20, :3]).max() <= bound
+    assert few[20, 20, 1] == pytest.approx(full[20, 20, 1], abs=1e-6)     # all layers share green
+
+
+def test_alpha_output_composites_back_to_the_image():
+    frame = render([quad(0.0, glass((1.0, 0.5, 0.0), 0.4))])
+    rgba = frame.rgba()
+    bg = np.array([0.1, 0.2, 0.3])
+    over = rgba[..., :3] * rgba[..., 3:] + (1 - rgba[..., 3:]) * bg
+    assert np.allclose(over, frame.color[..., :3], atol=1e-6)
+    assert np.allclose(rgba[20, 20], [1.0, 0.5, 0.0, 0.4], atol=1e-6)
