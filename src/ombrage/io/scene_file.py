@@ -8,20 +8,22 @@ named); paths are relative to the scene file's folder. "vec3" is an array of 3 n
 ``[render]`` (RenderSettings): width, height (pixels), shading ("flat", "gouraud",
 "phong"), reflection ("lambert", "phong", "blinn-phong"), background (vec3, linear),
 encoding ("linear" or "srgb"), cull_backfaces, two_sided (light back faces with the
-flipped normal), perspective_correct (interpolation), threads.
+flipped normal), perspective_correct (interpolation), threads, samples (1, 4, 9, 16:
+supersampling), max_layers (transparent layers kept per pixel).
 ``[camera]`` (Camera): projection ("perspective" or "orthographic"), position, target,
 up (vec3), fov_y (degrees, perspective), height (world units seen, orthographic), near, far.
 ``[[lights]]``: type (required) and color (vec3), intensity; then by type:
 ambient: nothing more; point: position, attenuation (vec3: constant, linear, quadratic),
 direction + exponent (optional: anisotropic); directional: direction (of travel);
 spot: position, direction, cutoff (half-angle, degrees), exponent, attenuation;
+point and spot lights may have halo = { radius, intensity } (a glow around the light);
 area: position, u and v (rectangle edges) or radius (a sphere), samples, attenuation.
 Without a ``lights`` key, the default lights; ``lights = []`` means none.
 ``[[objects]]``: mesh (a file) or primitive (one of ``PRIMITIVES``, with that function's
 parameters as keys, e.g. segments, rings), name, fit (centre, largest side 1), then
 scale (a number or vec3), rotate (vec3, degrees about X, then Y, then Z), translate;
 ``[objects.material]`` (Material): ambient, diffuse, specular, emission (vec3 or one
-number), shininess, opacity, texture, specular_map, emission_map, opacity_map (an image
+number), shininess, opacity, halo (a table: color, density: a glowing volume), texture, specular_map, emission_map, opacity_map (an image
 file or a procedural table, see io/textures.py), texture_filter ("nearest", "bilinear",
 "trilinear"), texture_wrap ("repeat", "clamp", "mirror"); keys given override those of the
 mesh's own MTL/glTF material.
@@ -40,8 +42,8 @@ import numpy as np
 
 from ..camera import Camera
 from ..errors import ImageError, MeshError, SceneError
-from ..lights import LIGHT_TYPES
-from ..material import Material
+from ..lights import LIGHT_TYPES, LightHalo
+from ..material import Halo, Material
 from ..mesh import Mesh
 from ..primitives import PRIMITIVES
 from ..scene import RenderSettings, Scene, SceneObject
@@ -55,19 +57,22 @@ MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 VEC3 = "3 numbers"
 RENDER_KEYS = {"width": int, "height": int, "shading": str, "reflection": str, "background": VEC3,
                "encoding": str, "cull_backfaces": bool, "two_sided": bool, "perspective_correct": bool,
-               "threads": int, "samples": int}
+               "threads": int, "samples": int, "max_layers": int}
 CAMERA_KEYS = {"projection": str, "position": VEC3, "target": VEC3, "up": VEC3, "fov_y": float,
                "height": float, "near": float, "far": float}
 MATERIAL_KEYS = {"ambient": VEC3, "diffuse": VEC3, "specular": VEC3, "emission": VEC3,
                  "shininess": float, "opacity": float, "texture": "texture", "specular_map": "texture",
-                 "emission_map": "texture", "opacity_map": "texture", "texture_filter": str, "texture_wrap": str}
+                 "emission_map": "texture", "opacity_map": "texture", "texture_filter": str, "texture_wrap": str, "halo": dict}
+HALO_KEYS = {"color": VEC3, "density": float}
+LIGHT_HALO_KEYS = {"radius": float, "intensity": float}
 TEXTURE_KEYS = ("texture", "specular_map", "emission_map", "opacity_map")
 COMMON_LIGHT_KEYS = {"type": str, "color": VEC3, "intensity": float}
 LIGHT_KEYS = {
     "ambient": {},
-    "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float},
+    "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float, "halo": dict},
     "directional": {"direction": VEC3},
-    "spot": {"position": VEC3, "direction": VEC3, "cutoff": float, "exponent": float, "attenuation": VEC3},
+    "spot": {"position": VEC3, "direction": VEC3, "cutoff": float, "exponent": float, "attenuation": VEC3,
+             "halo": dict},
     "area": {"position": VEC3, "u": VEC3, "v": VEC3, "radius": float, "samples": int, "attenuation": VEC3},
 }
 OBJECT_KEYS = {"mesh": str, "primitive": str, "fit": bool, "translate": VEC3, "rotate": VEC3,
@@ -253,6 +258,8 @@ def _light(w: _Where, where: str, item):
         w.fail(f"{where}.type", f"expected one of {', '.join(map(repr, LIGHT_TYPES))}, got {_kind(kind)}{hint}")
     values = w.table(where, item, {**COMMON_LIGHT_KEYS, **LIGHT_KEYS[kind]})
     values.pop("type")
+    if "halo" in values:
+        values["halo"] = LightHalo(**w.table(f"{where}.halo", values["halo"], LIGHT_HALO_KEYS))
     if kind == "area" and "radius" in values and ("u" in values or "v" in values):
         warnings.warn(f"{w.file}: {where}: 'radius' makes a spherical light: 'u' and 'v' are ignored", UserWarning)
     light = LIGHT_TYPES[kind](**values)
@@ -316,6 +323,8 @@ def _material(w: _Where, where: str, value, folder: Path) -> dict:
     """The keyword arguments of Material for a ``[objects.material]`` table (textures loaded)."""
     values = w.table(where, value, MATERIAL_KEYS)
     filter, wrap = values.pop("texture_filter", "trilinear"), values.pop("texture_wrap", "repeat")
+    if "halo" in values:
+        values["halo"] = Halo(**w.table(f"{where}.halo", values["halo"], HALO_KEYS))
     for key in TEXTURE_KEYS:
         if key in values:
             values[key] = texture_from_spec(values[key], folder, w.srgb, filter, wrap, f"{where}.{key}", w.images)
