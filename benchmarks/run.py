@@ -1,7 +1,7 @@
 """ombrage benchmark suite: steady-state frame time, first frame, import time, peak memory, and the
 same scenes on OpenGL (Mesa llvmpipe) side by side with PSNR. See benchmarks/README.md.
 
-    python benchmarks/run.py [--quick] [--out benchmarks/results] [--frames 10] [--retries 2] [--no-gl]
+    python benchmarks/run.py [--quick] [--out benchmarks/results] [--frames 10] [--retries N] [--no-gl]
 
 Every measurement runs in a fresh child process (worker.py; gl_worker.py for GL), so first-frame
 latency, import time and peak memory (ru_maxrss of the child) are those of a new process.
@@ -309,7 +309,8 @@ def markdown(meta, rows, d, tgts) -> str:
                      f"{len(cold['jit_compiled'])} kernels compiled) |")
     L += ["", "## Targets (reported, not asserted)", "", "| target | value | limit | met |", "|---|---|---|---|"]
     for t in tgts:
-        v = t["value"] if isinstance(t["value"], str) else f"{t['value']:.3g} {t['unit']}"
+        digits = {"ms": 1, "MiB": 0}.get(t["unit"], 2)
+        v = t["value"] if isinstance(t["value"], str) else f"{t['value']:.{digits}f} {t['unit']}"
         aim = f" (aim {t['aim']})" if t["aim"] else ""
         limit = t["limit"] if isinstance(t["limit"], str) else f"{t['limit']:.4g}"
         L.append(f"| {t['target']} | {v} | {limit}{aim} | {'yes' if t['ok'] else '**no**'} |")
@@ -351,11 +352,13 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=10, help="timed frames per row (at least 10)")
     ap.add_argument("--warmup", type=int, default=2, help="untimed frames after the first one")
     ap.add_argument("--no-gl", dest="gl", action="store_false", help="skip the OpenGL side by side")
-    ap.add_argument("--retries", type=int, default=2, help="reruns of a row disturbed by other processes")
+    ap.add_argument("--retries", type=int, default=None,
+                    help="reruns of a row disturbed by other processes (default 1; 0 with --quick)")
     ap.add_argument("--max-load", type=float, default=10.0,
                     help="other processes' CPU use (%% of the machine) above which a row is rerun")
     args = ap.parse_args()
     args.frames = max(args.frames, 10)
+    args.retries = (0 if args.quick else 1) if args.retries is None else args.retries
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # so children are killed and temp folders removed
     started = time.perf_counter()
     log = lambda *a: print(*a, flush=True)  # noqa: E731

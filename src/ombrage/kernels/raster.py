@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .interpolation import perspective_weights
+
 SUBPIXEL = 256          # fixed-point steps per pixel
 HALF = SUBPIXEL // 2    # a pixel centre's offset
 TILE = 32               # tile side in pixels
@@ -184,9 +186,7 @@ def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, pare
     l1 = (edges[t, 1, 0] * px + edges[t, 1, 1] * py + edges[t, 1, 2]) * inv_area
     l2 = 1.0 - l0 - l1
     if perspective_correct:
-        q0, q1, q2 = l0 * inv_w[v0], l1 * inv_w[v1], l2 * inv_w[v2]
-        s = 1.0 / (q0 + q1 + q2)
-        l0, l1, l2 = q0 * s, q1 * s, q2 * s
+        l0, l1, l2 = perspective_weights(l0, l1, l2, inv_w[v0], inv_w[v1], inv_w[v2])
     depth[i, j] = l0 * view_depth[v0] + l1 * view_depth[v1] + l2 * view_depth[v2]
     if t < n_direct:
         face[i, j] = t
