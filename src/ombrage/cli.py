@@ -7,12 +7,18 @@ status 2; nothing is written, and an existing output file is left as it was.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import os
+import signal
 import sys
+import threading
 import warnings
 from pathlib import Path
 
-EXIT_BAD_INPUT = 2
+EXIT_BAD_INPUT = 2          # bad input: one line "error: FILE: WHERE: WHAT"
+EXIT_INTERNAL = 1           # a bug in ombrage (still one line)
+EXIT_INTERRUPTED = 130      # Ctrl-C or SIGTERM: nothing written
 
 
 class _UsageError(Exception):
@@ -84,10 +90,10 @@ def _render(args) -> None:
     from .renderer import render
 
     out, source = Path(args.output), Path(args.input)
-    aovs = [a.strip() for a in args.aov.split(",") if a.strip()]
+    aovs = list(dict.fromkeys(a.strip() for a in args.aov.split(",") if a.strip()))
     targets = [out] + [out.with_name(f"{out.stem}.{name}{out.suffix}") for name in aovs]
     for target in targets:
-        if target.exists() and source.exists() and target.resolve() == source.resolve():
+        if _same_file(target, source):
             raise SceneError("refusing to overwrite the input file", str(target))
         if target.is_dir():
             raise SceneError("is a directory, not an image file", str(target))
@@ -100,25 +106,175 @@ def _render(args) -> None:
         if name not in AOVS:
             raise SceneError(f"unknown AOV {name!r}; choose from {', '.join(AOVS)}", where="--aov")
     scene = load_scene(source)
+    for target in targets:                        # nor any image the scene reads (its textures)
+        for used in _input_files(scene):
+            if _same_file(target, used):
+                raise SceneError(f"refusing to overwrite {used}, a texture of the scene", str(target))
     overrides = {k: getattr(args, k) for k in ("width", "height", "shading", "reflection", "encoding", "threads",
                                                "samples") if getattr(args, k) is not None}
     try:                                          # before framing or allocating anything
-        dataclasses.replace(scene.render, **overrides).check()
+        settings = dataclasses.replace(scene.render, **overrides)
+        settings.check()
+        _check_memory(settings, aovs)
     except SceneError as error:
         key = error.where.rpartition(".")[2]
-        flag = key if key in overrides else "height" if key == "width" and "height" in overrides else None
+        size = ("width", "height", "samples")
+        flag = (key if key in overrides else
+                next((k for k in size if k in overrides), None) if key in ("width", "samples") else None)
         raise SceneError(error.what, "" if flag else scene.source, f"--{flag}" if flag else error.where) from None
     if source.suffix.lower() not in (".toml", ".json") and ("width" in overrides or "height" in overrides):
         scene.render.width = overrides.pop("width", scene.render.width)
         scene.render.height = overrides.pop("height", scene.render.height)
         scene.frame_objects()
     frame = render(scene, aovs=aovs, **overrides)
-    frame.save(out, bits=args.bits, alpha=args.alpha)
-    frame.save_aovs(out, aovs, bits=args.bits)
+    _check_finite(frame, out)
+    _write_all(frame, out, aovs, args.bits, args.alpha)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether a and b name the same existing file (through links, hard links included)."""
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        return False
+
+
+def _input_files(scene) -> list:
+    """The image files a loaded scene reads (its textures), for the overwrite check."""
+    files = []
+    for obj in scene.objects:
+        material = getattr(obj, "material", None)
+        for texture in (material.maps() if hasattr(material, "maps") else []):
+            name = getattr(texture, "name", "")
+            if name and Path(name).is_file():
+                files.append(Path(name))
+    return files
+
+
+BYTES_PER_SAMPLE = 64      # colour, depth, fragments and shading buffers (as RenderSettings.check counts)
+BYTES_PER_AOV = 16
+
+
+def _available_memory() -> int | None:
+    """Bytes this process may still allocate (Linux: MemAvailable, capped by the cgroup), or None."""
+    avail = None
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                avail = int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    try:
+        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+        used = int(Path("/sys/fs/cgroup/memory.current").read_text().strip())
+        if limit != "max" and avail is not None:
+            avail = min(avail, int(limit) - used)
+    except (OSError, ValueError):
+        pass
+    return avail
+
+
+def _check_memory(settings, aovs) -> None:
+    """Refuse, before allocating anything, a render bigger than the memory left."""
+    from .errors import SceneError
+
+    samples = settings.width * settings.height * settings.samples
+    need = samples * (BYTES_PER_SAMPLE + BYTES_PER_AOV * len(aovs))
+    avail = _available_memory()
+    if avail is not None and need > avail:
+        size = f"{settings.width}x{settings.height}"
+        if settings.samples > 1:
+            size += f" with {settings.samples} samples per pixel"
+        raise SceneError(f"{size} would need about {need / 2**30:.1f} GiB of memory, but only "
+                         f"{max(avail, 0) / 2**30:.1f} GiB is available", where="render.width")
+
+
+def _check_finite(frame, out: Path) -> None:
+    """Never write NaN: a non-finite pixel is a bug, reported, and written as 0."""
+    import numpy as np
+
+    arrays = [("colour", frame.color)] + [(name, a) for name, a in frame.aovs.items()]
+    for name, a in arrays:
+        bad = ~np.isfinite(a)
+        if bad.any():
+            warnings.warn(f"{out}: {int(bad.any(axis=-1).sum()) if a.ndim == 3 else int(bad.sum())} "
+                          f"{name} pixels were not finite (a bug in ombrage): written as 0", UserWarning)
+            a[bad] = 0.0
+
+
+def _write_all(frame, out: Path, aovs, bits: int, alpha: bool) -> None:
+    """Writes the image and its AOVs all or nothing: into a temporary folder beside ``out``,
+    then renamed into place (with Ctrl-C held back during the renames)."""
+    import shutil
+    import tempfile
+
+    from .errors import ImageError, OmbrageError
+
+    folder = out.parent
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=folder))
+    except OSError as e:
+        raise ImageError(f"cannot write: {e.strerror or e}", str(out)) from None
+    try:
+        tmp = staging / out.name
+        try:
+            frame.save(tmp, bits=bits, alpha=alpha)
+            written = [tmp] + [Path(p) for p in frame.save_aovs(tmp, aovs, bits=bits)]
+        except OmbrageError as error:             # name the file the user asked for, not ours
+            if error.file and Path(error.file).parent == staging:
+                error = type(error)(error.what, str(out.with_name(Path(error.file).name)), error.where)
+            raise error from None
+        except OSError as e:
+            raise ImageError(f"cannot write: {e.strerror or e}", str(out)) from None
+        with _signals_held():
+            for path in written:
+                final = out.with_name(path.name)
+                try:
+                    os.replace(path, final)
+                except OSError as e:
+                    raise ImageError(f"cannot write: {e.strerror or e}", str(final)) from None
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, handled as Ctrl-C: clean up, write nothing."""
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Holds SIGINT and SIGTERM back while the outputs are renamed into place: once begun,
+    the renames finish (the work is done; the signal is then ignored)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held = {sig: signal.signal(sig, lambda *_: None) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in held.items():
+            signal.signal(sig, handler)
+
+
+def _raise_terminated(signum, frame):
+    raise _Terminated()
 
 
 def main(argv=None) -> int:
     """Entry point of the console script; returns the exit status."""
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:                     # before or after the command itself
+        print("error: interrupted; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+
+
+def _main(argv) -> int:
     parser = _parser()
     try:
         args = parser.parse_args(argv)
@@ -133,8 +289,18 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     from .errors import OmbrageError
 
-    with warnings.catch_warnings(record=True) as caught:
+    subject = getattr(args, "input", None) or args.output
+    shown = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = f"warning: {_one_line(str(message))}"
+        if issubclass(category, UserWarning) and text not in shown:   # as they happen, once each
+            shown.add(text)
+            print(text, file=sys.stderr, flush=True)
+
+    with warnings.catch_warnings():
         warnings.simplefilter("always")
+        warnings.showwarning = show
         try:
             {"render": _render, "figures": _figures}[args.command](args)
             status = 0
@@ -142,17 +308,24 @@ def main(argv=None) -> int:
             print(f"error: {_one_line(error.line())}", file=sys.stderr)
             status = EXIT_BAD_INPUT
         except OSError as error:                  # e.g. the output folder is not writable
-            print(f"error: {args.output}: cannot write: {error.strerror or error}", file=sys.stderr)
+            print(f"error: {args.output}: cannot write: {_one_line(str(error.strerror or error))}", file=sys.stderr)
             status = EXIT_BAD_INPUT
         except KeyboardInterrupt:
             print("error: interrupted; nothing was written", file=sys.stderr)
-            status = 130
+            status = EXIT_INTERRUPTED
         except MemoryError:
-            print(f"error: {args.input}: not enough memory for this render", file=sys.stderr)
+            print(f"error: {subject}: not enough memory for this render", file=sys.stderr)
             status = EXIT_BAD_INPUT
-    for w in caught:
-        if issubclass(w.category, UserWarning):
-            print(f"warning: {_one_line(str(w.message))}", file=sys.stderr)
+        except RecursionError:
+            print(f"error: {subject}: nested too deeply to process", file=sys.stderr)
+            status = EXIT_BAD_INPUT
+        except Exception as error:                # a bug: still one line, unless debugging
+            if os.environ.get("OMBRAGE_DEBUG"):
+                raise
+            what = _one_line(str(error))[:300]
+            print(f"error: {subject}: internal error ({type(error).__name__}{': ' + what if what else ''}); "
+                  "this is a bug in ombrage (set OMBRAGE_DEBUG=1 for the traceback)", file=sys.stderr)
+            status = EXIT_INTERNAL
     return status
 
 

@@ -62,6 +62,9 @@ class _Light:
             raise SceneError(f"must be >= 0, got {c.tolist()}", where=f"{where}.color")
         if not (np.isfinite(self.intensity) and self.intensity >= 0):
             raise SceneError(f"must be a finite number >= 0, got {self.intensity!r}", where=f"{where}.intensity")
+        if np.any(self.radiance() > 1e30):          # sums and products of it stay finite (no NaN pixels)
+            raise SceneError(f"color * intensity must be at most 1e30, got {self.radiance().max():g}",
+                             where=f"{where}.intensity")
 
 
 @dataclass

@@ -64,6 +64,8 @@ class Material:
                 raise SceneError(f"expected 3 finite numbers, got {getattr(self, key)!r}", where=f"{where}.{key}")
             if np.any(value < 0):
                 raise SceneError(f"must be >= 0, got {value.tolist()}", where=f"{where}.{key}")
+            if np.any(value > 1e30):                # products and sums of them stay finite (no NaN pixels)
+                raise SceneError(f"must be at most 1e30, got {value.tolist()}", where=f"{where}.{key}")
         if not (np.isfinite(self.shininess) and self.shininess >= 0):
             raise SceneError(f"must be a finite number >= 0, got {self.shininess!r}", where=f"{where}.shininess")
         if not (0.0 <= self.opacity <= 1.0):
@@ -82,7 +84,7 @@ class Material:
     def transparent(self) -> bool:
         """Whether light passes through: opacity < 1, an opacity map, a texture with alpha < 1."""
         return (self.opacity < 1.0 or self.opacity_map is not None
-                or (self.texture is not None and float(self.texture.rgba[..., 3].min()) < 1.0))
+                or (self.texture is not None and not self.texture.opaque))
 
     def packed(self) -> np.ndarray:
         """(14,) float64: ambient(3) diffuse(3) specular(3) emission(3) shininess opacity."""

@@ -27,13 +27,24 @@ def vertex_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     Vertices that share a position share the normal (so unwelded seams stay smooth).
     A vertex with no face, or whose faces cancel out, gets a zero normal.
     """
-    _, group = np.unique(positions, axis=0, return_inverse=True)
-    group = group.reshape(-1)
+    group = _position_groups(positions)
     area_vectors = face_normals(positions, faces)
     acc = np.zeros((group.max(initial=-1) + 1, 3))
     for k in range(3):
         np.add.at(acc, group[faces[:, k]], area_vectors)
     return normalize(acc[group])
+
+
+def _position_groups(positions: np.ndarray) -> np.ndarray:
+    """(V,) int64: one id per distinct position (as np.unique(axis=0)'s inverse, ~5x faster)."""
+    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    order = np.lexsort((positions[:, 2], positions[:, 1], positions[:, 0]))
+    rows = positions[order]
+    new = np.ones(len(rows), dtype=bool)
+    np.any(rows[1:] != rows[:-1], axis=1, out=new[1:])
+    group = np.empty(len(rows), dtype=np.int64)
+    group[order] = np.cumsum(new) - 1
+    return group
 
 
 @dataclass

@@ -10,6 +10,7 @@ import numpy as np
 
 from .frame import AOVS, Frame
 from .errors import SceneError
+from .kernels.resolve import box_filter, min_filter
 from .lights import pack_lights
 from .pipeline.clipping import clip_faces, clip_planes
 from .pipeline.blending import composite, light_halos
@@ -66,12 +67,15 @@ def _render(scene: Scene, s, aovs) -> Frame:
 def _downsample(fine: Frame, n: int) -> Frame:
     """Box filter of n x n samples per pixel: colour and lighting AOVs averaged (alpha is
     then the covered fraction), depth = the nearest sample, normals averaged and renormalised."""
-    def box(a):
-        h, w = a.shape[0] // n, a.shape[1] // n
-        return a.reshape(h, n, w, n, *a.shape[2:]).mean(axis=(1, 3), dtype=np.float64).astype(np.float32)
-
     h, w = fine.depth.shape[0] // n, fine.depth.shape[1] // n
-    depth = fine.depth.reshape(h, n, w, n).min(axis=(1, 3))
+
+    def box(a):
+        out = np.empty((h, w, a.shape[2]), np.float32)
+        box_filter(a, n, out)
+        return out
+
+    depth = np.empty((h, w), np.float32)
+    min_filter(fine.depth, n, depth)
     aovs = {name: box(a) for name, a in fine.aovs.items()}
     if "normal" in aovs:
         length = np.linalg.norm(aovs["normal"], axis=2, keepdims=True)

@@ -57,10 +57,16 @@ class RenderSettings:
         bg = np.asarray(self.background, dtype=np.float64)
         if bg.shape != (3,) or not np.all(np.isfinite(bg)):
             raise SceneError(f"expected 3 finite numbers, got {self.background!r}", where=f"{where}.background")
+        if np.any(np.abs(bg) > 1e30):                # float32 pixels: keep every value finite
+            raise SceneError(f"must be at most 1e30, got {bg.tolist()}", where=f"{where}.background")
         if isinstance(self.max_layers, bool) or not isinstance(self.max_layers, int) or not 1 <= self.max_layers <= 64:
             raise SceneError(f"must be an integer in [1, 64], got {self.max_layers!r}", where=f"{where}.max_layers")
         if self.samples not in (1, 4, 9, 16):
             raise SceneError(f"must be 1, 4, 9 or 16, got {self.samples!r}", where=f"{where}.samples")
+        if self.width * self.height * self.samples > MAX_PIXELS:     # supersampling renders samples x pixels
+            raise SceneError(f"{self.width}x{self.height} with {self.samples} samples per pixel is too large: its "
+                             f"buffers would need {self.width * self.height * self.samples * 64 / 2**30:.1f} GiB "
+                             f"(at most {MAX_PIXELS} samples in all)", where=f"{where}.samples")
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise SceneError(f"must be a positive integer, got {self.threads!r}", where=f"{where}.threads")
 
@@ -162,10 +168,16 @@ def _check_camera(cam: Camera, where: str = "camera") -> None:
     forward = np.subtract(cam.target, cam.position, dtype=np.float64)
     if not np.any(forward):
         raise SceneError("position and target are the same point", where=f"{where}.target")
+    length = np.linalg.norm(forward)             # look_at normalizes it: neither overflow nor underflow
+    if not (np.isfinite(length) and length > 0):
+        raise SceneError(f"position and target are too {'far apart' if length else 'close'} to give a view "
+                         "direction in float64", where=f"{where}.target")
     up = np.asarray(cam.up, dtype=np.float64)
     if not np.any(up):
         raise SceneError("must not be the zero vector", where=f"{where}.up")
-    if np.linalg.norm(np.cross(forward, up)) <= 1e-9 * np.linalg.norm(forward) * np.linalg.norm(up):
+    if not 1e-100 <= np.linalg.norm(up) <= 1e100:
+        raise SceneError(f"must have a length between 1e-100 and 1e100, got {cam.up!r}", where=f"{where}.up")
+    if np.linalg.norm(np.cross(forward / length, up)) <= 1e-9 * np.linalg.norm(up):
         raise SceneError("is parallel to the view direction (target - position)", where=f"{where}.up")
     if not (0.0 < cam.fov_y < 180.0):
         raise SceneError(f"must be in (0, 180) degrees, got {cam.fov_y!r}", where=f"{where}.fov_y")

@@ -29,6 +29,7 @@ class Texture:
     wrap: str = "repeat"
     name: str = ""
     _levels: list | None = field(default=None, repr=False)
+    _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         data = np.asarray(self.data, dtype=np.float32)
@@ -48,7 +49,28 @@ class Texture:
 
     @property
     def rgba(self) -> np.ndarray:
-        """(H, W, 4) float32: grey -> RGB, missing alpha = 1."""
+        """(H, W, 4) float32: grey -> RGB, missing alpha = 1. Computed once: treat ``data``
+        as read-only (make a new Texture for new texels)."""
+        if "rgba" not in self._cache:
+            self._cache["rgba"] = self._rgba()
+        return self._cache["rgba"]
+
+    @property
+    def opaque(self) -> bool:
+        """Whether every texel's alpha is 1."""
+        if "opaque" not in self._cache:
+            self._cache["opaque"] = bool(self.data.shape[2] in (1, 3) or float(self.rgba[..., 3].min()) >= 1.0)
+        return self._cache["opaque"]
+
+    def flat(self, mipmapped: bool) -> np.ndarray:
+        """(N,) float32: the levels (all, or level 0 only) one after the other, RGBA interleaved."""
+        key = ("flat", mipmapped)
+        if key not in self._cache:
+            levels = self.levels() if mipmapped else self.levels()[:1]
+            self._cache[key] = np.concatenate([a.reshape(-1) for a in levels]).astype(np.float32)
+        return self._cache[key]
+
+    def _rgba(self) -> np.ndarray:
         d = self.data
         c = d.shape[2]
         rgb = np.repeat(d[..., :1], 3, axis=2) if c in (1, 2) else d[..., :3]
@@ -114,12 +136,15 @@ def pack_textures(textures: list) -> TexturePack:
     """Packs textures (a list of Texture, indexed as materials refer to them)."""
     chunks, levels, info, offset = [], [], [], 0
     for tex in textures:
-        pyramid = tex.levels() if tex.filter == "trilinear" else tex.levels()[:1]
+        mipmapped = tex.filter == "trilinear"
+        pyramid = tex.levels() if mipmapped else tex.levels()[:1]
         info.append((len(levels), len(pyramid), FILTERS.index(tex.filter), WRAPS.index(tex.wrap)))
         for a in pyramid:
             levels.append((offset, a.shape[0], a.shape[1]))
-            chunks.append(a.reshape(-1))
             offset += a.size
-    texels = np.concatenate(chunks) if chunks else np.zeros(4, np.float32)
-    return TexturePack(texels.astype(np.float32), np.array(levels, np.int64).reshape(-1, 3),
-                       np.array(info, np.int64).reshape(-1, 4))
+        chunks.append(tex.flat(mipmapped))
+    if not chunks:
+        texels = np.zeros(4, np.float32)
+    else:
+        texels = chunks[0] if len(chunks) == 1 else np.concatenate(chunks)
+    return TexturePack(texels, np.array(levels, np.int64).reshape(-1, 3), np.array(info, np.int64).reshape(-1, 4))

@@ -1,14 +1,17 @@
-"""The course as a gallery: every figure that can be rendered, from scene files."""
+"""The course as a gallery: every figure that can be rendered, from scene files.
+
+``ombrage figures -o DIR [--only fig10,fig14] [--width W] [--list]`` calls
+``build_gallery``. Each rendered panel is one scene file under ``examples/figures/``
+(``ombrage render`` of it gives the same image); catalogue.py lists the figures,
+checks.py the course's numbers checked on the renders, plots.py the matplotlib plots
+(optional), compose.py the layout, html.py the index page.
+"""
 
 from __future__ import annotations
 
-from pathlib import Path
+from .build import Gallery, build_gallery, figures_folder, listing
+from .catalogue import FIGURES, Figure, Panel
+from .checks import CheckResult, run_checks
 
-__all__ = ["build_gallery"]
-
-
-def build_gallery(folder: Path, only=(), width=None, list_only=False) -> None:
-    """Renders the figures into ``folder`` with an index.html (being written)."""
-    from ..errors import SceneError
-
-    raise SceneError("the figure gallery is not built yet", str(folder))
+__all__ = ["build_gallery", "listing", "figures_folder", "Gallery", "FIGURES", "Figure", "Panel",
+           "CheckResult", "run_checks"]

@@ -9,6 +9,7 @@ a partial file nor harms an existing one.
 from __future__ import annotations
 
 import os
+import stat
 import struct
 import tempfile
 import zlib
@@ -30,19 +31,76 @@ def encode_srgb(linear: np.ndarray) -> np.ndarray:
 
 
 def atomic_write(path, write) -> None:
-    """Calls ``write(tmp_path)`` then renames tmp_path onto ``path`` (same folder)."""
+    """Calls ``write(tmp_path)`` then renames tmp_path onto ``path`` (same folder).
+
+    The temporary file is flushed to disk before the rename, and gets the mode an
+    ordinary new file would (or the replaced file's). On any failure, Ctrl-C included,
+    it is removed and ``path`` is left as it was; OSErrors become ImageError naming ``path``.
+    """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise ImageError("the output folder does not exist", file=str(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
-    os.close(fd)
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
+    except OSError as e:
+        raise ImageError(f"cannot write: {e.strerror or e}", file=str(path)) from None
+    try:
+        os.close(fd)
+        os.chmod(tmp, _file_mode(path))
         write(tmp)
+        _fsync(tmp)
         os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+    except BaseException as e:
+        try:
+            Path(tmp).unlink(missing_ok=True)
+        except OSError:
+            pass
+        if isinstance(e, OSError):
+            raise ImageError(f"cannot write: {e.strerror or e}", file=str(path)) from None
         raise
+    _fsync(folder, directory=True)
+
+
+def _file_mode(path: Path) -> int:
+    """The permission bits for the new file: the replaced file's, else 0o666 less the umask."""
+    try:
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except OSError:
+        pass
+    try:                                          # Linux: read the umask without changing it
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return 0o666 & ~int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def _fsync(path, directory: bool = False) -> None:
+    """Flushes a file (or a folder's entries) to disk; best effort for folders."""
+    if os.name != "posix":
+        return
+    try:
+        fd = os.open(path, os.O_RDONLY | (getattr(os, "O_DIRECTORY", 0) if directory else 0))
+    except OSError:
+        if directory:
+            return
+        raise
+    try:
+        os.fsync(fd)
+    except OSError:
+        if not directory:
+            raise
+    finally:
+        os.close(fd)
+
+
+def _save_npy(tmp, pixels) -> None:
+    with open(tmp, "wb") as fh:
+        np.save(fh, pixels)
 
 
 def _png16(rgb16: np.ndarray) -> bytes:
@@ -68,7 +126,7 @@ def write_image(path, pixels: np.ndarray, encoding: str = "linear", bits: int = 
     suffix = path.suffix.lower()
     pixels = np.asarray(pixels, dtype=np.float32)
     if suffix == ".npy":
-        atomic_write(path, lambda tmp: np.save(open(tmp, "wb"), pixels))
+        atomic_write(path, lambda tmp: _save_npy(tmp, pixels))
         return
     if suffix == ".exr":
         _write_exr(path, pixels)
@@ -122,7 +180,7 @@ def read_image(path, srgb: bool = False) -> np.ndarray:
     """
     import warnings
 
-    from PIL import Image, UnidentifiedImageError
+    from PIL import Image
 
     path = Path(path)
     try:
@@ -134,6 +192,8 @@ def read_image(path, srgb: bool = False) -> np.ndarray:
                 if mode in ("I;16", "I;16B", "I;16L", "I"):
                     data = np.asarray(image, dtype=np.float64) / (65535.0 if mode.startswith("I;16") else 2**31 - 1)
                     data = data[..., None]
+                elif mode == "F":                 # 32-bit float TIFF: linear values as they are
+                    data = np.asarray(image, dtype=np.float64)[..., None]
                 else:
                     target = {"L": "L", "LA": "LA", "RGB": "RGB", "RGBA": "RGBA", "1": "L"}.get(mode, "RGBA")
                     data = np.asarray(image.convert(target), dtype=np.float64) / 255.0
@@ -141,11 +201,17 @@ def read_image(path, srgb: bool = False) -> np.ndarray:
         raise ImageError("no such image file", file=str(path)) from None
     except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
         raise ImageError(f"image too large to decode safely ({e})", file=str(path)) from None
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as e:
+    except MemoryError:
+        raise ImageError("not enough memory to decode this image", file=str(path)) from None
+    except Exception as e:                        # Pillow's plugins raise many kinds on bad data
         raise ImageError(f"not a readable image ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})",
                          file=str(path)) from None
     if data.ndim == 2:
         data = data[..., None]
+    if data.size == 0:
+        raise ImageError("the image has no pixels", file=str(path))
+    if not np.all(np.isfinite(data)):
+        raise ImageError("the image has non-finite (NaN or infinite) values", file=str(path))
     if srgb:
         colour = 1 if data.shape[2] <= 2 else 3
         data[..., :colour] = decode_srgb(data[..., :colour])

@@ -13,6 +13,7 @@ Recoverable problems (missing or broken MTL, missing texture) give a MeshWarning
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import warnings
@@ -21,8 +22,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import trimesh
-from trimesh.exchange.ply import load_ply
 
 from ..errors import MeshError
 
@@ -82,16 +81,53 @@ def load_mesh(path) -> list[MeshPart]:
     try:
         with np.errstate(all="ignore"):
             return reader(p, file)
-    except MeshError:
-        raise
+    except MeshError as e:
+        raise MeshError(e.what + _looks_like(p, ext), e.file, e.where) from None
     except MemoryError:
         raise MeshError("not enough memory to load this mesh", file) from None
     except OSError as e:
         raise MeshError(f"cannot read: {e.strerror or e}", file) from None
     except Exception as e:  # whatever trimesh/numpy say about a malformed file
         msg = (str(e).strip().splitlines() or [""])[0][:200]
-        raise MeshError(f"not a valid {ext[1:].upper()} file ({type(e).__name__}: {msg})",
-                        file) from None
+        raise MeshError(f"not a valid {ext[1:].upper()} file ({type(e).__name__}: {msg})"
+                        + _looks_like(p, ext), file) from None
+
+
+def _looks_like(p: Path, ext: str) -> str:
+    """" (the content looks like a PLY file: ...)" when the first bytes are another type's."""
+    looks = _sniff(p)                   # "no faces" from a PLY named .obj: say what it is
+    if not looks or looks == ext or {looks, ext} == {".glb", ".gltf"}:
+        return ""
+    kind = looks[1:].upper()
+    article = "an" if kind in ("OBJ", "OFF", "STL") else "a"
+    return f" (the content looks like {article} {kind} file: is the extension wrong?)"
+
+
+def _sniff(p: Path) -> str | None:
+    """The mesh type the first bytes of the file suggest (None if unclear)."""
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(4096)
+        size = p.stat().st_size
+    except OSError:
+        return None
+    text = head.lstrip(b"\xef\xbb\xbf \t\r\n")
+    if head.startswith(b"glTF"):
+        return ".glb"
+    if text.startswith(b"ply") and b"end_header" in head:
+        return ".ply"
+    if re.match(rb"(ST)?C?N?OFF\s", text):
+        return ".off"
+    if text.lower().startswith(b"solid") and b"facet" in head:
+        return ".stl"
+    if len(head) >= 84 and size == 84 + 50 * int.from_bytes(head[80:84], "little"):
+        return ".stl"
+    if text.startswith(b"{") and b'"asset"' in head:
+        return ".gltf"
+    if b"\0" not in head and re.search(rb"^[ \t]*f[ \t]+\S+[ \t]+\S+[ \t]+\S+", head, re.M) and \
+            re.search(rb"^[ \t]*v[ \t]+\S+[ \t]+\S+[ \t]+\S+", head, re.M):
+        return ".obj"
+    return None
 
 
 def _part(file, name, positions, faces, normals=None, uvs=None, colors=None, material=None):
@@ -426,6 +462,8 @@ def _read_ply(p: Path, file) -> list[MeshPart]:
     with open(p, "rb") as fh:
         texture = _check_ply_header(fh.read(1 << 16), file)
         fh.seek(0)
+        from trimesh.exchange.ply import load_ply          # imported when needed: it is slow to import
+
         raw = load_ply(fh, fix_texture=False, skip_materials=True)["metadata"]["_ply_raw"]
     vd = raw.get("vertex", {}).get("data")
     names = set() if vd is None else set(vd.keys() if isinstance(vd, dict) else vd.dtype.names)
@@ -516,6 +554,8 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
 
 def _read_trimesh(p: Path, file) -> list[MeshPart]:
     """STL, glTF, GLB via trimesh: one part per scene node, its transform applied."""
+    import trimesh                                          # imported when needed: it is slow to import
+
     if p.suffix.lower() == ".stl":  # trimesh's guesses at garbage give odd messages
         with open(p, "rb") as fh:
             head = fh.read(1024)
@@ -524,8 +564,26 @@ def _read_trimesh(p: Path, file) -> list[MeshPart]:
         if not binary and not (head.lstrip().lower().startswith(b"solid") and b"\0" not in head):
             raise MeshError("not an STL file (neither 'solid' text nor binary STL of the size "
                             "its triangle count gives)", file)
-    loaded = trimesh.load(str(p), file_type=p.suffix[1:].lower(), process=False,
-                          maintain_order=True)
+    if p.suffix.lower() == ".gltf":  # trimesh reads text that is not JSON as other things
+        try:
+            doc = json.loads(p.read_bytes().decode("utf-8-sig"))
+        except UnicodeDecodeError as e:
+            raise MeshError(f"not a glTF file (invalid UTF-8 at byte {e.start})", file) from None
+        except json.JSONDecodeError as e:
+            raise MeshError(f"not a glTF file (invalid JSON at line {e.lineno}, column {e.colno}: "
+                            f"{e.msg})", file) from None
+        except (ValueError, RecursionError) as e:
+            raise MeshError(f"not a glTF file (invalid JSON: {type(e).__name__})", file) from None
+        if not isinstance(doc, dict) or not isinstance(doc.get("asset"), dict):
+            raise MeshError("not a glTF file (no 'asset' object at the top level)", file)
+        del doc
+    try:
+        loaded = trimesh.load(str(p), file_type=p.suffix[1:].lower(), process=False,
+                              maintain_order=True)
+    except FileNotFoundError as e:  # a buffer or image file that the glTF names
+        if e.errno is None:
+            raise MeshError(f"the file '{e.filename or e}' it refers to is missing", file) from None
+        raise
     single = not isinstance(loaded, trimesh.Scene)
     scene = trimesh.Scene(loaded) if single else loaded
     parts = []

@@ -18,7 +18,7 @@ from numba import njit, prange
 Q_SCALE = 2.0 ** 24        # alpha_q = round(-log2(1 - alpha) * Q_SCALE)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def blend_weights(face, depth, alpha, count, q_total, q_face, opaque_depth, face_material, halo,
                   faces, p_world, eye, ortho, forward, world_from_view, tan_x, tan_y, light_halo,
                   weights, transmit, glow):
@@ -112,7 +112,7 @@ def blend_weights(face, depth, alpha, count, q_total, q_face, opaque_depth, face
             glow[i, j, 0], glow[i, j, 1], glow[i, j, 2] = gr, gg, gb
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _front(f, faces, p_world, dx, dy, dz):
     """Does face f face the ray (its counter-clockwise normal against the ray direction)?"""
     a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
@@ -122,7 +122,7 @@ def _front(f, faces, p_world, dx, dy, dz):
     return gx * dx + gy * dy + gz * dz < 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _glow(light_halo, n, ox, oy, oz, dx, dy, dz):
     """(1 - r / radius)^2 * intensity, r = distance from the light to the ray (0 beyond radius)."""
     px, py, pz = light_halo[n, 0] - ox, light_halo[n, 1] - oy, light_halo[n, 2] - oz

@@ -15,7 +15,7 @@ INSIDE, OUTSIDE, CROSSING = 0, 1, 2
 MAX_PIECES = 7          # a triangle cut by 6 planes is a polygon of at most 9 vertices
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def classify(clip, tris, planes, code):
     """code (T,) uint8: INSIDE every plane, OUTSIDE one plane entirely, or CROSSING.
 
@@ -41,7 +41,7 @@ def classify(clip, tris, planes, code):
             code[t] = CROSSING
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def clip_triangles(verts, planes):
     """Clips each triangle of verts (N, 3, 8) against every plane (P, 4).
 

@@ -14,7 +14,7 @@ from numba import njit, prange
 from .raster import HALF, SUBPIXEL, TILE, resolve_pixel
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def rasterize_layers(start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
                      n_direct, parent, piece_bary, n_vertices, perspective_correct, opaque_zndc, alpha_q,
                      face, bary, depth, count, q_total):

@@ -18,14 +18,14 @@ HALF = SUBPIXEL // 2    # a pixel centre's offset
 TILE = 32               # tile side in pixels
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def is_top_left(a, b):
     """The edge a*x + b*y + c owns the pixel centres lying exactly on it (y down):
     a left edge (a > 0) or a top edge (horizontal, interior below: a == 0, b > 0)."""
     return a > 0 or (a == 0 and b > 0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _snap(clip, v, width, height):
     """Vertex v's screen position in fixed point (perspective divide + viewport, y down)."""
     inv_w = 1.0 / clip[v, 3]
@@ -34,7 +34,7 @@ def _snap(clip, v, width, height):
     return x, y
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _edge(edges, bias, t, k, ax, ay, bx, by, sign):
     """Edge k of triangle t, from a to b: a*X + b*Y + c, oriented so the inside is > 0."""
     ea, eb, ec = (ay - by) * sign, (bx - ax) * sign, (ax * by - bx * ay) * sign
@@ -42,7 +42,7 @@ def _edge(edges, bias, t, k, ax, ay, bx, by, sign):
     bias[t, k] = 0 if is_top_left(ea, eb) else -1
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def setup_triangles(clip, tris, skip, width, height, cull_back, edges, bias, area2, zplane, bbox):
     """Perspective divide, viewport, fixed-point snap and edge equations, per triangle.
 
@@ -87,7 +87,7 @@ def setup_triangles(clip, tris, skip, width, height, cull_back, edges, bias, are
         bbox[t, 3] = min(width - 1, (max(x0, x1, x2) - HALF) // SUBPIXEL)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bin_triangles(bbox, tiles_x, tiles_y):
     """Lists, per TILE x TILE tile, the triangles whose bounding box touches it.
 
@@ -115,7 +115,7 @@ def bin_triangles(bbox, tiles_x, tiles_y):
     return start, items
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def rasterize_tiles(start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
                     n_direct, parent, piece_bary, n_vertices, perspective_correct, face, bary, depth, zndc):
     """Z-buffer rasterization into Fragments, one tile per task (no shared pixels, no races).
@@ -163,7 +163,7 @@ def rasterize_tiles(start, items, tiles_x, tris, edges, bias, area2, zplane, bbo
                               parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
                   n_vertices, perspective_correct, face, bary, depth):
     """Writes pixel (i, j)'s Fragment: the face its triangle t comes from (-1 if t < 0), the

@@ -21,7 +21,7 @@ FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2
 MAT_SHININESS = 12
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _pow(x, n):
     """x**n for x in [0, 1], n >= 0, with 0**0 = 1 as C's pow."""
     if n == 0.0:
@@ -31,7 +31,7 @@ def _pow(x, n):
     return math.exp(n * math.log(x))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection,
                kind, position, axis, radiance, attenuation, cos_cutoff, exponent):
     """Sums over the lights at one point: (dr, dg, db, sr, sg, sb) with
@@ -75,7 +75,7 @@ def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection,
     return dr, dg, db, sr, sg, sb
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _unit(x, y, z):
     n = math.sqrt(x * x + y * y + z * z)
     if n == 0.0:
@@ -83,7 +83,7 @@ def _unit(x, y, z):
     return x / n, y / n, z / n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def view_vector(px, py, pz, eye, ortho, forward):
     """V: unit vector from the point to the eye (or against the view direction if ortho)."""
     if ortho:
@@ -91,7 +91,7 @@ def view_vector(px, py, pz, eye, ortho, forward):
     return _unit(eye[0] - px, eye[1] - py, eye[2] - pz)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def shade_points(p, n, material_id, materials, reflection, eye, ortho, forward,
                  kind, position, axis, radiance, attenuation, cos_cutoff, exponent, out):
     """Diffuse and specular light at N points: out (N, 6) = p_d * d (3), p_s * s (3).
@@ -110,7 +110,7 @@ def shade_points(p, n, material_id, materials, reflection, eye, ortho, forward,
         out[i, 3], out[i, 4], out[i, 5] = materials[m, 6] * sr, materials[m, 7] * sg, materials[m, 8] * sb
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _interp3(arr, a, b, c, w0, w1, w2, o=0):
     """Barycentric interpolation of columns o..o+2 of arr at the face's vertices a, b, c."""
     return (w0 * arr[a, o] + w1 * arr[b, o] + w2 * arr[c, o],
@@ -118,7 +118,7 @@ def _interp3(arr, a, b, c, w0, w1, w2, o=0):
             w0 * arr[a, o + 2] + w1 * arr[b, o + 2] + w2 * arr[c, o + 2])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
     """How many level-0 texels one pixel covers at NDC (x, y) (OpenGL's rho), exactly,
     from the face's clip-space vertices (homogeneous barycentrics: valid even for w <= 0).
@@ -149,11 +149,12 @@ def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
     return max(rx, ry)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
-               texels, levels, info, out, scratch):
+               texels, levels, info, out, texel, scratch):
     """The texture and vertex-colour factors at one pixel of face f, into out (10,):
-    k_ad (3) multiplies p_a and p_d, k_s (3) p_s, k_e (3) the emission, then opacity."""
+    k_ad (3) multiplies p_a and p_d, k_s (3) p_s, k_e (3) the emission, then opacity.
+    texel, scratch: (4,) float64 work space."""
     for n in range(9):
         out[n] = 1.0
     out[9] = 1.0
@@ -164,7 +165,6 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
     u = w0 * uv[a, 0] + w1 * uv[b, 0] + w2 * uv[c, 0]
     v = w0 * uv[a, 1] + w1 * uv[b, 1] + w2 * uv[c, 1]
     x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
-    texel = scratch[:4]
     for slot in range(4):
         tex = maps[m, slot]
         if tex < 0:
@@ -173,7 +173,7 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
         if info[tex, 2] == TRILINEAR:
             lev = info[tex, 0]
             rho = uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, levels[lev, 2], levels[lev, 1])
-        sample(texels, levels, info, tex, u, v, rho, texel, scratch[4:])
+        sample(texels, levels, info, tex, u, v, rho, texel, scratch)
         if slot == 3:                                            # opacity map: its first channel
             out[9] *= texel[0]
             continue
@@ -183,7 +183,7 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
             out[9] *= texel[3]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, ambient,
                  mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light,
                  kind, position, axis, radiance, attenuation, cos_cutoff, exponent,
@@ -204,7 +204,8 @@ def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, 
     height, width = face.shape
     for i in prange(height):
         k = np.empty(10)
-        scratch = np.empty(8)
+        texel = np.empty(4)
+        scratch = np.empty(4)
         for j in range(width):
             f = face[i, j]
             if f < 0:
@@ -244,8 +245,12 @@ def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, 
                 o = 6 * back
                 dr, dg, db = face_light[f, o], face_light[f, o + 1], face_light[f, o + 2]
                 sr, sg, sb = face_light[f, o + 3], face_light[f, o + 4], face_light[f, o + 5]
-            surface_at(f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
-                       texels, levels, info, k, scratch)
+            if maps[m, 0] < 0 and maps[m, 1] < 0 and maps[m, 2] < 0 and maps[m, 3] < 0 and not maps[m, 4]:
+                for n in range(10):
+                    k[n] = 1.0
+            else:
+                surface_at(f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
+                           texels, levels, info, k, texel, scratch)
             dr, dg, db, sr, sg, sb = dr * k[0], dg * k[1], db * k[2], sr * k[3], sg * k[4], sb * k[5]
             ar, ag, ab = materials[m, 0] * ambient[0] * k[0], materials[m, 1] * ambient[1] * k[1], materials[m, 2] * ambient[2] * k[2]
             er, eg, eb = materials[m, 9] * k[6], materials[m, 10] * k[7], materials[m, 11] * k[8]
@@ -260,7 +265,7 @@ def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, 
                 components[3, i, j, 0], components[3, i, j, 1], components[3, i, j, 2] = sr, sg, sb
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def face_frames(p_world, faces, centre, normal):
     """Per face: centre (F, 3) its centroid, normal (F, 3) its unit geometric normal (0 if degenerate)."""
     for f in prange(faces.shape[0]):

@@ -15,7 +15,7 @@ NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 REPEAT, CLAMP, MIRROR = 0, 1, 2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def wrap_index(i, n, mode):
     """Texel index i folded into [0, n) by the wrap mode."""
     if mode == CLAMP:
@@ -26,7 +26,7 @@ def wrap_index(i, n, mode):
     return i % n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _level_sample(texels, levels, level, u, v, bilinear, wrap, out):
     """Adds nothing: writes the RGBA sample of one level into out (4,)."""
     offset, h, w = levels[level, 0], levels[level, 1], levels[level, 2]
@@ -51,7 +51,7 @@ def _level_sample(texels, levels, level, u, v, bilinear, wrap, out):
         out[c] = (1 - fy) * ((1 - fx) * t00 + fx * t01) + fy * ((1 - fx) * t10 + fx * t11)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def sample(texels, levels, info, tex, u, v, rho, out, scratch):
     """RGBA of texture ``tex`` at (u, v) into out (4,). rho: the footprint of a pixel in
     level-0 texels (from the screen derivatives of u, v); used by trilinear only.
@@ -72,7 +72,7 @@ def sample(texels, levels, info, tex, u, v, rho, out, scratch):
             out[c] = (1.0 - f) * out[c] + f * scratch[c]
 
 
-@njit(cache=True, parallel=False)
+@njit(cache=True, error_model="numpy", parallel=False)
 def sample_many(texels, levels, info, tex, uv, rho, out):
     """Samples N points: uv (N, 2), rho (N,) -> out (N, 4). For tests and tools."""
     scratch = np.empty(4)

@@ -1,0 +1,315 @@
+"""Renders the catalogue's figures into a folder: panels, figures, thumbnails, the scene
+files they came from, and index.html."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import MeshError, OmbrageError, SceneError
+from . import checks as _checks
+from . import compose, plots
+from .catalogue import FIGURES, Figure, Panel
+
+__all__ = ["build_gallery", "figures_folder", "Renders", "Rendered", "Gallery", "FigureResult", "PanelResult",
+           "LIGHTING_AOVS", "THUMB_WIDTH"]
+
+LIGHTING_AOVS = ("emission", "ambient", "diffuse", "specular")
+THUMB_WIDTH = 200
+TEXTURE_KEYS = ("texture", "specular_map", "emission_map", "opacity_map")
+
+
+def figures_folder() -> Path:
+    """examples/figures/ of the source tree (or $OMBRAGE_FIGURES)."""
+    env = os.environ.get("OMBRAGE_FIGURES", "").strip()
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[3] / "examples" / "figures"
+
+
+@dataclass
+class Rendered:
+    name: str
+    scene: object
+    frame: object
+    seconds: float
+
+
+class Renders:
+    """Scene name -> Rendered, each scene loaded and rendered once, on first use, at the
+    scene file's size or at ``width`` (height keeping the file's aspect)."""
+
+    def __init__(self, folder: Path, width: int | None = None) -> None:
+        self.folder = Path(folder)
+        self.width = width
+        self._scenes, self._renders = {}, {}
+
+    def path(self, name: str) -> Path:
+        return self.folder / f"{name}.toml"
+
+    def scene(self, name: str):
+        if name not in self._scenes:
+            from ..io.scene_file import load_scene
+
+            self._scenes[name] = load_scene(self.path(name))
+        return self._scenes[name]
+
+    def size(self, name: str) -> tuple[int, int] | None:
+        """(width, height) overrides for this scene, None to keep the file's."""
+        if self.width is None:
+            return None
+        s = self.scene(name).render
+        return self.width, max(1, int(round(self.width * s.height / s.width)))
+
+    def __getitem__(self, name: str) -> Rendered:
+        if name not in self._renders:
+            from ..renderer import render
+
+            scene = self.scene(name)
+            size = self.size(name)
+            overrides = {} if size is None else {"width": size[0], "height": size[1]}
+            start = time.perf_counter()
+            frame = render(scene, aovs=LIGHTING_AOVS, **overrides)
+            self._renders[name] = Rendered(name, scene, frame, time.perf_counter() - start)
+        return self._renders[name]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._renders
+
+    @staticmethod
+    def figure_scenes(figure_id: str) -> list[str]:
+        return next(f for f in FIGURES if f.id == figure_id).scenes
+
+
+@dataclass
+class PanelResult:
+    panel: Panel
+    image: str                 # path relative to the gallery folder
+    scene_link: str | None     # the copied scene file, relative to the gallery folder
+    command: str | None        # the ombrage render command that reproduces the image
+
+
+@dataclass
+class FigureResult:
+    figure: Figure
+    image: str | None = None
+    thumbnail: str | None = None
+    panels: list = field(default_factory=list)
+    checks: list = field(default_factory=list)
+    skipped: str | None = None          # why the figure was not rendered
+    notes: list = field(default_factory=list)
+    seconds: float = 0.0
+
+
+@dataclass
+class Gallery:
+    folder: Path
+    figures: list
+    seconds: float
+    width: int | None
+
+    @property
+    def checks(self) -> list:
+        return [c for f in self.figures for c in f.checks]
+
+    def result(self, figure_id: str) -> FigureResult:
+        return next(f for f in self.figures if f.figure.id == figure_id)
+
+
+def _select(only) -> list[Figure]:
+    ids = [f.id for f in FIGURES]
+    wanted = [o.strip() for o in (only or ()) if o and o.strip()]
+    for o in wanted:
+        if o not in ids:
+            import difflib
+
+            near = difflib.get_close_matches(o, ids, n=1)
+            hint = f"did you mean {near[0]!r}?" if near else f"choose from {', '.join(ids)}"
+            raise SceneError(f"unknown figure {o!r}; {hint}", where="--only")
+    return [f for f in FIGURES if not wanted or f.id in wanted]
+
+
+def listing() -> list[str]:
+    """One line per figure: id, course section, English title, scene files."""
+    lines = []
+    for f in FIGURES:
+        scenes = ", ".join(f"{s}.toml" for s in f.scenes) or "(plot only)"
+        lines.append(f"{f.id:<13} §{f.section:<4} {f.title_en}: {scenes}")
+    return lines
+
+
+def _skippable(error: OmbrageError) -> bool:
+    """Scene errors that mean 'this build lacks something', not 'this file is wrong':
+    a key this version does not know yet, a mesh file that is not there (course data)."""
+    return ("unknown key" in error.what or "no such mesh file" in error.what
+            or (isinstance(error, MeshError) and "no such file" in error.what))
+
+
+def _command(renders: Renders, panel: Panel, scene_link: str) -> str:
+    out = f"{panel.scene}.png"
+    cmd = f"ombrage render {scene_link} -o {out}"
+    size = renders.size(panel.scene)
+    if size is not None:
+        cmd += f" --width {size[0]} --height {size[1]}"
+    if panel.aov:
+        cmd += f" --aov {panel.aov}"
+    return cmd
+
+
+def _assets(scene_file: Path) -> list[Path]:
+    """The files a scene file names (meshes, image textures), resolved."""
+    from ..io.scene_file import read_document
+
+    doc = read_document(scene_file)
+    found = []
+    for obj in doc.get("objects", []) if isinstance(doc.get("objects"), list) else []:
+        if not isinstance(obj, dict):
+            continue
+        if isinstance(obj.get("mesh"), str):
+            found.append(scene_file.parent / obj["mesh"])
+        material = obj.get("material", {})
+        if isinstance(material, dict):
+            found.extend(scene_file.parent / material[k] for k in TEXTURE_KEYS if isinstance(material.get(k), str))
+    return [p.resolve() for p in found]
+
+
+def _copy(src: Path, dst: Path) -> None:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    if dst.exists():
+        dst.unlink()
+    shutil.copyfile(src, dst)
+
+
+def _copy_scene(source: Path, name: str, scenes_out: Path, notes: list) -> str:
+    """Copies examples/figures/NAME.toml to DIR/scenes/figures/ with the files it names
+    that lie under examples/ (so relative paths keep working); returns the link."""
+    root = source.parent.resolve()                          # examples/
+    scene_file = source / f"{name}.toml"
+    rel = scene_file.resolve().relative_to(root)
+    _copy(scene_file, scenes_out / rel)
+    for asset in _assets(scene_file):
+        try:
+            asset_rel = asset.relative_to(root)
+        except ValueError:
+            note = f"{name}.toml reads {asset.name} from outside examples/ (not copied)"
+            if note not in notes:
+                notes.append(note)
+            continue
+        if asset.is_file() and not (scenes_out / asset_rel).exists():
+            _copy(asset, scenes_out / asset_rel)
+    return f"scenes/{rel.as_posix()}"
+
+
+def _font_size(height: int) -> int:
+    return max(8, int(round(height * 0.055)))
+
+
+def _build_figure(fig: Figure, renders: Renders, source: Path, out: Path, can_plot: bool) -> FigureResult:
+    result = FigureResult(fig)
+    start = time.perf_counter()
+    rows, tiles, saved = [], [], {}
+    panels_out = out / "panels"
+    for row in fig.rows:
+        row_tiles = []
+        for panel in row:
+            if panel.plot:
+                if not can_plot:
+                    result.notes.append(f"plot '{panel.label}' skipped: matplotlib is not installed")
+                    continue
+                ref = next((p for p in fig.panels if p.scene), None)
+                if ref is not None:
+                    w0, h0 = renders.size(ref.scene) or (renders.scene(ref.scene).render.width,
+                                                         renders.scene(ref.scene).render.height)
+                else:
+                    w0, h0 = (renders.width, int(round(renders.width * 0.75))) if renders.width else (320, 240)
+                img = plots.draw(panel.plot, renders, max(1, int(round(w0 * panel.width))), h0)
+                rel = f"panels/{fig.id}_{panel.plot}.png"
+                compose.save_png(out / rel, img)
+                result.panels.append(PanelResult(panel, rel, None, None))
+            else:
+                r = renders[panel.scene]
+                base = panels_out / f"{panel.scene}.png"
+                if panel.key not in saved:
+                    panels_out.mkdir(parents=True, exist_ok=True)
+                    if panel.aov:
+                        r.frame.save_aovs(base, [panel.aov])
+                    else:
+                        r.frame.save(base)
+                    saved[panel.key] = True
+                rel = f"panels/{panel.key}.png"
+                img = compose.read_png(out / rel)
+                link = _copy_scene(source, panel.scene, out / "scenes", result.notes)
+                result.panels.append(PanelResult(panel, rel, link, _command(renders, panel, link)))
+            tiles.append(img)
+            row_tiles.append(compose.labelled(img, panel.label, _font_size(img.shape[0])))
+        rows.append(row_tiles)
+    result.checks = _checks.run_checks(fig, renders)
+    if tiles:
+        compose.save_png(out / f"{fig.id}.png", compose.compose(rows))
+        result.image = f"{fig.id}.png"
+        (out / "thumbs").mkdir(exist_ok=True)
+        compose.save_png(out / "thumbs" / f"{fig.id}.png", compose.thumbnail(tiles, THUMB_WIDTH), optimize=True)
+        result.thumbnail = f"thumbs/{fig.id}.png"
+    else:
+        result.skipped = "; ".join(result.notes) or "nothing to draw"
+    result.seconds = time.perf_counter() - start
+    return result
+
+
+def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=None) -> Gallery | list[str]:
+    """Renders the course's figures into ``folder``: FIG.png (panels side by side, with
+    labels), panels/ (each panel exactly as ``ombrage render`` writes it), thumbs/,
+    scenes/ (copies of the scene files and what they read) and index.html (captions in
+    French and English, sections, links, the numeric checks).
+
+    only: figure ids (``--only``); width: every panel this wide, heights keeping their
+    aspect (``--width``); list_only: write the figure list to stdout and return it.
+    source: the folder of the figure scenes (default: examples/figures of the checkout).
+    Returns a Gallery (its figures' results and checks). Raises SceneError for an
+    unknown figure id or a scene file that cannot be rendered; a figure whose scene needs
+    a key this version lacks, or a mesh that is not there, is skipped with a warning.
+    """
+    figures = _select(only)
+    if list_only:
+        lines = [line for line in listing() if line.split()[0] in {f.id for f in figures}]
+        sys.stdout.write("\n".join(lines) + "\n")
+        return lines
+    if width is not None and (isinstance(width, bool) or not isinstance(width, int) or width <= 0):
+        raise SceneError(f"must be a positive integer, got {width!r}", where="--width")
+    source = Path(source) if source is not None else figures_folder()
+    if not source.is_dir():
+        raise SceneError("the figures' scene files are not there (the gallery needs the source tree's "
+                         "examples/figures/, or OMBRAGE_FIGURES set to it)", str(source))
+    out = Path(folder)
+    if out.exists() and not out.is_dir():
+        raise SceneError("exists and is not a folder", str(out))
+    out.mkdir(parents=True, exist_ok=True)
+    can_plot = plots.available()
+    if not can_plot and any(p.plot for f in figures for p in f.panels):
+        warnings.warn("matplotlib is not installed: the plot panels are skipped "
+                      "(pip install matplotlib)", UserWarning)
+    start = time.perf_counter()
+    renders = Renders(source, width)
+    results = []
+    for fig in figures:
+        try:
+            results.append(_build_figure(fig, renders, source, out, can_plot))
+        except OmbrageError as error:
+            if not _skippable(error):
+                raise
+            warnings.warn(f"figure {fig.id} skipped: {error.line()}", UserWarning)
+            results.append(FigureResult(fig, skipped=error.line()))
+    gallery = Gallery(out, results, time.perf_counter() - start, width)
+    from .html import write_index
+
+    write_index(gallery)
+    failed = [c for c in gallery.checks if not c.passed]
+    if failed:
+        warnings.warn(f"{len(failed)} numeric check(s) failed: "
+                      + "; ".join(f"{c.figure}: {c.name}: {c.message}" for c in failed), UserWarning)
+    return gallery

@@ -1,0 +1,389 @@
+"""The numbers the course gives, checked on the rendered arrays.
+
+Each ``check_*`` function takes arrays (a frame's linear ``color`` (H, W, 4), its AOVs
+(H, W, 3), expected values) and returns a ``CheckResult``; it knows nothing of files.
+The ``FIGURE_CHECKS`` functions read the expected values from the figures' scenes (so a
+scene edited to p_a = 0.3 is checked against 0.3) and call them. ``build_gallery``
+writes the results into index.html; tests/test_gallery.py runs them too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import transforms
+
+__all__ = ["CheckResult", "check_uniform_disc", "check_peak", "check_components_sum", "check_staircase",
+           "check_highlight_area", "check_highlight_kept", "check_barycentric", "check_scaled",
+           "check_blend", "check_checker_lookup", "FIGURE_CHECKS", "run_checks"]
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """status: "pass" or "fail"; message: what was measured against what was expected."""
+
+    figure: str
+    name: str
+    status: str
+    message: str
+
+    @property
+    def passed(self) -> bool:
+        return self.status == "pass"
+
+
+def _result(name: str, ok: bool, message: str, figure: str = "") -> CheckResult:
+    return CheckResult(figure, name, "pass" if ok else "fail", message)
+
+
+def _v(x) -> str:
+    x = np.atleast_1d(np.asarray(x, dtype=np.float64))
+    if np.allclose(x, x[0]):
+        return f"{x[0]:.4f}"
+    return "(" + ", ".join(f"{v:.4f}" for v in x) + ")"
+
+
+def _covered(color: np.ndarray) -> np.ndarray:
+    return color[..., 3] > 0
+
+
+# ----------------------------------------------------------------------------- array checks
+
+def check_uniform_disc(color, expected, name="uniform disc", tol=1e-6) -> CheckResult:
+    """Every covered pixel equals ``expected`` (figure 5: I_p = p_a I_a, the same everywhere)."""
+    covered = _covered(color)
+    if not covered.any():
+        return _result(name, False, "no pixel is covered by the object")
+    values = color[covered][:, :3].astype(np.float64)
+    expected = np.broadcast_to(np.asarray(expected, np.float64), (3,))
+    dev = float(np.abs(values - expected).max())
+    return _result(name, dev <= tol, f"{covered.sum()} pixels, all {_v(values.mean(axis=0))} "
+                   f"(max deviation {dev:.1e}); p_a I_a = {_v(expected)}")
+
+
+def check_peak(color, expected, name="brightest pixel", tol=None) -> CheckResult:
+    """The brightest covered pixel equals ``expected`` (figure 7: p_d I_l, where N faces L).
+    The default tolerance allows for the pixel grid missing the exact point: 0.3 / side."""
+    covered = _covered(color)
+    if not covered.any():
+        return _result(name, False, "no pixel is covered by the object")
+    tol = max(2e-3, 0.3 / min(color.shape[:2])) if tol is None else tol
+    peak = color[covered][:, :3].astype(np.float64).max(axis=0)
+    expected = np.broadcast_to(np.asarray(expected, np.float64), (3,))
+    dev = float(np.abs(peak - expected).max())
+    return _result(name, dev <= tol, f"brightest pixel {_v(peak)}, p_d I_l = {_v(expected)} "
+                   f"(difference {dev:.1e}, tolerance {tol:.0e})")
+
+
+def check_components_sum(color, emission, ambient, diffuse, specular, name="sum of the components",
+                         tol=1e-5) -> CheckResult:
+    """emission + ambient + diffuse + specular, clamped to [0, 1], equals the colour
+    (figure 10: the total image is the sum of the terms, before clamping)."""
+    covered = _covered(color)
+    if not covered.any():
+        return _result(name, False, "no pixel is covered by the object")
+    total = (np.asarray(emission, np.float64) + ambient + diffuse + specular)[covered]
+    dev = float(np.abs(np.clip(total, 0.0, 1.0) - color[covered][:, :3]).max())
+    clamped = float(np.mean(np.any(total > 1.0, axis=1)))
+    return _result(name, dev <= tol, f"max |clamp(a + d + s) - total| = {dev:.1e} on {covered.sum()} pixels; "
+                   f"unclamped sum up to {total.max():.3f}, {100 * clamped:.1f}% of pixels clamped")
+
+
+def check_staircase(color, levels, name="flat steps", tol=1e-6) -> CheckResult:
+    """Figure 12's staircase is flat: every column is one value, and the values met from
+    left to right are the strips' emissions, increasing, each strip perfectly uniform."""
+    rgb = color[..., :3].astype(np.float64)
+    column_spread = float((rgb.max(axis=0) - rgb.min(axis=0)).max())
+    row = rgb[rgb.shape[0] // 2, :, 0]
+    plateaus = [row[0]]
+    for v in row[1:]:
+        if abs(v - plateaus[-1]) > tol:
+            plateaus.append(v)
+    levels = sorted(float(x) for x in levels)
+    ok = (column_spread <= tol and len(plateaus) == len(levels)
+          and all(abs(p - q) <= tol for p, q in zip(plateaus, levels)))
+    return _result(name, ok, f"{len(plateaus)} flat steps {', '.join(f'{p:.2f}' for p in plateaus)} "
+                   f"(expected {', '.join(f'{q:.2f}' for q in levels)}); within a column values vary by "
+                   f"{column_spread:.1e}: any band the eye sees is not in the image")
+
+
+def _area(spec, threshold) -> int:
+    return int(np.count_nonzero(np.asarray(spec).max(axis=2) > threshold))
+
+
+def check_highlight_area(spec_phong, spec_blinn_same, spec_blinn_4n, threshold,
+                         name="Blinn-Phong n' = 4n matches Phong n") -> CheckResult:
+    """Figure 9: the highlight (specular > threshold) of Blinn-Phong with the same n is
+    much wider than Phong's (> 2x the area); with 4n it is the same size (within 40%)."""
+    a_p, a_b, a_b4 = _area(spec_phong, threshold), _area(spec_blinn_same, threshold), _area(spec_blinn_4n, threshold)
+    if a_p == 0:
+        return _result(name, False, "the Phong highlight is empty")
+    ok = a_b >= 2 * a_p and 0.6 <= a_b4 / a_p <= 1.4
+    return _result(name, ok, f"highlight areas (specular > {threshold:.2f}): Phong n {a_p} px, Blinn-Phong n "
+                   f"{a_b} px ({a_b / a_p:.2f}x), Blinn-Phong 4n {a_b4} px ({a_b4 / a_p:.2f}x)")
+
+
+def check_highlight_kept(spec_gouraud, spec_phong, spec_fine, expected_peak,
+                         name="Phong shading keeps the highlight") -> CheckResult:
+    """Figures 13-14: on the coarse sphere, with the highlight's centre inside a facet,
+    Phong shading reaches the full p_s I_l (>= 90%) where Gouraud stays below half of it,
+    and the Phong highlight is where the fine sphere's is (within 3% of the width)."""
+    g, p = np.asarray(spec_gouraud).max(axis=2), np.asarray(spec_phong).max(axis=2)
+    f = np.asarray(spec_fine).max(axis=2)
+    peak = float(np.max(expected_peak))
+    at_p = np.array(np.unravel_index(np.argmax(p), p.shape))
+    at_f = np.array(np.unravel_index(np.argmax(f), f.shape))
+    distance = float(np.linalg.norm(at_p - at_f))
+    allowed = max(2.0, 0.03 * p.shape[1])
+    ok = p.max() >= 0.9 * peak and g.max() <= 0.5 * p.max() and distance <= allowed
+    return _result(name, ok, f"peak specular: Gouraud {g.max():.3f}, Phong {p.max():.3f} (p_s I_l = {peak:.3f}); "
+                   f"Phong's highlight {distance:.1f} px from the fine sphere's (allowed {allowed:.1f})")
+
+
+def check_barycentric(color, corners_px, corner_colors, scale=1.0, name="barycentric interpolation",
+                      tol=2e-3) -> CheckResult:
+    """Figure 16: each pixel inside the triangle equals sum w_k f_k, the w_k being ratios of
+    areas computed here from the corners' pixel positions (x right, y down)."""
+    h, w = color.shape[:2]
+    y, x = np.mgrid[0:h, 0:w] + 0.5
+    (x0, y0), (x1, y1), (x2, y2) = np.asarray(corners_px, np.float64)
+
+    def area(ax, ay, bx, by, cx, cy):
+        return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+    whole = area(x0, y0, x1, y1, x2, y2)
+    w0 = area(x, y, x1, y1, x2, y2) / whole
+    w1 = area(x0, y0, x, y, x2, y2) / whole
+    w2 = 1.0 - w0 - w1
+    inside = (np.minimum(np.minimum(w0, w1), w2) > 0.01) & _covered(color)
+    if not inside.any():
+        return _result(name, False, "no pixel inside the triangle")
+    f = np.asarray(corner_colors, np.float64)
+    expected = (w0[..., None] * f[0] + w1[..., None] * f[1] + w2[..., None] * f[2]) * scale
+    dev = float(np.abs(expected[inside] - color[inside][:, :3]).max())
+    return _result(name, dev <= tol, f"{inside.sum()} pixels inside the triangle: max |w_i f_i + w_j f_j + "
+                   f"w_k f_k - pixel| = {dev:.1e}")
+
+
+def check_scaled(reference, image, factor, name="scaled", tol=1e-5) -> CheckResult:
+    """image == factor * reference (attenuation: a constant c divides by c)."""
+    reference, image = np.asarray(reference, np.float64), np.asarray(image, np.float64)
+    dev = float(np.abs(image - factor * reference).max())
+    return _result(name, dev <= tol * max(1.0, float(reference.max())),
+                   f"max |image - {factor:g} x reference| = {dev:.1e} (reference up to {reference.max():.3f})")
+
+
+def check_blend(color_t, color_0, color_1, t, name="blend", tol=2e-3) -> CheckResult:
+    """Transparency (4.6): where the object is (the t = 0 and t = 1 images differ) and not
+    clamped, I = t I(P) + (1 - t) I(behind P), I(P) from t = 1, I(behind) from t = 0."""
+    c_t, c_0, c_1 = (np.asarray(c, np.float64)[..., :3] for c in (color_t, color_0, color_1))
+    where = np.any(np.abs(c_1 - c_0) > 1e-3, axis=2) & np.all(c_1 < 0.999, axis=2)
+    if not where.any():
+        return _result(name, False, "the object is not visible: the t = 0 and t = 1 images are the same")
+    dev = float(np.abs(c_t - (t * c_1 + (1 - t) * c_0))[where].max())
+    return _result(name, dev <= tol, f"{where.sum()} pixels: max |I - (t I(P) + (1 - t) I(behind))| = {dev:.1e}")
+
+
+def check_checker_lookup(color, parity, valid, colors, name="texture lookup", min_match=0.99,
+                         expect_match=True) -> CheckResult:
+    """Section 6.3: ``parity`` (H, W) is the checker square each pixel should show (from
+    the exact ray-floor intersection), ``valid`` where that is unambiguous. With
+    ``expect_match``, at least ``min_match`` of those pixels show it; without, fewer do
+    (the screen-space image is visibly wrong)."""
+    rgb = np.asarray(color, np.float64)[..., :3].mean(axis=2)
+    light, dark = float(np.mean(colors[0])), float(np.mean(colors[1]))
+    shows0 = np.abs(rgb - light) < np.abs(rgb - dark)
+    n = int(valid.sum())
+    if n == 0:
+        return _result(name, False, "no pixel of the floor to check")
+    match = float(np.mean(shows0[valid] == (parity[valid] == 0)))
+    ok = match >= min_match if expect_match else match < min_match
+    want = f">= {min_match:.0%}" if expect_match else f"< {min_match:.0%}: the error is visible"
+    return _result(name, ok, f"{100 * match:.1f}% of {n} pixels show the square the exact ray-floor "
+                   f"intersection gives (expected {want})")
+
+
+# ----------------------------------------------------------------------------- scene helpers
+
+def _ambient_sum(scene) -> np.ndarray:
+    from ..lights import AmbientLight
+
+    return sum((l.radiance() for l in scene.lights if isinstance(l, AmbientLight)), np.zeros(3))
+
+
+def _the(scene, kind):
+    lights = [l for l in scene.lights if isinstance(l, kind)]
+    if len(lights) != 1:
+        raise ValueError(f"{scene.source}: expected one {kind.__name__}, found {len(lights)}")
+    return lights[0]
+
+
+def _pixels(scene, points, width, height) -> np.ndarray:
+    """(N, 2) pixel coordinates (x right, y down) of world points."""
+    cam = scene.camera
+    m = cam.clip_from_view(width / height) @ cam.view_from_world()
+    p = np.concatenate([np.asarray(points, np.float64), np.ones((len(points), 1))], axis=1) @ m.T
+    ndc = p[:, :2] / p[:, 3:4]
+    return np.stack([(ndc[:, 0] + 1) / 2 * width, (1 - ndc[:, 1]) / 2 * height], axis=1)
+
+
+def _floor_parity(scene, width, height, n_squares):
+    """Per pixel, which checker square the exact ray-floor intersection lands on (0 or 1),
+    and where that is unambiguous (on the floor, near, away from the squares' edges)."""
+    cam = scene.camera
+    floor = next(o for o in scene.objects if o.name == "floor")
+    view_from_world = cam.view_from_world()
+    world_from_view = np.linalg.inv(view_from_world)
+    j, i = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    x_ndc, y_ndc = j / width * 2 - 1, 1 - i / height * 2
+    tan_y = np.tan(np.radians(cam.fov_y) / 2)
+    d_view = np.stack([x_ndc * tan_y * width / height, y_ndc * tan_y, -np.ones_like(x_ndc)], axis=-1)
+    d_world = d_view @ world_from_view[:3, :3].T
+    object_from_world = np.linalg.inv(floor.world_from_object())
+    o = object_from_world[:3, :3] @ np.asarray(cam.position, np.float64) + object_from_world[:3, 3]
+    d = d_world @ object_from_world[:3, :3].T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = -o[2] / d[..., 2]
+    p = o + s[..., None] * d
+    lo, hi = floor.mesh.positions.min(axis=0), floor.mesh.positions.max(axis=0)
+    size = float(hi[0] - lo[0])
+    u, v = p[..., 0] / size + 0.5, p[..., 1] / size + 0.5
+    su, sv = u * n_squares, v * n_squares
+    parity = (np.floor(su) + np.floor(sv)).astype(np.int64) % 2
+    edge = np.minimum(np.abs(su - np.round(su)), np.abs(sv - np.round(sv)))
+    valid = (s > 0) & (u > 0) & (u < 1) & (v > 0) & (v < 1) & (edge > 0.2) & (i > height * 0.55)
+    return parity, valid
+
+
+# ----------------------------------------------------------------------------- per figure
+
+def _fig05(r):
+    out = []
+    for name in r.figure_scenes("fig05"):
+        scene, frame = r[name].scene, r[name].frame
+        expected = np.asarray(scene.objects[0].material.ambient) * _ambient_sum(scene)
+        out.append(check_uniform_disc(frame.color, expected, name=f"{name}: disc = p_a I_a"))
+    return out
+
+
+def _fig07(r):
+    from ..lights import DirectionalLight
+
+    out = []
+    for name in r.figure_scenes("fig07"):
+        scene, frame = r[name].scene, r[name].frame
+        m = scene.objects[0].material
+        expected = (np.asarray(m.diffuse) * _the(scene, DirectionalLight).radiance()
+                    + np.asarray(m.ambient) * _ambient_sum(scene))
+        out.append(check_peak(frame.color, expected, name=f"{name}: brightest = p_d I_l"))
+    return out
+
+
+def _fig09(r):
+    from ..lights import PointLight
+
+    out = []
+    for row in ("sphere", "floor"):
+        p, b, b4 = (r[f"fig09_{row}_{t}"] for t in ("phong", "blinn", "blinn_4n"))
+        if row == "floor":
+            continue                       # grazing view: the shapes differ by design, shown, not measured
+        obj = next(o for o in p.scene.objects)
+        threshold = 0.5 * float(np.max(np.asarray(obj.material.specular) * _the(p.scene, PointLight).radiance()))
+        out.append(check_highlight_area(p.frame.aovs["specular"], b.frame.aovs["specular"], b4.frame.aovs["specular"],
+                                        threshold, name=f"fig09_{row}: Blinn-Phong 4n matches Phong n"))
+    return out
+
+
+def _fig10(r):
+    f = r["fig10_components"].frame
+    return [check_components_sum(f.color, f.aovs["emission"], f.aovs["ambient"], f.aovs["diffuse"],
+                                 f.aovs["specular"], name="fig10_components: ambient + diffuse + specular = total")]
+
+
+def _fig12(r):
+    x = r["fig12_mach_steps"]
+    levels = [float(np.mean(o.material.emission)) for o in x.scene.objects]
+    return [check_staircase(x.frame.color, levels, name="fig12_mach_steps: the measured steps are flat")]
+
+
+def _fig14(r):
+    from ..lights import DirectionalLight
+
+    g, p, f = r["fig13_coarse_facet"], r["fig14_coarse_facet"], r["fig14_fine"]
+    peak = np.asarray(p.scene.objects[0].material.specular) * _the(p.scene, DirectionalLight).radiance()
+    return [check_highlight_kept(g.frame.aovs["specular"], p.frame.aovs["specular"], f.frame.aovs["specular"], peak,
+                                 name="fig14_coarse_facet: the highlight Gouraud loses is where it belongs")]
+
+
+def _fig16(r):
+    x = r["fig16_barycentric"]
+    obj = x.scene.objects[0]
+    h, w = x.frame.color.shape[:2]
+    world = transforms.transform_points(obj.world_from_object(), obj.mesh.positions)
+    corners = _pixels(x.scene, world[obj.mesh.faces[0]], w, h)
+    scale = np.asarray(obj.material.ambient) * _ambient_sum(x.scene)
+    return [check_barycentric(x.frame.color, corners, obj.mesh.colors[obj.mesh.faces[0]], scale,
+                              name="fig16_barycentric: pixel = w_i f_i + w_j f_j + w_k f_k")]
+
+
+def _attenuation(r):
+    base = r["attenuation_constant_1"]
+    c1 = float(_point(base.scene).attenuation[0])
+    out = []
+    for name in ("attenuation_constant_2", "attenuation_constant_4"):
+        x = r[name]
+        factor = c1 / float(_point(x.scene).attenuation[0])
+        for aov in ("diffuse", "specular"):
+            out.append(check_scaled(base.frame.aovs[aov], x.frame.aovs[aov], factor,
+                                    name=f"{name}: {aov} = {factor:g} x that of c = {c1:g}"))
+    return out
+
+
+def _point(scene):
+    from ..lights import PointLight
+
+    return _the(scene, PointLight)
+
+
+def _transparency(r):
+    names = r.figure_scenes("transparency")
+    c0, c1 = r[names[0]].frame.color, r[names[-1]].frame.color
+    out = []
+    for name in names[1:-1]:
+        x = r[name]
+        t = float(next(o for o in x.scene.objects if o.name == "pane").material.opacity)
+        out.append(check_blend(x.frame.color, c0, c1, t, name=f"{name}: I = t I(P) + (1 - t) I(behind)"))
+    return out
+
+
+def _perspective(r):
+    out = []
+    for name, expect in (("perspective_correct", True), ("perspective_affine", False)):
+        x = r[name]
+        h, w = x.frame.color.shape[:2]
+        floor = next(o for o in x.scene.objects if o.name == "floor")
+        bottom = floor.material.texture.rgba[-1, :, :3]                # the texture's bottom row (v = 0)
+        changes = np.flatnonzero(np.any(bottom[1:] != bottom[:-1], axis=1))
+        n = len(changes) + 1                                            # squares per side
+        colors = (bottom[0], bottom[changes[0] + 1])                    # the square at u = v = 0, its neighbour
+        parity, valid = _floor_parity(x.scene, w, h, n)
+        out.append(check_checker_lookup(x.frame.color, parity, valid, colors, expect_match=expect,
+                                        name=f"{name}: " + ("texels where the exact intersection says" if expect
+                                                            else "screen-space interpolation is visibly wrong")))
+    return out
+
+
+FIGURE_CHECKS = {"fig05": _fig05, "fig07": _fig07, "fig09": _fig09, "fig10": _fig10, "fig12": _fig12,
+                 "fig14": _fig14, "fig16": _fig16, "attenuation": _attenuation, "transparency": _transparency,
+                 "perspective": _perspective}
+
+
+def run_checks(figure, renders) -> list[CheckResult]:
+    """The checks of ``figure`` (a catalogue Figure) on ``renders`` (scene name ->
+    object with .scene and .frame, rendering on demand); [] if it has none."""
+    if not figure.checks:
+        return []
+    results = FIGURE_CHECKS[figure.checks](renders)
+    return [CheckResult(figure.id, c.name, c.status, c.message) for c in results]
