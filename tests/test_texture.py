@@ -200,3 +200,22 @@ def test_a_half_covered_pixel_with_16_samples_has_coverage_one_half():
     assert np.all(np.isfinite(frame.depth[:, 3]))                    # depth: the nearest sample's
     one = ombrage.render(scene, width=8, height=8, samples=1)
     assert set(np.unique(one.color[..., 3])) <= {0.0, 1.0}
+
+
+def test_vertex_colours_modulate_ambient_and_diffuse_like_a_texture(tmp_path):
+    ply = tmp_path / "tri.ply"
+    ply.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                   "property uchar red\nproperty uchar green\nproperty uchar blue\nelement face 1\n"
+                   "property list uchar int vertex_indices\nend_header\n"
+                   "-0.8 -0.6 0 255 0 0\n0.8 -0.6 0 0 255 0\n0 0.8 0 0 0 255\n3 0 1 2\n")
+    from ombrage.io.meshes import load_mesh
+    part = load_mesh(ply)[0]
+    mesh = ombrage.Mesh(part.positions, part.faces, colors=part.colors)
+    material = ombrage.Material(ambient=(1, 1, 1), diffuse=(0, 0, 0), specular=(0, 0, 0))
+    cam = ombrage.Camera(projection="orthographic", height=2.0, position=(0, 0, 1))
+    frame = ombrage.render(ombrage.Scene([ombrage.SceneObject(mesh, material)], [ombrage.AmbientLight(intensity=1.0)],
+                                         cam), width=40, height=40, shading="gouraud")
+    covered = frame.color[..., 3] > 0
+    # each pixel is the barycentric mix of red, green, blue: the channels sum to 1
+    assert np.allclose(frame.color[covered][:, :3].sum(axis=1), 1.0, atol=1e-5)
+    assert frame.color[31, 6, 0] > 0.8 and frame.color[31, 33, 1] > 0.8 and frame.color[6, 20, 2] > 0.8

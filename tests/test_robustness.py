@@ -1,0 +1,823 @@
+"""Robustness (issue #7): every bad input gets one clear line, nothing is lost, output is deterministic.
+
+What test_cli.py, test_scene_file.py and test_io_meshes.py already check is not repeated
+here; this file fills the gaps: the command line end to end on bad meshes of every
+format, geometry edge cases rendered without NaN, textures that are corrupt or
+decompression bombs, all-or-nothing writes (Ctrl-C and SIGTERM included), and byte-for-byte
+determinism across runs, thread counts, triangle orders and the numba cache.
+
+Slow checks (10 million triangles, a cold numba cache) run only with OMBRAGE_SLOW=1.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import resource
+import signal
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+try:
+    import ombrage  # noqa: F401
+except ImportError:  # not installed: use the source tree
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+from ombrage import cli  # noqa: E402
+from ombrage.cli import main  # noqa: E402
+from ombrage.errors import ImageError  # noqa: E402
+from ombrage.io import images  # noqa: E402
+from ombrage.io.images import atomic_write, read_image, write_image  # noqa: E402
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+SLOW = pytest.mark.skipif(os.environ.get("OMBRAGE_SLOW") != "1", reason="slow: set OMBRAGE_SLOW=1")
+SMALL = ["--width", "32", "--height", "24"]
+SPHERE = '[[objects]]\nprimitive = "sphere"\nsegments = 12\nrings = 6\n'
+TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+TRI_OBJ = TRI + "f 1 2 3\n"
+AMBIENT = 'lights = [{type = "ambient", intensity = 1}]\n'
+SHADINGS = ("flat", "gouraud", "phong")
+
+
+def write(path: Path, content) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if isinstance(content, str):
+        path.write_text(content, encoding="utf-8")
+    else:
+        path.write_bytes(content)
+    return path
+
+
+def run(capsys, *argv) -> tuple[int, str]:
+    status = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    assert out == ""
+    return status, err
+
+
+def error_line(err: str) -> str:
+    """The single line of a failed command: 'error: ...', never a traceback."""
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error: ") and "Traceback" not in err, err
+    return lines[0]
+
+
+def warning_lines(err: str) -> list[str]:
+    lines = err.splitlines()
+    assert all(line.startswith("warning: ") for line in lines), err
+    return lines
+
+
+def finite_npy(path: Path) -> np.ndarray:
+    img = np.load(path)
+    assert np.all(np.isfinite(img)), f"non-finite pixels in {path}"
+    return img
+
+
+def png(path: Path, size=(4, 4), colour=(255, 0, 0)) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.new("RGB", size, colour).save(path)
+    return path
+
+
+@pytest.fixture
+def old_output(tmp_path):
+    out = tmp_path / "out.png"
+    out.write_bytes(b"precious")
+    return out
+
+
+def assert_failed(tmp_path, before, out, status, err) -> str:
+    """Status 2, one line, the old output intact, nothing else written (no temporary left)."""
+    assert status == 2, err
+    line = error_line(err)
+    assert out.read_bytes() == b"precious"
+    assert sorted(tmp_path.iterdir()) == before, "a file was left behind"
+    return line
+
+
+# ---------------------------------------------------------------- mesh files, end to end
+
+def ply_header(fmt, nv, nf, strips=0, double=False):
+    t = "double" if double else "float"
+    head = f"ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty {t} x\nproperty {t} y\nproperty {t} z\n"
+    if nf:
+        head += f"element face {nf}\nproperty list uchar int vertex_indices\n"
+    if strips:
+        head += f"element tristrips {strips}\nproperty list int int vertex_indices\n"
+    return (head + "end_header\n").encode()
+
+
+def ply_binary(vertices, faces) -> bytes:
+    body = b"".join(struct.pack("<3f", *v) for v in vertices)
+    body += b"".join(struct.pack("<B", len(f)) + struct.pack(f"<{len(f)}i", *f) for f in faces)
+    return ply_header("binary_little_endian", len(vertices), len(faces)) + body
+
+
+def stl_binary(triangles) -> bytes:
+    out = b"\0" * 80 + struct.pack("<I", len(triangles))
+    for tri in triangles:
+        out += struct.pack("<12fH", 0, 0, 1, *[c for v in tri for c in v], 0)
+    return out
+
+
+def glb(vertices, faces) -> bytes:
+    import trimesh
+    return trimesh.Trimesh(vertices, faces, process=False).export(file_type="glb")
+
+
+GOOD_TRI = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
+NAN_TRI = [[0, 0, 0], [float("nan"), 0, 0], [0, 1, 0]]
+INF_TRI = [[0, 0, 0], [1, 0, 0], [0, float("inf"), 0]]
+
+BAD_MESHES = [
+    # (file name, content, words the line must contain after "error: FILE: ")
+    ("empty.ply", b"", ["empty file"]),
+    ("empty.stl", b"", ["empty file"]),
+    ("truncated.ply", ply_binary(GOOD_TRI, [[0, 1, 2]])[:-5], ["PLY"]),
+    ("truncated-header.ply", b"ply\nformat ascii 1.0\nelement vertex 3\n", ["not a PLY file"]),
+    ("truncated.stl", stl_binary([GOOD_TRI])[:-20], ["not an STL file"]),
+    ("truncated.glb", glb(GOOD_TRI, [[0, 1, 2]])[:100], ["GLB"]),
+    ("truncated.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n", ["ends before"]),
+    ("truncated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2", ["line 4", "2 vertices"]),
+    ("garbage.ply", bytes(random.Random(1).randrange(256) for _ in range(3000)), []),
+    ("garbage.glb", b"glTF" + bytes(random.Random(2).randrange(256) for _ in range(3000)), ["GLB"]),
+    ("garbage.gltf", bytes(random.Random(3).randrange(256) for _ in range(3000)), ["glTF"]),
+    ("ply-named.obj", ply_binary(GOOD_TRI, [[0, 1, 2]]), ["looks like a PLY file"]),
+    ("obj-named.ply", TRI_OBJ, ["not a PLY file", "looks like an OBJ file"]),
+    ("obj-named.stl", TRI_OBJ, ["not an STL file", "looks like an OBJ file"]),
+    ("obj-named.gltf", TRI_OBJ, ["invalid JSON", "looks like an OBJ file"]),
+    ("off-named.obj", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", ["no faces", "looks like an OFF file"]),
+    ("mesh.txt", TRI_OBJ, ["unknown file type '.txt'"]),
+    ("nan.stl", stl_binary([NAN_TRI]), ["vertex 1", "non-finite coordinate"]),
+    ("inf.stl", stl_binary([INF_TRI]), ["vertex 2", "non-finite"]),
+    ("nan.glb", glb(NAN_TRI, [[0, 1, 2]]), ["vertex 1", "non-finite"]),
+    ("inf.ply", ply_binary(INF_TRI, [[0, 1, 2]]), ["vertex 2", "non-finite"]),
+    ("inf.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 -inf 0\n3 0 1 2\n", ["vertex 2", "non-finite"]),
+    ("range.ply", ply_binary(GOOD_TRI, [[0, 1, 3]]), ["face 0", "out of range"]),
+    ("negative.ply", ply_binary(GOOD_TRI, [[0, 1, 2], [0, -4, 1]]), ["face 1", "-4"]),
+    ("negative.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n", ["face 0", "-1"]),
+    ("negative.obj", TRI + "f 1 2 3\nf -1 -2 -4\n", ["line 5", "-4"]),
+    ("strip-range.ply", ply_header("ascii", 3, 0, strips=1) + b"0 0 0\n1 0 0\n0 1 0\n4 0 1 2 -2\n",
+     ["tristrip 0", "-2"]),
+    ("two.ply", ply_binary(GOOD_TRI, [[0, 1, 2], [0, 1]]), ["face 1", "needs at least 3"]),
+    ("one.obj", TRI + "f 1\n", ["line 4", "1 vertices"]),
+    ("nofaces.ply", ply_header("ascii", 3, 0) + b"0 0 0\n1 0 0\n0 1 0\n", ["no faces"]),
+    ("nofaces.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n", ["no faces"]),
+    ("nofaces.stl", stl_binary([]), ["STL"]),
+    ("points.obj", TRI + "p 1 2 3\nl 1 2\n", ["no faces"]),
+]
+
+
+@pytest.mark.parametrize("name,content,words", BAD_MESHES, ids=[m[0] for m in BAD_MESHES])
+def test_bad_mesh_files_end_to_end(tmp_path, capsys, old_output, name, content, words):
+    """As a bare mesh and from a scene file: status 2, one line naming the mesh, nothing written."""
+    mesh = write(tmp_path / name, content)
+    scene = write(tmp_path / "scene.toml", f'[[objects]]\nmesh = "{name}"\n')
+    before = sorted(tmp_path.iterdir())
+    sources = [mesh] if name.endswith(".txt") else [mesh, scene]
+    for source in sources:
+        status, err = run(capsys, "render", source, "-o", old_output, *SMALL, "--aov", "depth")
+        line = assert_failed(tmp_path, before, old_output, status, err)
+        assert line.startswith(f"error: {mesh}: "), line
+        for word in words:
+            assert word in line, line
+
+
+def test_mesh_file_too_large_to_read_is_refused_before_reading(tmp_path, capsys, old_output, monkeypatch):
+    from ombrage.io import meshes
+    monkeypatch.setattr(meshes, "MAX_FILE_BYTES", 100)
+    mesh = write(tmp_path / "m.ply", ply_binary(GOOD_TRI * 5, [[0, 1, 2]]))
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", mesh, "-o", old_output)
+    assert "file too large" in assert_failed(tmp_path, before, old_output, status, err)
+
+
+QUADS = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 1.5 0\n"
+GOOD_MESHES = [
+    # meshes that must render (the renderer computes what it needs), with no NaN
+    ("ngon.obj", QUADS + "f 1 2 3 5 4\n"),
+    ("quad.ply", ply_header("ascii", 4, 1) + b"0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n"),
+    ("zero-area.obj", QUADS + "f 1 2 3\nf 1 1 1\nf 1 2 2\nf 1 2 1\n"),
+    ("collinear-and-good.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n2 0 0\n0 1 0\n3 0 1 2\n3 0 1 3\n"),
+    ("duplicates.obj", TRI + TRI + "f 1 2 3\nf 4 5 6\nf 1 2 3\n"),
+    ("strips.ply", ply_header("ascii", 5, 0, strips=1) + b"0 0 0\n1 0 0\n0 1 0\n1 1 0\n0.5 2 0\n6 0 1 2 3 -1 4\n"),
+    ("zero-normals.obj", TRI + "vn 0 0 0\nf 1//1 2//1 3//1\n"),
+    ("unused-vertices.obj", TRI + "v 1e300 1e300 1e300\nf 1 2 3\n"),
+    ("only-degenerate.obj", TRI + "f 1 1 1\nf 2 2 3\n"),
+    ("binary.ply", ply_binary([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2, 3]])),
+    ("binary.stl", stl_binary([GOOD_TRI, [[1, 0, 0], [1, 1, 0], [0, 1, 0]]])),
+    ("mesh.glb", glb(GOOD_TRI, [[0, 1, 2]])),
+]
+
+
+@pytest.mark.parametrize("name,content", GOOD_MESHES, ids=[m[0] for m in GOOD_MESHES])
+def test_unusual_but_valid_meshes_render_without_nan(tmp_path, capsys, name, content):
+    mesh = write(tmp_path / name, content)
+    for shading in SHADINGS:
+        status, err = run(capsys, "render", mesh, "-o", tmp_path / "o.npy", *SMALL, "--shading", shading,
+                          "--aov", "normal,diffuse,specular")
+        assert (status, err) == (0, ""), err
+        for out in ("o.npy", "o.normal.npy", "o.diffuse.npy", "o.specular.npy"):
+            finite_npy(tmp_path / out)
+    img = finite_npy(tmp_path / "o.npy")
+    if "degenerate" not in name and "collinear" not in name:
+        assert img.any(), "the mesh should be visible"
+
+
+def test_utf8_and_spaces_in_every_path(tmp_path, capsys):
+    folder = tmp_path / "dossier é ü 日本"
+    png(folder / "tex ü.png")
+    write(folder / "matériau 1.mtl", "newmtl rouge\nKd 1 1 1\nmap_Kd tex ü.png\n")
+    write(folder / "maillage ü.obj", "mtllib matériau 1.mtl\nusemtl rouge\n" + TRI +
+          "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+    scene = write(folder / "scène 1.toml", AMBIENT + '[[objects]]\nmesh = "maillage ü.obj"\nfit = true\n'
+                  '[[objects]]\nprimitive = "plane"\n[objects.material]\ntexture = "tex ü.png"\n')
+    out = folder / "sortie é 1.png"
+    status, err = run(capsys, "render", scene, "-o", out, *SMALL, "--aov", "depth")
+    assert (status, err) == (0, "")
+    assert Image.open(out).size == (32, 24) and (folder / "sortie é 1.depth.png").exists()
+    red = np.asarray(Image.open(out))
+    assert red[..., 0].max() > 200 and red[..., 1].max() == 0              # the red texture was used
+    # and an error about such a file names it intact, on one line
+    write(folder / "cassé ü.obj", "v 0 0 0\nf 1 2 3\n")
+    status, err = run(capsys, "render", folder / "cassé ü.obj", "-o", out)
+    assert status == 2 and error_line(err).startswith(f"error: {folder / 'cassé ü.obj'}: line 2: ")
+
+
+# ---------------------------------------------------------------- MTL and textures: warn, render without
+
+TEXTURED_OBJ = "mtllib m.mtl\nusemtl a\n" + TRI + "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
+
+
+def bomb(path: Path) -> Path:
+    """A small PNG that decodes to more pixels than Pillow allows (a decompression bomb)."""
+    Image.new("1", (20000, 20000)).save(path)             # 400 M pixels > 2 * MAX_IMAGE_PIXELS
+    assert path.stat().st_size < 1 << 20
+    return path
+
+
+def bad_images(folder: Path) -> dict:
+    folder.mkdir(parents=True, exist_ok=True)
+    good = png(folder / "good.png").read_bytes()
+    files = {
+        "corrupt.png": b"\x89PNG\r\n\x1a\n" + bytes(random.Random(4).randrange(256) for _ in range(200)),
+        "truncated.png": good[: len(good) // 2],
+        "empty.png": b"",
+        "text.png": b"this is not an image\n",
+    }
+    for name, data in files.items():
+        write(folder / name, data)
+    bomb(folder / "bomb.png")
+    return {name: folder / name for name in [*files, "bomb.png"]}
+
+
+@pytest.mark.parametrize("mtl,expected", [
+    (None, "material file 'm.mtl' not found: loaded without it"),
+    ("newmtl a\nKd 1 x 0\n", "material file 'm.mtl' is broken (line 2: "),
+    (b"\xff\xfe\x00\x01 garbage", "material file 'm.mtl' is broken ("),
+    ("newmtl a\nKd 1 0 0\nmap_Kd missing.png\n", "texture 'missing.png' (from m.mtl) not found: loaded without it"),
+    ("newmtl b\nKd 1 0 0\n", "material 'a' is not in its MTL files"),
+])
+def test_broken_mtl_warns_once_then_renders(tmp_path, capsys, mtl, expected):
+    mesh = write(tmp_path / "m.obj", TEXTURED_OBJ)
+    if mtl is not None:
+        write(tmp_path / "m.mtl", mtl)
+    status, err = run(capsys, "render", mesh, "-o", tmp_path / "o.npy", *SMALL)
+    assert status == 0
+    lines = warning_lines(err)
+    assert len(lines) == 1 and lines[0].startswith(f"warning: {mesh}: {expected}"), err
+    assert finite_npy(tmp_path / "o.npy").any()
+
+
+@pytest.mark.parametrize("name", ["corrupt.png", "truncated.png", "empty.png", "text.png", "bomb.png"])
+def test_bad_texture_from_mtl_warns_and_renders_as_without_it(tmp_path, capsys, name):
+    bad = bad_images(tmp_path / "img")
+    write(tmp_path / "m.obj", TEXTURED_OBJ)
+    write(tmp_path / "m.mtl", f"newmtl a\nKd 0.2 0.9 0.4\nmap_Kd img/{name}\n")
+    status, err = run(capsys, "render", tmp_path / "m.obj", "-o", tmp_path / "with.png", *SMALL)
+    assert status == 0
+    (line,) = warning_lines(err)
+    assert line.startswith(f"warning: {bad[name]}: ") and line.endswith("rendering without this texture"), line
+    if name == "bomb.png":
+        assert "too large to decode safely" in line
+    write(tmp_path / "m.mtl", "newmtl a\nKd 0.2 0.9 0.4\n")
+    assert run(capsys, "render", tmp_path / "m.obj", "-o", tmp_path / "without.png", *SMALL) == (0, "")
+    assert (tmp_path / "with.png").read_bytes() == (tmp_path / "without.png").read_bytes()
+
+
+@pytest.mark.parametrize("name,words", [
+    ("corrupt.png", ["not a readable image"]), ("truncated.png", ["not a readable image"]),
+    ("empty.png", ["not a readable image"]), ("text.png", ["not a readable image"]),
+    ("bomb.png", ["too large to decode safely", "400000000 pixels"]), ("missing.png", ["no such texture file"]),
+])
+def test_bad_texture_in_a_scene_is_an_error(tmp_path, capsys, old_output, name, words):
+    bad_images(tmp_path / "img")
+    scene = write(tmp_path / "s.toml", SPHERE + f'[objects.material]\ntexture = "img/{name}"\n')
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    line = assert_failed(tmp_path, before, old_output, status, err)
+    assert line.startswith(f"error: {scene}: objects[0].material.texture"), line
+    assert str(tmp_path / "img" / name) in line and all(w in line for w in words), line
+
+
+def test_read_image_errors_name_the_file(tmp_path):
+    import warnings
+    bad = bad_images(tmp_path)
+    for name, path in bad.items():
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")                 # a bomb is refused, not merely warned about
+            with pytest.raises(ImageError) as info:
+                read_image(path)
+        assert info.value.file == str(path) and "\n" not in info.value.line(), name
+    nan_tiff = tmp_path / "nan.tiff"
+    Image.fromarray(np.array([[0.5, np.nan]], np.float32), mode="F").save(nan_tiff)
+    with pytest.raises(ImageError, match="non-finite"):
+        read_image(nan_tiff)
+    ok_tiff = tmp_path / "ok.tiff"
+    Image.fromarray(np.array([[0.25, 2.0]], np.float32), mode="F").save(ok_tiff)
+    np.testing.assert_allclose(read_image(ok_tiff)[..., 0], [[0.25, 2.0]])
+
+
+# ---------------------------------------------------------------- scene values: the gaps
+
+@pytest.mark.parametrize("text,where,words", [
+    ("[render]\nwidth = 8192\nheight = 8192\nsamples = 16\n", "render.samples",
+     ["8192x8192 with 16 samples per pixel is too large", "64.0 GiB"]),
+    ('[camera]\nposition = [0, 0, 1e300]\n', "camera.target", ["too far apart"]),
+    ('[camera]\nposition = [0, 0, 1e-200]\n', "camera.target", ["too close"]),
+    ('[camera]\nup = [0, 1e-200, 0]\n', "camera.up", ["length between"]),
+    ('[camera]\nup = [0, 1e200, 0]\n', "camera.up", ["length between"]),
+    ('[camera]\nposition = [1e200, 0, 0]\nup = [1, 0, 0]\n', "camera.up", ["parallel"]),
+    ('[camera]\nfov_y = -10\n', "camera.fov_y", ["(0, 180)"]),
+    ('[[lights]]\ntype = "point"\nintensity = 1e20\ncolor = [1e20, 1, 1]\n', "lights[0].intensity",
+     ["at most 1e30"]),
+    ('[[lights]]\ntype = "spot"\ncutoff = 90.000001\n', "lights[0].cutoff", ["[0, 90]"]),
+    ("[render]\nbackground = [1e31, 0, 0]\n", "render.background", ["at most 1e30"]),
+    (SPHERE + "[objects.material]\nemission = 1e31\n", "objects[0].material.emission", ["at most 1e30"]),
+    (SPHERE + "[objects.material]\nspecular = [0, -0.5, 0]\n", "objects[0].material.specular", [">= 0"]),
+    (SPHERE + "[objects.material]\nemission = -1\n", "objects[0].material.emission", [">= 0"]),
+    (SPHERE + '[objects.material]\ntexture = "gone.png"\n', "objects[0].material.texture",
+     ["no such texture file", "gone.png"]),
+    (SPHERE + '[objects.material]\nspecular_map = { checker = 0 }\n', "objects[0].material.specular_map.checker",
+     ["[1, 1024]"]),
+    ('[[objects]]\nmesh = "sub/gone.ply"\n', "objects[0].mesh", ["no such mesh file"]),
+    ("[render]\nwidth = 3\nwidth = 4\n", "line 3, column 10", ["invalid TOML"]),
+])
+def test_more_bad_scene_values(tmp_path, capsys, old_output, text, where, words):
+    scene = write(tmp_path / "s.toml", text)
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    line = assert_failed(tmp_path, before, old_output, status, err)
+    assert line.startswith(f"error: {scene}: {where}: "), line
+    assert all(w in line for w in words), line
+
+
+def test_samples_flag_that_makes_the_render_too_large_is_named(tmp_path, capsys, old_output):
+    scene = write(tmp_path / "s.toml", "[render]\nwidth = 8000\nheight = 8000\n" + SPHERE)
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", scene, "-o", old_output, "--samples", "16")
+    assert assert_failed(tmp_path, before, old_output, status, err).startswith(
+        "error: --samples: 8000x8000 with 16 samples per pixel is too large")
+
+
+def test_a_render_larger_than_the_free_memory_is_refused_before_allocating(tmp_path, capsys, old_output,
+                                                                            monkeypatch):
+    monkeypatch.setattr(cli, "_available_memory", lambda: 1 << 20)            # 1 MiB left
+    scene = write(tmp_path / "s.toml", "[render]\nwidth = 200\nheight = 100\n" + SPHERE)
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    line = assert_failed(tmp_path, before, old_output, status, err)
+    assert line == (f"error: {scene}: render.width: 200x100 would need about 0.0 GiB of memory, "
+                    "but only 0.0 GiB is available")
+    status, err = run(capsys, "render", scene, "-o", old_output, "--width", "400", "--samples", "4")
+    line = assert_failed(tmp_path, before, old_output, status, err)
+    assert line.startswith("error: --width: 400x100 with 4 samples per pixel would need about")
+    assert cli._available_memory() == 1 << 20
+    monkeypatch.undo()
+    assert cli._available_memory() is None or cli._available_memory() > 1 << 20
+
+
+def test_json_scene_errors_are_one_line_too(tmp_path, capsys, old_output):
+    for text, expected in [
+        ('{"render": {"width": 32,}}', "line 1, column 26: invalid JSON"),
+        ('{"lights": [{"type": "spot", "cutof": 3}]}', "lights[0].cutof: unknown key 'cutof'; did you mean 'cutoff'?"),
+        ('{"camera": {"near": 2, "far": 1}}', "camera.far: must be greater than near"),
+        ('{"render": {"width": [32]}}', "render.width: expected an integer, got an array of 1"),
+        ('{"objects": [{"primitive": "sphere", "scale": null}]}', "objects[0].scale: expected a number or 3"),
+    ]:
+        scene = write(tmp_path / "s.json", text)
+        before = sorted(tmp_path.iterdir())
+        status, err = run(capsys, "render", scene, "-o", old_output)
+        assert assert_failed(tmp_path, before, old_output, status, err).startswith(f"error: {scene}: {expected}")
+
+
+def test_the_scene_format_never_executes_code():
+    """Scene and mesh readers are data only: no pickle, eval, exec, yaml or numpy pickles."""
+    io_dir = SRC / "ombrage" / "io"
+    for path in [*io_dir.glob("*.py"), SRC / "ombrage" / "cli.py"]:
+        text = path.read_text(encoding="utf-8")
+        for word in ("pickle", "eval(", "exec(", "yaml", "marshal", "allow_pickle=True", "__import__"):
+            assert word not in text, f"{path.name} uses {word}"
+
+
+# ---------------------------------------------------------------- geometry edge cases: no NaN
+
+FLOOR = '[[objects]]\nprimitive = "plane"\nsize = 20\nrotate = [-90, 0, 0]\n'
+BALL = '[[objects]]\nprimitive = "sphere"\nsegments = 12\nrings = 6\n'
+
+
+def render_all(tmp_path, capsys, text, *flags) -> dict:
+    """Renders the scene with every shading and reflection model (+ AOVs); all must be finite."""
+    scene = write(tmp_path / "g.toml", text)
+    images = {}
+    for shading in SHADINGS:
+        for reflection in ("lambert", "phong", "blinn-phong"):
+            status, err = run(capsys, "render", scene, "-o", tmp_path / "g.npy", "--width", "40", "--height", "30",
+                              "--shading", shading, "--reflection", reflection, "--aov",
+                              "depth,normal,emission,ambient,diffuse,specular", *flags)
+            assert (status, err) == (0, ""), err
+            images[shading, reflection] = finite_npy(tmp_path / "g.npy")
+            for aov in ("normal", "emission", "ambient", "diffuse", "specular"):
+                finite_npy(tmp_path / f"g.{aov}.npy")
+            depth = np.load(tmp_path / "g.depth.npy")
+            assert not np.isnan(depth).any() and np.all(depth[np.isfinite(depth)] > 0)
+    return images
+
+
+def test_camera_inside_an_object(tmp_path, capsys):
+    inside = '[camera]\nposition = [0, 0, 0]\ntarget = [0, 0, -1]\nnear = 0.01\n'
+    for img in render_all(tmp_path, capsys, inside + BALL).values():
+        assert np.all(img > 0)                                     # the inside, everywhere (ambient)
+    for img in render_all(tmp_path, capsys, "[render]\ncull_backfaces = true\n" + inside + BALL).values():
+        assert not img.any()                                       # back faces only: all culled
+
+
+def test_triangles_crossing_and_behind_the_near_plane(tmp_path, capsys):
+    crossing = '[camera]\nposition = [0, 0.3, 0.5]\ntarget = [0, 0.3, -1]\nnear = 0.1\n' + FLOOR
+    for img in render_all(tmp_path, capsys, crossing).values():
+        rows = img.sum(axis=(1, 2)) > 0
+        assert rows[-1] and not rows[0]                            # the floor below the horizon only
+    tiny = '[camera]\nposition = [0, 1e-6, 0]\ntarget = [0, 1e-6, -1]\nnear = 1e-9\nfar = 1e9\n' + FLOOR
+    for img in render_all(tmp_path, capsys, tiny).values():
+        assert img[-1].any()
+    behind = '[camera]\nposition = [0, 0, 0]\ntarget = [0, 0, -1]\n' + BALL + "translate = [0, 0, 2]\n"
+    for img in render_all(tmp_path, capsys, behind).values():
+        assert not img.any()
+
+
+def test_a_light_exactly_on_the_surface(tmp_path, capsys):
+    # (0, 0, 0.5) is a vertex of the sphere, on the pixel ray through the centre: d = 0 there
+    for light in ('type = "point"\nposition = [0, 0, 0.5]\nattenuation = [0, 0, 1]',
+                  'type = "spot"\nposition = [0, 0, 0.5]\ndirection = [0, 0, -1]\ncutoff = 90\nattenuation = [0, 1, 0]',
+                  'type = "point"\nposition = [0, 0, 0.5]\ndirection = [0, 0, -1]\nexponent = 2',
+                  'type = "area"\nposition = [0, 0, 0.5]\nradius = 0.01\nsamples = 8\nattenuation = [0, 0, 1]'):
+        render_all(tmp_path, capsys, f"[[lights]]\n{light}\n" + BALL)
+    plane = '[[lights]]\ntype = "point"\nposition = [0, 0, 0]\nattenuation = [0, 0, 1]\n' + \
+            '[[objects]]\nprimitive = "plane"\nsize = 1.5\n'              # a light in the plane itself
+    for img in render_all(tmp_path, capsys, plane).values():
+        assert not img.any()                                       # N.L = 0 everywhere, and d = 0 at the centre
+
+
+def test_shininess_zero_and_cutoff_0_and_90(tmp_path, capsys):
+    point = '[[lights]]\ntype = "point"\nposition = [0, 0, 3]\n'
+    shiny0 = render_all(tmp_path, capsys, point + BALL + "[objects.material]\nshininess = 0\n")
+    lambert = shiny0["phong", "lambert"]
+    for (shading, reflection), img in shiny0.items():           # n = 0: the specular term is p_s * I * F
+        if reflection != "lambert" and shading == "phong":
+            assert np.all(img >= lambert - 1e-6) and img.max() > lambert.max()
+    ambient = 'lights = [{type = "ambient", intensity = 0.2}, '
+    spot0 = render_all(tmp_path, capsys, ambient + '{type = "spot", position = [0, 0, 3], direction = [0, 0, -1], '
+                       'cutoff = 0, exponent = 0}]\n' + '[[objects]]\nprimitive = "plane"\n')
+    alone = render_all(tmp_path, capsys, 'lights = [{type = "ambient", intensity = 0.2}]\n'
+                       '[[objects]]\nprimitive = "plane"\n')
+    for key, img in spot0.items():                               # a cone of 0 degrees lights nothing
+        np.testing.assert_allclose(img, alone[key], atol=2e-3)
+    spot90 = render_all(tmp_path, capsys, ambient + '{type = "spot", position = [0, 0, 0.01], direction = [0, 0, -1], '
+                        'cutoff = 90, exponent = 0}]\n' + '[[objects]]\nprimitive = "plane"\n')
+    for key, img in spot90.items():                              # 90 degrees: the whole half space
+        covered = alone[key].sum(axis=2) > 0
+        assert np.all(img.sum(axis=2)[covered] > alone[key].sum(axis=2)[covered])
+
+
+def test_zero_length_normals_and_an_empty_scene(tmp_path, capsys):
+    write(tmp_path / "z.obj", TRI + "v 1 1 0\nvn 0 0 0\nf 1//1 2//1 3//1\nf 2//1 4//1 3//1\n")
+    for img in render_all(tmp_path, capsys, '[[objects]]\nmesh = "z.obj"\nfit = true\n').values():
+        assert img.any()
+    scene = write(tmp_path / "e.toml", "[render]\nbackground = [0.1, 0.2, 0.3]\nobjects = []\n".replace(
+        "objects = []\n", "") + "")
+    status, err = run(capsys, "render", scene, "-o", tmp_path / "e.npy", *SMALL, "--aov", "normal")
+    assert status == 0 and len(warning_lines(err)) == 1 and "no objects" in err
+    np.testing.assert_allclose(finite_npy(tmp_path / "e.npy"), np.broadcast_to([0.1, 0.2, 0.3], (24, 32, 3)),
+                               rtol=1e-6)
+
+
+# ---------------------------------------------------------------- nothing lost
+
+def test_atomic_write_turns_os_errors_into_image_errors(tmp_path):
+    target = write(tmp_path / "o.png", b"precious")
+
+    def full_disk(tmp):
+        Path(tmp).write_bytes(b"half")
+        raise OSError(28, "No space left on device")
+    with pytest.raises(ImageError) as info:
+        atomic_write(target, full_disk)
+    assert info.value.line() == f"{target}: cannot write: No space left on device"
+    assert target.read_bytes() == b"precious" and sorted(tmp_path.iterdir()) == [target]
+
+    def interrupted(tmp):
+        Path(tmp).write_bytes(b"half")
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(target, interrupted)
+    assert target.read_bytes() == b"precious" and sorted(tmp_path.iterdir()) == [target]
+    with pytest.raises(ImageError, match="output folder does not exist"):
+        atomic_write(tmp_path / "no" / "o.png", lambda tmp: None)
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX permissions")
+def test_atomic_write_gives_ordinary_permissions(tmp_path):
+    umask = os.umask(0o027)
+    try:
+        write_image(tmp_path / "new.png", np.zeros((2, 2, 3)))
+        assert (tmp_path / "new.png").stat().st_mode & 0o777 == 0o640          # not mkstemp's 0o600
+    finally:
+        os.umask(umask)
+    old = write(tmp_path / "old.npy", b"x")
+    old.chmod(0o604)
+    write_image(old, np.zeros((2, 2, 3)))
+    assert old.stat().st_mode & 0o777 == 0o604 and np.load(old).shape == (2, 2, 3)
+
+
+def test_a_failure_while_writing_the_aovs_leaves_every_output_as_it_was(tmp_path, capsys, old_output, monkeypatch):
+    from ombrage.frame import Frame
+    scene = write(tmp_path / "s.toml", SPHERE)
+    (tmp_path / "out.depth.png").write_bytes(b"old depth")
+    before = sorted(tmp_path.iterdir())
+    real = Frame.save_aovs
+
+    def fail_after_one(self, path, names, *args, **kwargs):
+        real(self, path, names[:1], *args, **kwargs)                      # one AOV written, then the disk fills
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(Frame, "save_aovs", fail_after_one)
+    status, err = run(capsys, "render", scene, "-o", old_output, *SMALL, "--aov", "depth,normal")
+    assert assert_failed(tmp_path, before, old_output, status, err) == \
+        f"error: {old_output}: cannot write: No space left on device"
+    assert (tmp_path / "out.depth.png").read_bytes() == b"old depth"
+
+
+def test_image_errors_while_writing_name_the_requested_file(tmp_path, capsys, old_output, monkeypatch):
+    scene = write(tmp_path / "s.toml", SPHERE)
+    before = sorted(tmp_path.iterdir())
+    real = images.os.replace
+
+    def refuse(src, dst):
+        if str(dst).endswith(".normal.png"):
+            raise PermissionError(13, "Permission denied")
+        return real(src, dst)
+    monkeypatch.setattr(images.os, "replace", refuse)
+    status, err = run(capsys, "render", scene, "-o", old_output, *SMALL, "--aov", "depth,normal")
+    assert assert_failed(tmp_path, before, old_output, status, err) == \
+        f"error: {tmp_path / 'out.normal.png'}: cannot write: Permission denied"
+
+
+def test_interrupt_and_internal_errors_in_process(tmp_path, capsys, old_output, monkeypatch):
+    import ombrage.renderer
+    scene = write(tmp_path / "s.toml", SPHERE)
+    before = sorted(tmp_path.iterdir())
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(ombrage.renderer, "render", interrupted)
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    assert status == 130 and error_line(err) == "error: interrupted; nothing was written"
+    assert sorted(tmp_path.iterdir()) == before and old_output.read_bytes() == b"precious"
+
+    def bug(*args, **kwargs):
+        raise ValueError("something\nwent wrong")
+    monkeypatch.setattr(ombrage.renderer, "render", bug)
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    assert status == 1 and error_line(err) == (
+        f"error: {scene}: internal error (ValueError: something went wrong); this is a bug in ombrage "
+        "(set OMBRAGE_DEBUG=1 for the traceback)")
+    assert sorted(tmp_path.iterdir()) == before and old_output.read_bytes() == b"precious"
+    monkeypatch.setenv("OMBRAGE_DEBUG", "1")
+    with pytest.raises(ValueError):
+        main(["render", str(scene), "-o", str(old_output)])
+
+
+def test_refuses_to_overwrite_its_inputs_through_links_and_textures(tmp_path, capsys):
+    scene = write(tmp_path / "s.toml", SPHERE + '[objects.material]\ntexture = "tex.png"\n')
+    tex = png(tmp_path / "tex.png")
+    tex_bytes, scene_bytes = tex.read_bytes(), scene.read_bytes()
+    os.symlink(scene, tmp_path / "link.png")
+    os.link(scene, tmp_path / "hard.png")
+    cases = [(["-o", tmp_path / "link.png"], f"error: {tmp_path / 'link.png'}: refusing to overwrite the input file"),
+             (["-o", tmp_path / "hard.png"], f"error: {tmp_path / 'hard.png'}: refusing to overwrite the input file"),
+             (["-o", tex], f"error: {tex}: refusing to overwrite {tex}, a texture of the scene"),
+             (["-o", tmp_path / "tex.npy", "--aov", "diffuse"], None)]
+    for flags, expected in cases:
+        status, err = run(capsys, "render", scene, *flags, *SMALL)
+        if expected is None:
+            assert status == 0
+        else:
+            assert status == 2 and error_line(err) == expected
+        assert tex.read_bytes() == tex_bytes and scene.read_bytes() == scene_bytes
+    mesh = write(tmp_path / "m.obj", "mtllib m.mtl\nusemtl a\n" + TRI + "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+    write(tmp_path / "m.mtl", "newmtl a\nmap_Kd tex.png\n")
+    write(tmp_path / "t.toml", '[[objects]]\nmesh = "m.obj"\n')
+    for source in (mesh, tmp_path / "t.toml"):            # a texture named by an MTL file, too
+        status, err = run(capsys, "render", source, "-o", tmp_path / "shot.png", "--aov", "depth", *SMALL)
+        assert status == 0
+        status, err = run(capsys, "render", source, "-o", tmp_path / "tex.png", *SMALL)
+        assert status == 2 and "a texture of the scene" in error_line(err)
+    assert tex.read_bytes() == tex_bytes
+
+
+def _python_m(*argv, cwd, env=None, **kwargs):
+    env = {**os.environ, "PYTHONPATH": str(SRC), "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+           "MKL_NUM_THREADS": "1", **(env or {})}
+    return subprocess.Popen([sys.executable, "-m", "ombrage", *map(str, argv)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=cwd, env=env, **kwargs)
+
+
+def _wait_until_rendering(proc, timeout=60.0):
+    """Waits until numba's worker threads exist (the render has begun), or a few seconds."""
+    task = Path(f"/proc/{proc.pid}/task")
+    start = time.monotonic()
+    if not task.is_dir():
+        time.sleep(6)
+        return
+    while time.monotonic() - start < timeout and proc.poll() is None:
+        try:
+            if len(list(task.iterdir())) >= 2:
+                break
+        except FileNotFoundError:
+            break
+        time.sleep(0.02)
+    time.sleep(0.5)
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_render_leaves_nothing_and_keeps_the_old_output(tmp_path, sig):
+    write(tmp_path / "s.toml", "[render]\nwidth = 3000\nheight = 3000\nsamples = 4\n"
+          '[[objects]]\nprimitive = "sphere"\nsegments = 256\nrings = 128\n')
+    (tmp_path / "out.png").write_bytes(b"precious")
+    (tmp_path / "out.depth.png").write_bytes(b"old depth")
+    before = sorted(tmp_path.iterdir())
+    proc = _python_m("render", "s.toml", "-o", "out.png", "--aov", "depth,normal", "--threads", "2", cwd=tmp_path)
+    try:
+        _wait_until_rendering(proc)
+        assert proc.poll() is None, "the render ended before it could be interrupted"
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and out == ""
+    assert err == "error: interrupted; nothing was written\n"
+    assert sorted(tmp_path.iterdir()) == before
+    assert (tmp_path / "out.png").read_bytes() == b"precious"
+    assert (tmp_path / "out.depth.png").read_bytes() == b"old depth"
+
+
+# ---------------------------------------------------------------- deterministic
+
+DETERMINISM_SCENE = """\
+[render]
+width = 96
+height = 72
+samples = 4
+shading = "phong"
+[camera]
+position = [0.4, 0.5, 2.2]
+[[lights]]
+type = "ambient"
+intensity = 0.1
+[[lights]]
+type = "spot"
+position = [-1, 2, 1]
+direction = [1, -2, -1]
+cutoff = 40
+[[lights]]
+type = "area"
+position = [1, 1, 2]
+samples = 8
+[[objects]]
+mesh = "bunny.obj"
+fit = true
+rotate = [0, 30, 0]
+[objects.material]
+texture = { checker = 8 }
+specular = 0.4
+shininess = 24
+[[objects]]
+primitive = "torus"
+translate = [0, -0.5, 0]
+"""
+
+
+def _bunny_like(order_seed=None) -> str:
+    """An irregular mesh without normals (the renderer computes them: summation order matters)."""
+    rng = np.random.default_rng(7)
+    from ombrage import primitives
+    m = primitives.icosphere(0.5, 3)
+    pos = m.positions * (1 + 0.15 * rng.random((len(m.positions), 1)))
+    faces = m.faces if order_seed is None else m.faces[np.random.default_rng(order_seed).permutation(len(m.faces))]
+    return "".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in pos.tolist()) + \
+        "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces.tolist())
+
+
+def _outputs(folder: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.suffix in (".png", ".npy")}
+
+
+def test_same_bytes_across_runs_and_thread_counts(tmp_path):
+    write(tmp_path / "bunny.obj", _bunny_like())
+    write(tmp_path / "s.toml", DETERMINISM_SCENE)
+    results = []
+    for run_no, threads in enumerate(("1", "2", "2")):
+        folder = tmp_path / f"run{run_no}"
+        folder.mkdir()
+        procs = [_python_m("render", "../s.toml", "-o", f"out{suffix}", "--threads", threads, "--aov",
+                           "depth,normal,specular", cwd=folder) for suffix in (".png", ".npy")]
+        for proc in procs:
+            out, err = proc.communicate(timeout=300)
+            assert (proc.returncode, err) == (0, ""), err
+        results.append(_outputs(folder))
+    assert len(results[0]) == 8
+    assert results[0] == results[1] == results[2]
+
+
+def test_same_bytes_whatever_the_triangle_order(tmp_path, capsys):
+    write(tmp_path / "s.toml", DETERMINISM_SCENE)
+    outputs = []
+    for seed in (None, 1, 2):
+        write(tmp_path / "bunny.obj", _bunny_like(seed))
+        for suffix in (".png", ".npy"):
+            status, err = run(capsys, "render", tmp_path / "s.toml", "-o", tmp_path / f"o{seed}{suffix}",
+                              "--aov", "normal")
+            assert (status, err) == (0, "")
+        outputs.append([(tmp_path / f"o{seed}{s}").read_bytes() for s in (".png", ".npy", ".normal.npy")])
+    assert outputs[0] == outputs[1] == outputs[2]
+
+
+@SLOW
+def test_same_bytes_with_and_without_the_numba_cache(tmp_path):
+    """A cold cache (a fresh NUMBA_CACHE_DIR: everything compiled), then that cache warm, then the default one."""
+    write(tmp_path / "bunny.obj", _bunny_like())
+    write(tmp_path / "s.toml", DETERMINISM_SCENE)
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    results = []
+    for run_no, env in enumerate(({"NUMBA_CACHE_DIR": str(cache)}, {"NUMBA_CACHE_DIR": str(cache)}, {})):
+        folder = tmp_path / f"run{run_no}"
+        folder.mkdir()
+        proc = _python_m("render", "../s.toml", "-o", "out.npy", "--aov", "depth,normal,diffuse", cwd=folder, env=env)
+        out, err = proc.communicate(timeout=900)
+        assert (proc.returncode, err) == (0, ""), err
+        results.append(_outputs(folder))
+        if run_no == 0:
+            assert any(cache.rglob("*.nbi")), "the cold run should have filled the fresh cache"
+    assert results[0] == results[1] == results[2]
+
+
+# ---------------------------------------------------------------- 10 million triangles
+
+def big_ply(path: Path, triangles: int) -> Path:
+    """A binary PLY height field of exactly ``triangles`` triangles."""
+    side = int(np.ceil(np.sqrt(triangles / 2)))
+    i, j = np.meshgrid(np.arange(side + 1), np.arange(side + 1), indexing="ij")
+    x, y = j / side - 0.5, i / side - 0.5
+    verts = np.stack([x, y, 0.1 * np.sin(8 * x) * np.cos(8 * y)], -1).reshape(-1, 3).astype("<f4")
+    a = (i[:-1, :-1] * (side + 1) + j[:-1, :-1]).reshape(-1)
+    tris = np.concatenate([np.stack([a, a + 1, a + side + 2], 1), np.stack([a, a + side + 2, a + side + 1], 1)])
+    face = np.zeros(triangles, dtype=[("n", "u1"), ("v", "<i4", (3,))])
+    face["n"], face["v"] = 3, tris[:triangles]
+    with open(path, "wb") as fh:
+        fh.write(ply_header("binary_little_endian", len(verts), triangles))
+        fh.write(verts.tobytes())
+        fh.write(face.tobytes())
+    return path
+
+
+@SLOW
+def test_ten_million_triangles(tmp_path):
+    big_ply(tmp_path / "big.ply", 10_000_000)
+    start = time.monotonic()
+    proc = _python_m("render", "big.ply", "-o", "big.npy", "--width", "1024", "--height", "768", cwd=tmp_path)
+    out, err = proc.communicate(timeout=900)
+    seconds = time.monotonic() - start
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 2**20          # KiB -> GiB
+    print(f"\n10M triangles: {seconds:.1f} s, peak resident memory {peak:.2f} GiB")
+    assert (proc.returncode, err) == (0, ""), err
+    img = finite_npy(tmp_path / "big.npy")
+    assert img.shape == (768, 1024, 3) and (img.sum(axis=2) > 0).mean() > 0.3
