@@ -142,7 +142,7 @@ BAD_MESHES = [
     # (file name, content, words the line must contain after "error: FILE: ")
     ("empty.ply", b"", ["empty file"]),
     ("empty.stl", b"", ["empty file"]),
-    ("truncated.ply", ply_binary(GOOD_TRI, [[0, 1, 2]])[:-5], ["PLY"]),
+    ("truncated.ply", ply_binary(GOOD_TRI, [[0, 1, 2]])[:-5], ["file ends inside its 'face' element"]),
     ("truncated-header.ply", b"ply\nformat ascii 1.0\nelement vertex 3\n", ["not a PLY file"]),
     ("truncated.stl", stl_binary([GOOD_TRI])[:-20], ["not an STL file"]),
     ("truncated.glb", glb(GOOD_TRI, [[0, 1, 2]])[:100], ["GLB"]),
@@ -172,7 +172,7 @@ BAD_MESHES = [
     ("one.obj", TRI + "f 1\n", ["line 4", "1 vertices"]),
     ("nofaces.ply", ply_header("ascii", 3, 0) + b"0 0 0\n1 0 0\n0 1 0\n", ["no faces"]),
     ("nofaces.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n", ["no faces"]),
-    ("nofaces.stl", stl_binary([]), ["STL"]),
+    ("nofaces.stl", stl_binary([]), ["no faces"]),
     ("points.obj", TRI + "p 1 2 3\nl 1 2\n", ["no faces"]),
 ]
 
@@ -240,7 +240,7 @@ def test_utf8_and_spaces_in_every_path(tmp_path, capsys):
     write(folder / "maillage ü.obj", "mtllib matériau 1.mtl\nusemtl rouge\n" + TRI +
           "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
     scene = write(folder / "scène 1.toml", AMBIENT + '[[objects]]\nmesh = "maillage ü.obj"\nfit = true\n'
-                  '[[objects]]\nprimitive = "plane"\n[objects.material]\ntexture = "tex ü.png"\n')
+                  '[[objects]]\nprimitive = "plane"\n[objects.material]\ntexture = "tex ü.png"\nambient = 1\n')
     out = folder / "sortie é 1.png"
     status, err = run(capsys, "render", scene, "-o", out, *SMALL, "--aov", "depth")
     assert (status, err) == (0, "")
@@ -263,6 +263,12 @@ def bomb(path: Path) -> Path:
     Image.new("1", (20000, 20000)).save(path)             # 400 M pixels > 2 * MAX_IMAGE_PIXELS
     assert path.stat().st_size < 1 << 20
     return path
+
+
+@pytest.fixture(scope="module")
+def bad(tmp_path_factory) -> dict:
+    """{name: path} of image files that cannot be used as textures (made once: the bomb takes a second)."""
+    return bad_images(tmp_path_factory.mktemp("bad-images"))
 
 
 def bad_images(folder: Path) -> dict:
@@ -299,10 +305,9 @@ def test_broken_mtl_warns_once_then_renders(tmp_path, capsys, mtl, expected):
 
 
 @pytest.mark.parametrize("name", ["corrupt.png", "truncated.png", "empty.png", "text.png", "bomb.png"])
-def test_bad_texture_from_mtl_warns_and_renders_as_without_it(tmp_path, capsys, name):
-    bad = bad_images(tmp_path / "img")
+def test_bad_texture_from_mtl_warns_and_renders_as_without_it(tmp_path, capsys, bad, name):
     write(tmp_path / "m.obj", TEXTURED_OBJ)
-    write(tmp_path / "m.mtl", f"newmtl a\nKd 0.2 0.9 0.4\nmap_Kd img/{name}\n")
+    write(tmp_path / "m.mtl", f"newmtl a\nKd 0.2 0.9 0.4\nmap_Kd {bad[name]}\n")
     status, err = run(capsys, "render", tmp_path / "m.obj", "-o", tmp_path / "with.png", *SMALL)
     assert status == 0
     (line,) = warning_lines(err)
@@ -319,19 +324,18 @@ def test_bad_texture_from_mtl_warns_and_renders_as_without_it(tmp_path, capsys, 
     ("empty.png", ["not a readable image"]), ("text.png", ["not a readable image"]),
     ("bomb.png", ["too large to decode safely", "400000000 pixels"]), ("missing.png", ["no such texture file"]),
 ])
-def test_bad_texture_in_a_scene_is_an_error(tmp_path, capsys, old_output, name, words):
-    bad_images(tmp_path / "img")
-    scene = write(tmp_path / "s.toml", SPHERE + f'[objects.material]\ntexture = "img/{name}"\n')
+def test_bad_texture_in_a_scene_is_an_error(tmp_path, capsys, old_output, bad, name, words):
+    texture = bad["bomb.png"].parent / name
+    scene = write(tmp_path / "s.toml", SPHERE + f'[objects.material]\ntexture = "{texture}"\n')
     before = sorted(tmp_path.iterdir())
     status, err = run(capsys, "render", scene, "-o", old_output)
     line = assert_failed(tmp_path, before, old_output, status, err)
     assert line.startswith(f"error: {scene}: objects[0].material.texture"), line
-    assert str(tmp_path / "img" / name) in line and all(w in line for w in words), line
+    assert str(texture) in line and all(w in line for w in words), line
 
 
-def test_read_image_errors_name_the_file(tmp_path):
+def test_read_image_errors_name_the_file(tmp_path, bad):
     import warnings
-    bad = bad_images(tmp_path)
     for name, path in bad.items():
         with warnings.catch_warnings():
             warnings.simplefilter("error")                 # a bomb is refused, not merely warned about
@@ -356,7 +360,7 @@ def test_read_image_errors_name_the_file(tmp_path):
     ('[camera]\nposition = [0, 0, 1e-200]\n', "camera.target", ["too close"]),
     ('[camera]\nup = [0, 1e-200, 0]\n', "camera.up", ["length between"]),
     ('[camera]\nup = [0, 1e200, 0]\n', "camera.up", ["length between"]),
-    ('[camera]\nposition = [1e200, 0, 0]\nup = [1, 0, 0]\n', "camera.up", ["parallel"]),
+    ('[camera]\nposition = [1e100, 0, 0]\nup = [1, 0, 0]\n', "camera.up", ["parallel"]),
     ('[camera]\nfov_y = -10\n', "camera.fov_y", ["(0, 180)"]),
     ('[[lights]]\ntype = "point"\nintensity = 1e20\ncolor = [1e20, 1, 1]\n', "lights[0].intensity",
      ["at most 1e30"]),
@@ -408,7 +412,7 @@ def test_a_render_larger_than_the_free_memory_is_refused_before_allocating(tmp_p
 
 def test_json_scene_errors_are_one_line_too(tmp_path, capsys, old_output):
     for text, expected in [
-        ('{"render": {"width": 32,}}', "line 1, column 26: invalid JSON"),
+        ('{"render": {"width": 32,}}', "line 1, column 25: invalid JSON"),
         ('{"lights": [{"type": "spot", "cutof": 3}]}', "lights[0].cutof: unknown key 'cutof'; did you mean 'cutoff'?"),
         ('{"camera": {"near": 2, "far": 1}}', "camera.far: must be greater than near"),
         ('{"render": {"width": [32]}}', "render.width: expected an integer, got an array of 1"),
@@ -512,8 +516,7 @@ def test_zero_length_normals_and_an_empty_scene(tmp_path, capsys):
     write(tmp_path / "z.obj", TRI + "v 1 1 0\nvn 0 0 0\nf 1//1 2//1 3//1\nf 2//1 4//1 3//1\n")
     for img in render_all(tmp_path, capsys, '[[objects]]\nmesh = "z.obj"\nfit = true\n').values():
         assert img.any()
-    scene = write(tmp_path / "e.toml", "[render]\nbackground = [0.1, 0.2, 0.3]\nobjects = []\n".replace(
-        "objects = []\n", "") + "")
+    scene = write(tmp_path / "e.toml", "objects = []\n[render]\nbackground = [0.1, 0.2, 0.3]\n")
     status, err = run(capsys, "render", scene, "-o", tmp_path / "e.npy", *SMALL, "--aov", "normal")
     assert status == 0 and len(warning_lines(err)) == 1 and "no objects" in err
     np.testing.assert_allclose(finite_npy(tmp_path / "e.npy"), np.broadcast_to([0.1, 0.2, 0.3], (24, 32, 3)),

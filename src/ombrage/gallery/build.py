@@ -123,6 +123,8 @@ class Gallery:
 
 def _select(only) -> list[Figure]:
     ids = [f.id for f in FIGURES]
+    if isinstance(only, str):
+        only = only.split(",")
     wanted = [o.strip() for o in (only or ()) if o and o.strip()]
     for o in wanted:
         if o not in ids:

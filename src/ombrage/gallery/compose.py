@@ -129,22 +129,23 @@ def _fit(img: np.ndarray, width: int, height: int) -> np.ndarray:
     return out
 
 
-def thumbnail(tiles, width: int = 200) -> np.ndarray:
-    """A small picture of a figure: its panels (unlabelled) in a near-square grid,
-    ``width`` pixels wide."""
-    from PIL import Image
-
+def thumbnail(tiles, width: int = 200, height: int = 150) -> np.ndarray:
+    """A small picture of a figure, ``width`` x ``height``: its panels (unlabelled) in
+    the grid that fills that box best, on white."""
     tiles = list(tiles)
     cell_h, cell_w = Counter(t.shape[:2] for t in tiles).most_common(1)[0][0]   # the usual panel size
-    cols = math.ceil(math.sqrt(len(tiles)))
-    if len(tiles) == 2:
-        cols = 2
-    rows = math.ceil(len(tiles) / cols)
-    gap = 4
-    grid = np.full((rows * cell_h + (rows - 1) * gap, cols * cell_w + (cols - 1) * gap, 3), WHITE, np.uint8)
+    gap = max(2, cell_w // 60)
+    best = None
+    for cols in range(1, len(tiles) + 1):
+        rows = math.ceil(len(tiles) / cols)
+        grid_w, grid_h = cols * cell_w + (cols - 1) * gap, rows * cell_h + (rows - 1) * gap
+        scale = min(width / grid_w, height / grid_h)
+        if best is None or scale > best[0] + 1e-9:
+            best = (scale, cols, rows, grid_w, grid_h)
+    _, cols, rows, grid_w, grid_h = best
+    grid = np.full((grid_h, grid_w, 3), WHITE, np.uint8)
     for k, tile in enumerate(tiles):
         r, c = divmod(k, cols)
-        grid[r * (cell_h + gap):r * (cell_h + gap) + cell_h, c * (cell_w + gap):c * (cell_w + gap) + cell_w] = \
-            _fit(tile, cell_w, cell_h)
-    height = max(1, int(round(grid.shape[0] * width / grid.shape[1])))
-    return np.asarray(Image.fromarray(grid).resize((width, height), Image.LANCZOS), dtype=np.uint8)
+        y, x = r * (cell_h + gap), c * (cell_w + gap)
+        grid[y:y + cell_h, x:x + cell_w] = _fit(tile, cell_w, cell_h)
+    return _fit(grid, width, height)

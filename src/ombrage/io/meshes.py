@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import struct
 import warnings
 from array import array
 from dataclasses import dataclass
@@ -403,7 +404,9 @@ def _read_mtl(mtl: Path, file) -> dict:
 
 
 def _ply_lists(a) -> tuple[np.ndarray, np.ndarray]:
-    """A PLY list property as trimesh parsed it -> (flat int64 indices, count per row)."""
+    """A PLY list property as parsed -> (flat int64 indices, count per row)."""
+    if isinstance(a, tuple):  # our binary reader: (flat values, counts)
+        return np.asarray(a[0]).astype(np.int64), np.asarray(a[1], np.int64)
     if a.dtype.names:  # binary: records (count, values)
         a = a[a.dtype.names[-1]]
     if a.dtype == object:  # ascii with rows of different lengths
@@ -458,17 +461,257 @@ def _check_ply_header(head: bytes, file) -> str | None:
     return texture
 
 
+_PLY_DTYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
+               "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+               "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+
+
+def _ply_elements(header: bytes, e: str) -> list:
+    """[(name, count, [(property, dtype or (count dtype, item dtype))])] of a checked header."""
+    elements = []
+    for line in header.decode("utf-8", "replace").splitlines():
+        w = line.split()
+        if w[:1] == ["element"]:
+            elements.append((w[1], int(w[2]), []))
+        elif w[:1] == ["property"] and elements:
+            kind = (e + _PLY_DTYPES[w[2]], e + _PLY_DTYPES[w[3]]) if w[1] == "list" else e + _PLY_DTYPES[w[1]]
+            elements[-1][2].append((w[-1], kind))
+    return elements
+
+
+def _ply_numbers(tokens, dtype, file, where) -> np.ndarray:
+    """ASCII tokens -> an array of ``dtype`` (integers must be whole numbers)."""
+    try:
+        values = np.array(tokens, dtype=bytes).astype(np.float64) if len(tokens) else np.zeros(0)
+    except ValueError:
+        bad = next(t for t in tokens if not _is_number(t))
+        raise MeshError(f"bad number '{bad.decode('utf-8', 'replace')[:20]}'", file, where()) from None
+    if np.dtype(dtype).kind in "iu":
+        whole = np.isfinite(values) & (values == np.round(values))
+        if not whole.all():
+            raise MeshError(f"expected an integer, got {values[~whole][0]!r}", file, where())
+        info = np.iinfo(np.dtype(dtype))
+        if len(values) and (values.min() < info.min or values.max() > info.max):
+            raise MeshError(f"integer out of range for {np.dtype(dtype).name}", file, where())
+        return values.astype(np.dtype(dtype).newbyteorder("="))
+    return values
+
+
+def _is_number(token: bytes) -> bool:
+    try:
+        float(token)
+        return True
+    except ValueError:
+        return False
+
+
+def _read_ply_ascii(data: bytes, file) -> dict:
+    """An ASCII PLY (header checked already) -> {element: {"data": columns}}, one row per line;
+    list properties give (flat values, count per row)."""
+    try:
+        return _parse_ply_ascii(data, file)
+    except MeshError as e:                        # "not a valid PLY file (line 14: ...)"
+        if e.where.startswith("line "):
+            raise MeshError(f"not a valid PLY file ({e.where}: {e.what})", e.file) from None
+        raise
+
+
+def _parse_ply_ascii(data: bytes, file) -> dict:
+    end = data.index(b"end_header")
+    start = data.index(b"\n", end) + 1 if b"\n" in data[end:] else len(data)
+    first = data[:start].count(b"\n") + 1        # the line number of the first data line
+    try:
+        text = data[start:]
+        text.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise MeshError("not a text PLY file (invalid UTF-8 in its data)", file,
+                        f"line {first + data[start:start + e.start].count(chr(10).encode())}") from None
+    lines = text.split(b"\n")
+    numbers = [i for i, line in enumerate(lines) if line.strip()]
+    if len(numbers) != len(lines):
+        lines = [lines[i] for i in numbers]
+    cur, raw = 0, {}
+    for name, count, props in _ply_elements(data[:end], ""):
+        chunk = lines[cur:cur + count]
+        if len(chunk) < count:
+            raise MeshError(f"file ends inside its '{name}' element ({count} promised, {len(chunk)} found)",
+                            file)
+
+        def where(r=None, base=cur):
+            return f"line {first + numbers[base + (r or 0)]}"
+        columns = {}
+        scalars = all(isinstance(kind, str) for _, kind in props)
+        single = len(props) == 1 and not scalars
+        tokens = b" ".join(chunk).split() if scalars or single else None
+        if scalars:
+            k = len(props)
+            if len(tokens) != count * k:
+                r = next(r for r, line in enumerate(chunk) if len(line.split()) != k)
+                raise MeshError(f"a '{name}' row needs {k} numbers, got {len(chunk[r].split())}", file, where(r))
+            values = _ply_numbers(tokens, "f8", file, where).reshape(count, k)
+            for j, (prop, kind) in enumerate(props):
+                columns[prop] = (_ply_numbers(np.array(tokens[j::k]), kind, file, where)
+                                 if np.dtype(kind).kind in "iu" else values[:, j])
+        elif single and tokens and _is_number(tokens[0]) and \
+                len(tokens) == count * (int(float(tokens[0])) + 1) and int(float(tokens[0])) >= 0:
+            n = int(float(tokens[0]))                 # every row of the same length: vectorized
+            prop, (ctype, itype) = props[0]
+            table = _ply_numbers(tokens, itype, file, where).reshape(count, n + 1)
+            if not np.all(table[:, 0] == n):
+                single = False
+            else:
+                columns[prop] = (table[:, 1:].reshape(-1), np.full(count, n, np.int64))
+        else:
+            single = False
+        if not scalars and not columns:             # rows of different lengths, or more properties
+            values = {prop: [] for prop, _ in props}
+            lengths = {prop: [] for prop, kind in props if isinstance(kind, tuple)}
+            for r, line in enumerate(chunk):
+                t, at = line.split(), 0
+                for prop, kind in props:
+                    if at >= len(t):
+                        raise MeshError(f"the '{name}' row ends early", file, where(r))
+                    if isinstance(kind, tuple):
+                        n = _ply_numbers(t[at:at + 1], kind[0], file, lambda: where(r))[0]
+                        if n < 0 or at + 1 + n > len(t):
+                            raise MeshError(f"a list of {n} values has {len(t) - at - 1}", file, where(r))
+                        values[prop].extend(t[at + 1:at + 1 + int(n)])
+                        lengths[prop].append(int(n))
+                        at += 1 + int(n)
+                    else:
+                        values[prop].append(t[at])
+                        at += 1
+                if at != len(t):
+                    raise MeshError(f"a '{name}' row has {len(t) - at} numbers too many", file, where(r))
+            for prop, kind in props:
+                flat = _ply_numbers(values[prop], kind[1] if isinstance(kind, tuple) else kind, file, where)
+                columns[prop] = (flat, np.asarray(lengths[prop], np.int64)) if isinstance(kind, tuple) else flat
+        raw[name] = {"data": columns}
+        cur += count
+    if cur < len(lines):
+        warnings.warn(f"{file}: {len(lines) - cur} lines after the last element: ignored", MeshWarning)
+    return raw
+
+
+def _read_ply_binary(data: bytes, big: bool, file) -> dict:
+    """A binary PLY (header checked already) -> {element: {"data": columns}}. Elements of
+    scalars are one structured array; a list property gives (flat values, count per row),
+    its rows of any lengths (trimesh's reader needs them all the same)."""
+    e = ">" if big else "<"
+    end = data.index(b"end_header")
+    pos = data.index(b"\n", end) + 1 if b"\n" in data[end:] else len(data)
+    elements = _ply_elements(data[:end], e)
+    raw = {}
+    for name, count, props in elements:
+        if all(isinstance(kind, str) for _, kind in props):
+            dtype = np.dtype([(prop, kind) for prop, kind in props])
+            if pos + count * dtype.itemsize > len(data):
+                raise MeshError(f"file ends inside its '{name}' element ({count} promised)", file)
+            raw[name] = {"data": np.frombuffer(data, dtype, count, pos)}
+            pos += count * dtype.itemsize
+        else:
+            raw[name] = {"data": (columns := {})}
+            pos = _ply_binary_rows(data, pos, count, props, columns, name, file)
+    if pos != len(data):
+        warnings.warn(f"{file}: {len(data) - pos} bytes after the last element: ignored", MeshWarning)
+    return raw
+
+
+def _ply_binary_rows(data: bytes, pos: int, count: int, props, columns: dict, name: str, file) -> int:
+    """Reads ``count`` rows of an element with list properties into columns; returns the end."""
+    short = MeshError(f"file ends inside its '{name}' element ({count} promised)", file)
+    if count == 0:
+        for prop, kind in props:
+            columns[prop] = (np.zeros(0), np.zeros(0, np.int64)) if isinstance(kind, tuple) else np.zeros(0)
+        return pos
+    # the rows as long as the first one: one structured read, if every count agrees
+    fields, at = [], pos
+    for prop, kind in props:
+        if isinstance(kind, tuple):
+            if at + np.dtype(kind[0]).itemsize > len(data):
+                raise short
+            n = int(np.frombuffer(data, kind[0], 1, at)[0])
+            fields += [(f"{prop} n", kind[0]), (prop, kind[1], (max(n, 0),))]
+            at += np.dtype(kind[0]).itemsize + max(n, 0) * np.dtype(kind[1]).itemsize
+        else:
+            fields.append((prop, kind))
+            at += np.dtype(kind).itemsize
+    row = np.dtype(fields)
+    if row.itemsize and pos + count * row.itemsize <= len(data):
+        rows = np.frombuffer(data, row, count, pos)
+        if all(np.all(rows[f"{p} n"] == rows[f"{p} n"][0]) for p, k in props if isinstance(k, tuple)):
+            for prop, kind in props:
+                if isinstance(kind, tuple):
+                    columns[prop] = (rows[prop].reshape(-1), np.full(count, rows[f"{prop} n"][0], np.int64))
+                else:
+                    columns[prop] = rows[prop]
+            return pos + count * row.itemsize
+    # rows of different lengths: walk them (only the counts are read one by one)
+    if len(props) == 1:
+        prop, (ctype, itype) = props[0]
+        cs, size = np.dtype(ctype).itemsize, np.dtype(itype).itemsize
+        starts, counts = np.empty(count, np.int64), np.empty(count, np.int64)
+        unpack = struct.Struct(ctype[0] + np.dtype(ctype).char).unpack_from
+        at = pos
+        try:
+            for i in range(count):
+                n = unpack(data, at)[0]
+                if n < 0 or n != int(n):
+                    raise MeshError(f"bad list length {n}", file, f"{name} {i}")
+                starts[i], counts[i] = at, n
+                at += cs + int(n) * size
+        except struct.error:
+            raise short from None
+        if at > len(data):
+            raise short
+        keep = np.ones(at - pos, bool)  # the bytes of the values: all but the counts
+        for k in range(cs):
+            keep[starts - pos + k] = False
+        values = np.frombuffer(np.frombuffer(data, np.uint8, at - pos, pos)[keep].tobytes(), itype)
+        columns[prop] = (values, counts)
+        return at
+    values = {prop: [] for prop, _ in props}
+    lengths = {prop: [] for prop, kind in props if isinstance(kind, tuple)}
+    formats = {k: struct.Struct(k[0] + np.dtype(k).char) for _, kind in props
+               for k in (kind if isinstance(kind, tuple) else (kind,))}
+    at = pos
+    try:
+        for i in range(count):
+            for prop, kind in props:
+                if isinstance(kind, tuple):
+                    n = formats[kind[0]].unpack_from(data, at)[0]
+                    at += formats[kind[0]].size
+                    if n < 0 or n != int(n):
+                        raise MeshError(f"bad list length {n}", file, f"{name} {i}")
+                    values[prop].extend(np.frombuffer(data, kind[1], int(n), at).tolist())
+                    lengths[prop].append(int(n))
+                    at += int(n) * formats[kind[1]].size
+                else:
+                    values[prop].append(formats[kind].unpack_from(data, at)[0])
+                    at += formats[kind].size
+    except (struct.error, ValueError):
+        raise short from None
+    for prop, kind in props:
+        columns[prop] = ((np.asarray(values[prop]), np.asarray(lengths[prop], np.int64))
+                         if isinstance(kind, tuple) else np.asarray(values[prop]))
+    return at
+
+
 def _read_ply(p: Path, file) -> list[MeshPart]:
     with open(p, "rb") as fh:
         texture = _check_ply_header(fh.read(1 << 16), file)
         fh.seek(0)
-        from trimesh.exchange.ply import load_ply          # imported when needed: it is slow to import
-
-        raw = load_ply(fh, fix_texture=False, skip_materials=True)["metadata"]["_ply_raw"]
+        head = fh.read(1 << 16)
+        fmt = re.search(rb"^format[ \t]+(\S+)", head, re.M)
+        fh.seek(0)
+        if fmt and fmt[1] != b"ascii":  # our readers: trimesh's reject lists of mixed lengths
+            raw = _read_ply_binary(fh.read(), fmt[1] == b"binary_big_endian", file)
+        else:
+            raw = _read_ply_ascii(fh.read(), file)
     vd = raw.get("vertex", {}).get("data")
     names = set() if vd is None else set(vd.keys() if isinstance(vd, dict) else vd.dtype.names)
     if not {"x", "y", "z"} <= names:
-        raise MeshError("no vertices with x, y, z in the file", file)
+        raise MeshError("no vertices with 'x', 'y', 'z' properties in the file", file)
 
     def columns(*keys):
         return np.column_stack([vd[k] for k in keys]) if set(keys) <= names else None

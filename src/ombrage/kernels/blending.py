@@ -13,13 +13,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 Q_SCALE = 2.0 ** 24        # alpha_q = round(-log2(1 - alpha) * Q_SCALE)
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def blend_weights(face, depth, alpha, count, q_total, q_face, opaque_depth, face_material, halo,
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def blend_weights(row0, row1, face, depth, alpha, count, q_total, q_face, opaque_depth, face_material, halo,
                   faces, p_world, eye, ortho, forward, world_from_view, tan_x, tan_y, light_halo,
                   weights, transmit, glow):
     """Per pixel, the weight of every layer, what passes through, and the halo glow.
@@ -35,7 +35,7 @@ def blend_weights(face, depth, alpha, count, q_total, q_face, opaque_depth, face
     """
     n_layers, height, width = face.shape
     n_mat = halo.shape[0]
-    for i in prange(height):
+    for i in range(row0, row1):
         inside = np.full(n_mat, -1.0)                   # depth where the ray entered volume m
         for j in range(width):
             x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
@@ -112,7 +112,7 @@ def blend_weights(face, depth, alpha, count, q_total, q_face, opaque_depth, face
             glow[i, j, 0], glow[i, j, 1], glow[i, j, 2] = gr, gg, gb
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _front(f, faces, p_world, dx, dy, dz):
     """Does face f face the ray (its counter-clockwise normal against the ray direction)?"""
     a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
@@ -122,7 +122,7 @@ def _front(f, faces, p_world, dx, dy, dz):
     return gx * dx + gy * dy + gz * dz < 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _glow(light_halo, n, ox, oy, oz, dx, dy, dz):
     """(1 - r / radius)^2 * intensity, r = distance from the light to the ray (0 beyond radius)."""
     px, py, pz = light_halo[n, 0] - ox, light_halo[n, 1] - oy, light_halo[n, 2] - oz

@@ -8,7 +8,7 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def lerp(fi, fj, t):
     """f(t) = (1 - t) f_i + t f_j (6.1)."""
     return (1.0 - t) * fi + t * fj

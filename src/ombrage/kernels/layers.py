@@ -9,13 +9,13 @@ layers merged into the last slot attenuate exactly as they would, whatever the o
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .raster import HALF, SUBPIXEL, TILE, resolve_pixel
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def rasterize_layers(start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def rasterize_layers(tile0, tile1, start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
                      n_direct, parent, piece_bary, n_vertices, perspective_correct, opaque_zndc, alpha_q,
                      face, bary, depth, count, q_total):
     """Depth-sorted layers of the binned triangles, in front of opaque_zndc (H, W) float32.
@@ -27,7 +27,7 @@ def rasterize_layers(start, items, tiles_x, tris, edges, bias, area2, zplane, bb
     """
     n_layers = face.shape[0]
     height, width = opaque_zndc.shape
-    for k in prange(start.shape[0] - 1):
+    for k in range(tile0, tile1):
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
         zs = np.empty((TILE, TILE, n_layers), dtype=np.float32)

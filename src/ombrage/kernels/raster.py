@@ -9,7 +9,7 @@ Screen space has y down: pixel (i, j) has its centre at (j + 0.5, i + 0.5).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .interpolation import perspective_weights
 
@@ -42,8 +42,8 @@ def _edge(edges, bias, t, k, ax, ay, bx, by, sign):
     bias[t, k] = 0 if is_top_left(ea, eb) else -1
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def setup_triangles(clip, tris, skip, width, height, cull_back, edges, bias, area2, zplane, bbox):
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def setup_triangles(t0, t1, clip, tris, skip, width, height, cull_back, edges, bias, area2, zplane, bbox):
     """Perspective divide, viewport, fixed-point snap and edge equations, per triangle.
 
     clip: (V, 4) float64 clip coordinates of the vertices (w > 0 for every vertex of a
@@ -54,7 +54,7 @@ def setup_triangles(clip, tris, skip, width, height, cull_back, edges, bias, are
     zplane (T, 3) float64: z_ndc = z0*X + z1*Y + z2; bbox (T, 4) int32 the pixel rows
     i0..i1 and columns j0..j1 to visit (empty when i1 < i0).
     """
-    for t in prange(tris.shape[0]):
+    for t in range(t0, t1):
         bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = 0, -1, 0, -1
         area2[t] = 0
         if skip[t]:
@@ -115,8 +115,8 @@ def bin_triangles(bbox, tiles_x, tiles_y):
     return start, items
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def rasterize_tiles(start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
                     n_direct, parent, piece_bary, n_vertices, perspective_correct, face, bary, depth, zndc):
     """Z-buffer rasterization into Fragments, one tile per task (no shared pixels, no races).
 
@@ -127,7 +127,7 @@ def rasterize_tiles(start, items, tiles_x, tris, edges, bias, area2, zplane, bbo
     nearer, so on a tie the lower triangle index stays, whatever the thread count.
     """
     height, width = face.shape
-    for k in prange(start.shape[0] - 1):
+    for k in range(tile0, tile1):
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
         zbuf = np.full((TILE, TILE), np.inf, dtype=np.float32)

@@ -21,7 +21,7 @@ FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2
 MAT_SHININESS = 12
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _pow(x, n):
     """x**n for x in [0, 1], n >= 0, with 0**0 = 1 as C's pow."""
     if n == 0.0:
@@ -75,7 +75,7 @@ def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection,
     return dr, dg, db, sr, sg, sb
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _unit(x, y, z):
     n = math.sqrt(x * x + y * y + z * z)
     if n == 0.0:
@@ -118,7 +118,7 @@ def _interp3(arr, a, b, c, w0, w1, w2, o=0):
             w0 * arr[a, o + 2] + w1 * arr[b, o + 2] + w2 * arr[c, o + 2])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
     """How many level-0 texels one pixel covers at NDC (x, y) (OpenGL's rho), exactly,
     from the face's clip-space vertices (homogeneous barycentrics: valid even for w <= 0).
@@ -183,8 +183,8 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
             out[9] *= texel[3]
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, ambient,
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material, materials, ambient,
                  mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light,
                  kind, position, axis, radiance, attenuation, cos_cutoff, exponent,
                  maps, uv, vcolor, clip, texels, levels, info,
@@ -202,7 +202,7 @@ def shade_pixels(face, bary, faces, p_world, n_world, face_material, materials, 
     specular (unclamped, so they add up to the colour before clamping).
     """
     height, width = face.shape
-    for i in prange(height):
+    for i in range(row0, row1):
         k = np.empty(10)
         texel = np.empty(4)
         scratch = np.empty(4)

@@ -15,7 +15,7 @@ NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 REPEAT, CLAMP, MIRROR = 0, 1, 2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def wrap_index(i, n, mode):
     """Texel index i folded into [0, n) by the wrap mode."""
     if mode == CLAMP:

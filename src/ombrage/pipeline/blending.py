@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 
 from ..kernels.blending import blend_weights
+from .parallel import parallel_for
 from .raster import Layers
 from .vertex import Geometry
 
@@ -51,7 +52,7 @@ def composite(layers: Layers, layer_colors: list, geo: Geometry, opaque_color: n
     tan_x = tan_y * width / height
     q_face = geo.alpha_q[geo.face_material] if len(geo.faces) else np.zeros(1, np.int64)
     face = np.where(layers.face >= 0, layers.face, 0).astype(np.int32) if len(geo.faces) else layers.face
-    blend_weights(face, layers.depth, alpha, layers.count, layers.q_total, q_face, opaque_depth,
+    parallel_for(blend_weights, height, face, layers.depth, alpha, layers.count, layers.q_total, q_face, opaque_depth,
                   geo.face_material if len(geo.faces) else np.zeros(1, np.int32),
                   geo.halo if len(geo.halo) else np.zeros((1, 4)), geo.faces if len(geo.faces) else np.zeros((1, 3), np.int32),
                   geo.p_world if len(geo.p_world) else np.zeros((1, 3)),

@@ -13,6 +13,7 @@ import numpy as np
 from ..kernels.layers import rasterize_layers
 from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, setup_triangles
 from .clipping import RasterInput
+from .parallel import parallel_for
 
 __all__ = ["Fragments", "Layers", "rasterize", "rasterize_transparent"]
 
@@ -60,7 +61,8 @@ def _prepare(ri: RasterInput, width, height, cull_backfaces, select):
     zplane = np.empty((n_t, 3), np.float64)
     bbox = np.empty((n_t, 4), np.int32)
     skip = ri.skip if select is None else ri.skip | ~select
-    setup_triangles(ri.clip, ri.tris, skip, width, height, cull_backfaces, edges, bias, area2, zplane, bbox)
+    parallel_for(setup_triangles, n_t, ri.clip, ri.tris, skip, width, height, cull_backfaces,
+                 edges, bias, area2, zplane, bbox)
     tiles_x, tiles_y = -(-width // TILE), -(-height // TILE)
     start, items = bin_triangles(bbox, tiles_x, tiles_y)
     return (start, items, tiles_x, ri.tris, edges, bias, area2, zplane, bbox, ri.inv_w, ri.view_depth,
@@ -72,8 +74,8 @@ def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
     """Z-buffered, tile-parallel rasterization with the top-left fill rule.
     select (T,) bool: the triangles to draw (default: all)."""
     out = Fragments.empty(width, height)
-    rasterize_tiles(*_prepare(ri, width, height, cull_backfaces, select), perspective_correct,
-                    out.face, out.bary, out.depth, out.zndc)
+    args = _prepare(ri, width, height, cull_backfaces, select)
+    parallel_for(rasterize_tiles, len(args[0]) - 1, *args, perspective_correct, out.face, out.bary, out.depth, out.zndc)
     return out
 
 
@@ -85,6 +87,7 @@ def rasterize_transparent(ri: RasterInput, width: int, height: int, perspective_
     out = Layers(np.empty((k, height, width), np.int32), np.empty((k, height, width, 3), np.float32),
                  np.empty((k, height, width), np.float32), np.empty((height, width), np.int32),
                  np.empty((height, width), np.int64))
-    rasterize_layers(*_prepare(ri, width, height, False, select), perspective_correct, opaque_zndc, alpha_q,
-                     out.face, out.bary, out.depth, out.count, out.q_total)
+    args = _prepare(ri, width, height, False, select)
+    parallel_for(rasterize_layers, len(args[0]) - 1, *args, perspective_correct, opaque_zndc, alpha_q,
+                 out.face, out.bary, out.depth, out.count, out.q_total)
     return out

@@ -12,6 +12,7 @@ import numpy as np
 from ..kernels import shading as k
 from ..lights import LightArrays
 from ..texture import pack_textures
+from .parallel import parallel_for
 from .raster import Fragments
 from .vertex import Geometry
 
@@ -56,7 +57,7 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     pack = pack_textures(geo.textures)
     maps = geo.maps if len(geo.maps) else np.full((1, 5), -1, np.int64)
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
-    k.shade_pixels(frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
+    parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
                    geo.materials if len(geo.materials) else np.zeros((1, 14)), lights.ambient,
                    mode, refl, two_sided, eye, ortho, forward, face_light, vertex_light,
                    lights.kind, lights.position, lights.axis, lights.radiance, lights.attenuation,
