@@ -39,7 +39,7 @@ from ombrage.cli import main  # noqa: E402
 from ombrage.io.scene_file import PRIMITIVE_KEYS  # noqa: E402
 
 EXAMPLES = int(os.environ.get("OMBRAGE_FUZZ_EXAMPLES", "0")) or None
-FUZZ = settings(max_examples=EXAMPLES or 40, deadline=None, derandomize=EXAMPLES is None,
+FUZZ = settings(max_examples=EXAMPLES or 80, deadline=None, derandomize=EXAMPLES is None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                        HealthCheck.filter_too_much])
 

@@ -78,8 +78,10 @@ def _parser() -> argparse.ArgumentParser:
 def _figures(args) -> None:
     from .gallery import build_gallery
 
-    build_gallery(Path(args.output), only=[f.strip() for f in args.only.split(",") if f.strip()],
-                  width=args.width, list_only=args.list)
+    result = build_gallery(Path(args.output), only=[f.strip() for f in args.only.split(",") if f.strip()],
+                           width=args.width, list_only=args.list)
+    if args.list:
+        print("\n".join(result))
 
 
 def _render(args) -> None:

@@ -270,7 +270,7 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
     French and English, sections, links, the numeric checks).
 
     only: figure ids (``--only``); width: every panel this wide, heights keeping their
-    aspect (``--width``); list_only: write the figure list to stdout and return it.
+    aspect (``--width``); list_only: only return the figure list (lines to print).
     source: the folder of the figure scenes (default: examples/figures of the checkout).
     Returns a Gallery (its figures' results and checks). Raises SceneError for an
     unknown figure id or a scene file that cannot be rendered; a figure whose scene needs
@@ -278,9 +278,7 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
     """
     figures = _select(only)
     if list_only:
-        lines = [line for line in listing() if line.split()[0] in {f.id for f in figures}]
-        sys.stdout.write("\n".join(lines) + "\n")
-        return lines
+        return [line for line in listing() if line.split()[0] in {f.id for f in figures}]
     if width is not None and (isinstance(width, bool) or not isinstance(width, int) or width <= 0):
         raise SceneError(f"must be a positive integer, got {width!r}", where="--width")
     source = Path(source) if source is not None else figures_folder()

@@ -353,8 +353,17 @@ def _read_mtls(obj: Path, file, libs) -> tuple[dict, bool]:
         if (obj.parent / lib).is_file() or not all((obj.parent / n).is_file() for n in split):
             split = [lib]
         for name in split:
+            path = obj.parent / name
+            if path.exists() and not path.is_file():  # a folder, /dev/zero, a pipe: never read
+                warnings.warn(f"{file}: material file '{name}' is not a regular file: loaded "
+                              "without it", MeshWarning)
+                continue
             try:
-                materials.update(_read_mtl(obj.parent / name, file))
+                if path.is_file() and path.stat().st_size > MAX_MTL_BYTES:
+                    warnings.warn(f"{file}: material file '{name}' is too large "
+                                  f"({path.stat().st_size >> 20} MiB): loaded without it", MeshWarning)
+                    continue
+                materials.update(_read_mtl(path, file))
                 loaded = True
             except OSError as e:
                 why = "not found" if isinstance(e, FileNotFoundError) else "unreadable"
@@ -366,6 +375,7 @@ def _read_mtls(obj: Path, file, libs) -> tuple[dict, bool]:
     return materials, loaded
 
 
+MAX_MTL_BYTES = 64 << 20
 _MTL_MAPS = {"map_Kd": "texture", "map_Ks": "specular_map", "map_Ke": "emission_map", "map_d": "opacity_map"}
 
 
@@ -819,6 +829,18 @@ def _read_trimesh(p: Path, file) -> list[MeshPart]:
             raise MeshError(f"not a glTF file (invalid JSON: {type(e).__name__})", file) from None
         if not isinstance(doc, dict) or not isinstance(doc.get("asset"), dict):
             raise MeshError("not a glTF file (no 'asset' object at the top level)", file)
+        for kind in ("buffers", "images"):  # the files it names: regular files only
+            items = doc.get(kind)
+            for item in items if isinstance(items, list) else []:
+                uri = item.get("uri") if isinstance(item, dict) else None
+                if isinstance(uri, str) and not uri.startswith("data:"):
+                    from urllib.parse import unquote
+                    ref = p.parent / unquote(uri)
+                    if kind == "images" and not ref.exists():      # trimesh goes on without it
+                        warnings.warn(f"{file}: texture '{uri}' not found: loaded without it", MeshWarning)
+                    elif not ref.is_file():
+                        what = "missing" if not ref.exists() else "not a regular file"
+                        raise MeshError(f"the file '{uri}' it refers to is {what}", file)
         del doc
     try:
         loaded = trimesh.load(str(p), file_type=p.suffix[1:].lower(), process=False,
