@@ -233,6 +233,55 @@ def test_unusual_but_valid_meshes_render_without_nan(tmp_path, capsys, name, con
         assert img.any(), "the mesh should be visible"
 
 
+def test_binary_ply_with_polygons_and_strips_of_mixed_lengths(tmp_path, capsys):
+    """Valid binary PLYs that trimesh's reader rejects (it needs every list of one length)."""
+    quad_and_tri = ply_binary([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 2, 0]], [[0, 1, 2, 3], [3, 2, 4]])
+    strips = ply_header("binary_big_endian", 5, 0, strips=2) + \
+        b"".join(struct.pack(">3f", *v) for v in [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0.5, 2, 0]]) + \
+        struct.pack(">i4i", 4, 0, 1, 2, 3) + struct.pack(">i3i", 3, 2, 3, 4)
+    for name, data in (("mixed.ply", quad_and_tri), ("strips.ply", strips)):
+        mesh = write(tmp_path / name, data)
+        status, err = run(capsys, "render", mesh, "-o", tmp_path / "o.npy", *SMALL)
+        assert (status, err) == (0, "")
+        assert finite_npy(tmp_path / "o.npy").any()
+
+
+def test_gltf_files_it_refers_to(tmp_path, capsys, old_output):
+    import json
+    import trimesh
+    files = trimesh.Trimesh(GOOD_TRI, [[0, 1, 2]], process=False).export(file_type="gltf")
+    doc = json.loads(files.pop("model.gltf"))
+    for name, data in files.items():
+        write(tmp_path / name, data)
+    doc["images"] = [{"uri": "gone.png"}]
+    ok = write(tmp_path / "img.gltf", json.dumps(doc))
+    status, err = run(capsys, "render", ok, "-o", tmp_path / "o.npy", *SMALL)
+    assert status == 0 and warning_lines(err) == [f"warning: {ok}: texture 'gone.png' not found: loaded without it"]
+    doc["buffers"][0]["uri"] = "gone.bin"
+    gone = write(tmp_path / "buf.gltf", json.dumps(doc))
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", gone, "-o", old_output)
+    assert assert_failed(tmp_path, before, old_output, status, err) == \
+        f"error: {gone}: the file 'gone.bin' it refers to is missing"
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
+def test_files_that_never_end_are_not_read(tmp_path, capsys, old_output):
+    mesh = write(tmp_path / "m.obj", "mtllib /dev/zero\n" + TRI_OBJ)
+    status, err = run(capsys, "render", mesh, "-o", tmp_path / "o.png", *SMALL)
+    assert status == 0 and warning_lines(err) == [
+        f"warning: {mesh}: material file '/dev/zero' is not a regular file: loaded without it"]
+    write(tmp_path / "m.mtl", "newmtl a\nmap_Kd /dev/zero\n")
+    write(tmp_path / "t.obj", "mtllib m.mtl\nusemtl a\n" + TRI_OBJ)
+    assert run(capsys, "render", tmp_path / "t.obj", "-o", tmp_path / "o.png", *SMALL)[0] == 0
+    scene = write(tmp_path / "s.toml", SPHERE + '[objects.material]\ntexture = "/dev/zero"\n')
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    assert status == 2 and "no such texture file: /dev/zero" in error_line(err)
+    scene = write(tmp_path / "s.toml", '[[objects]]\nmesh = "/dev/zero"\n')
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    assert status == 2 and "no such mesh file: /dev/zero" in error_line(err)
+
+
 def test_utf8_and_spaces_in_every_path(tmp_path, capsys):
     folder = tmp_path / "dossier é ü 日本"
     png(folder / "tex ü.png")

@@ -192,3 +192,20 @@ def test_alpha_output_composites_back_to_the_image():
     over = rgba[..., :3] * rgba[..., 3:] + (1 - rgba[..., 3:]) * bg
     assert np.allclose(over, frame.color[..., :3], atol=1e-6)
     assert np.allclose(rgba[20, 20], [1.0, 0.5, 0.0, 0.4], atol=1e-6)
+
+
+def test_gltf_alpha_modes_opaque_mask_and_blend():
+    # a texture whose alpha is 1 on the left half and 0.3 on the right half
+    alpha = np.ones((2, 2, 4))
+    alpha[:, 1, 3] = 0.3
+    results = {}
+    for mode in ("blend", "opaque", "mask"):
+        material = glass((1.0, 1.0, 1.0), 1.0, texture=Texture(alpha, filter="nearest"), alpha_mode=mode,
+                         alpha_cutoff=0.5)
+        frame = render([quad(0.0, material, size=2.0)], w=20, h=20)
+        results[mode] = frame.color
+    bg = np.array([0.1, 0.2, 0.3])
+    assert np.allclose(results["blend"][10, 15, :3], 0.3 + 0.7 * bg, atol=1e-6)
+    assert np.allclose(results["opaque"][10, 15, :3], 1.0)                 # alpha ignored
+    assert np.allclose(results["mask"][10, 15, :3], bg)                    # below the cutoff: absent
+    assert np.allclose(results["mask"][10, 4, :3], 1.0)                    # above: opaque

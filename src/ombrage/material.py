@@ -10,7 +10,9 @@ import numpy as np
 from .errors import SceneError
 from .texture import Texture
 
-__all__ = ["Material", "Halo"]
+__all__ = ["Material", "Halo", "ALPHA_MODES"]
+
+ALPHA_MODES = ("blend", "opaque", "mask")
 
 
 @dataclass
@@ -49,6 +51,8 @@ class Material:
     emission_map: Texture | None = None   # modulates the emission
     opacity_map: Texture | None = None    # its first channel modulates the opacity
     halo: Halo | None = None              # makes the object a glowing volume instead of a surface
+    alpha_mode: str = "blend"             # glTF's: "blend" | "opaque" (alpha ignored) | "mask"
+    alpha_cutoff: float = 0.5             # "mask": opaque where alpha >= cutoff, absent elsewhere
 
     MAPS: ClassVar[tuple] = ("texture", "specular_map", "emission_map", "opacity_map")
 
@@ -75,6 +79,11 @@ class Material:
                 raise SceneError(f"expected a Texture, got {type(tex).__name__}", where=f"{where}.{name}")
             if tex is not None:
                 tex.check(f"{where}.texture")
+        if self.alpha_mode not in ALPHA_MODES:
+            raise SceneError(f"must be one of {', '.join(map(repr, ALPHA_MODES))}, got {self.alpha_mode!r}",
+                             where=f"{where}.alpha_mode")
+        if not (isinstance(self.alpha_cutoff, (int, float)) and 0.0 <= self.alpha_cutoff <= 1.0):
+            raise SceneError(f"must be in [0, 1], got {self.alpha_cutoff!r}", where=f"{where}.alpha_cutoff")
         if self.halo is not None:
             if not isinstance(self.halo, Halo):
                 raise SceneError(f"expected a Halo, got {type(self.halo).__name__}", where=f"{where}.halo")
@@ -83,10 +92,14 @@ class Material:
     @property
     def transparent(self) -> bool:
         """Whether light passes through: opacity < 1, an opacity map, a texture with alpha < 1."""
+        if self.alpha_mode != "blend":
+            return self.alpha_mode == "mask"
         return (self.opacity < 1.0 or self.opacity_map is not None
                 or (self.texture is not None and not self.texture.opaque))
 
     def packed(self) -> np.ndarray:
-        """(14,) float64: ambient(3) diffuse(3) specular(3) emission(3) shininess opacity."""
+        """(16,) float64: ambient(3) diffuse(3) specular(3) emission(3) shininess opacity
+        alpha mode (0 blend, 1 opaque, 2 mask) alpha cutoff."""
         return np.concatenate([self.ambient, self.diffuse, self.specular, self.emission,
-                               [self.shininess, self.opacity]]).astype(np.float64)
+                               [self.shininess, self.opacity, ALPHA_MODES.index(self.alpha_mode),
+                                self.alpha_cutoff]]).astype(np.float64)

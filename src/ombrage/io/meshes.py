@@ -886,4 +886,14 @@ def _pbr(mat) -> dict | None:
     emission = getattr(mat, "emissiveFactor", None)
     if emission is not None:
         out["emission"] = [float(e) for e in emission][:3]
+    mode = getattr(mat, "alphaMode", None)
+    if isinstance(mode, str) and mode.lower() in ("opaque", "mask", "blend"):
+        out["alpha_mode"] = mode.lower()
+    cutoff = getattr(mat, "alphaCutoff", None)
+    if cutoff is not None:
+        out["alpha_cutoff"] = float(cutoff)
+    for key, attr in (("texture", "baseColorTexture"), ("emission_map", "emissiveTexture")):
+        image = getattr(mat, attr, None)
+        if image is not None and hasattr(image, "size"):             # a PIL image inside the file
+            out[key] = np.asarray(image.convert("RGBA" if key == "texture" else "RGB"), np.float64) / 255.0
     return out or None

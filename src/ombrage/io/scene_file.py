@@ -48,7 +48,7 @@ from ..mesh import Mesh
 from ..primitives import PRIMITIVES
 from ..scene import RenderSettings, Scene, SceneObject
 from .meshes import load_mesh
-from .textures import texture_from_file, texture_from_spec
+from .textures import texture_from_array, texture_from_file, texture_from_spec
 
 __all__ = ["load_scene", "scene_from_mesh", "read_document", "MESH_SUFFIXES"]
 
@@ -62,7 +62,8 @@ CAMERA_KEYS = {"projection": str, "position": VEC3, "target": VEC3, "up": VEC3, 
                "height": float, "near": float, "far": float}
 MATERIAL_KEYS = {"ambient": VEC3, "diffuse": VEC3, "specular": VEC3, "emission": VEC3,
                  "shininess": float, "opacity": float, "texture": "texture", "specular_map": "texture",
-                 "emission_map": "texture", "opacity_map": "texture", "texture_filter": str, "texture_wrap": str, "halo": dict}
+                 "emission_map": "texture", "opacity_map": "texture", "texture_filter": str, "texture_wrap": str, "halo": dict,
+                 "alpha_mode": str, "alpha_cutoff": float}
 HALO_KEYS = {"color": VEC3, "density": float}
 LIGHT_HALO_KEYS = {"radius": float, "intensity": float}
 TEXTURE_KEYS = ("texture", "specular_map", "emission_map", "opacity_map")
@@ -351,6 +352,9 @@ def _from_parts(parts, material_values: dict, placement: dict, file: str, srgb: 
         file_material = {k: v for k, v in (part.material or {}).items() if k in MATERIAL_KEYS and k not in TEXTURE_KEYS}
         for key, tex_path in (part.material or {}).items():
             if key in TEXTURE_KEYS and key not in material_values:
+                if isinstance(tex_path, np.ndarray):                 # an image inside the file (glTF)
+                    file_material[key] = texture_from_array(tex_path, srgb, name=f"{file} ({key})")
+                    continue
                 try:
                     file_material[key] = texture_from_file(tex_path, srgb, cache=images)
                 except ImageError as error:

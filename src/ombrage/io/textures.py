@@ -11,13 +11,29 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import ImageError, SceneError
 from ..texture import FILTERS, WRAPS, Texture, checker, uv_grid
 from .images import read_image
 
-__all__ = ["texture_from_spec", "texture_from_file"]
+__all__ = ["texture_from_spec", "texture_from_file", "texture_from_array"]
 
 _cache_key = tuple
+
+
+def texture_from_array(pixels, srgb: bool, filter: str = "trilinear", wrap: str = "repeat", name: str = "") -> Texture:
+    """The texture of decoded pixels (H, W, C) in [0, 1] (e.g. a glTF's embedded image);
+    the colour channels are decoded from sRGB when ``srgb``, as for image files."""
+    from .images import decode_srgb
+
+    data = np.array(pixels, dtype=np.float32)
+    if data.ndim == 2:
+        data = data[..., None]
+    if srgb:
+        colour = 1 if data.shape[2] <= 2 else 3
+        data[..., :colour] = decode_srgb(data[..., :colour])
+    return Texture(data, filter=filter, wrap=wrap, name=name)
 
 
 def texture_from_file(path, srgb: bool, filter: str = "trilinear", wrap: str = "repeat", cache=None) -> Texture:

@@ -2,3 +2,12 @@
 
 Each kernel has a slow pure-Python twin in ``tests/reference.py`` and a parity test.
 """
+
+import warnings as _warnings
+
+from numba.core.errors import NumbaPerformanceWarning as _NumbaPerformanceWarning
+
+# Our big kernels keep parallel=True without a prange on purpose (pipeline/parallel.py):
+# numba's note about it, printed once when they compile, would only confuse users.
+_warnings.filterwarnings("ignore", message="The keyword argument 'parallel=True' was specified",
+                         category=_NumbaPerformanceWarning)

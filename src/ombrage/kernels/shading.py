@@ -4,7 +4,8 @@
       + sum_i F_a(d_i) * S_i * (p_d * I_i * max(0, N.L_i) + p_s * I_i * spec_i)
 
 ``light_sums`` returns the two light sums (per channel) that p_d and p_s multiply.
-Material rows are ambient(3) diffuse(3) specular(3) emission(3) shininess opacity.
+Material rows are ambient(3) diffuse(3) specular(3) emission(3) shininess opacity
+alpha-mode alpha-cutoff (Material.packed).
 """
 
 from __future__ import annotations
@@ -192,7 +193,7 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
     """Deferred shading: each covered pixel once, whatever the overdraw.
 
     face (H, W) int32, bary (H, W, 3) float32: the Fragments. faces (F, 3) int32;
-    p_world, n_world (V, 3) float64; face_material (F,) int32; materials (M, 14);
+    p_world, n_world (V, 3) float64; face_material (F,) int32; materials (M, 16);
     ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (p_d*d, p_s*s for the
     front, then the back), GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights.
     maps (M, 5) int64: texture ids (diffuse, specular, emission, opacity; -1 none) and
@@ -257,7 +258,12 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
             color[i, j, 0] = min(max(er + ar + dr + sr, 0.0), 1.0)
             color[i, j, 1] = min(max(eg + ag + dg + sg, 0.0), 1.0)
             color[i, j, 2] = min(max(eb + ab + db + sb, 0.0), 1.0)
-            color[i, j, 3] = min(max(materials[m, 13] * k[9], 0.0), 1.0)
+            alpha = min(max(materials[m, 13] * k[9], 0.0), 1.0)
+            if materials[m, 14] == 1.0:                              # alpha mode "opaque"
+                alpha = 1.0
+            elif materials[m, 14] == 2.0:                            # "mask"
+                alpha = 1.0 if alpha >= materials[m, 15] else 0.0
+            color[i, j, 3] = alpha
             if want_components:
                 components[0, i, j, 0], components[0, i, j, 1], components[0, i, j, 2] = er, eg, eb
                 components[1, i, j, 0], components[1, i, j, 1], components[1, i, j, 2] = ar, ag, ab

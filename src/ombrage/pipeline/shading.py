@@ -58,7 +58,7 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     maps = geo.maps if len(geo.maps) else np.full((1, 5), -1, np.int64)
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
     parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
-                   geo.materials if len(geo.materials) else np.zeros((1, 14)), lights.ambient,
+                   geo.materials if len(geo.materials) else np.zeros((1, 16)), lights.ambient,
                    mode, refl, two_sided, eye, ortho, forward, face_light, vertex_light,
                    lights.kind, lights.position, lights.axis, lights.radiance, lights.attenuation,
                    lights.cos_cutoff, lights.exponent, maps, geo.uv, geo.vcolor, geo.clip,

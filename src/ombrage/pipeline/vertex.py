@@ -18,7 +18,7 @@ class Geometry:
 
     p_world, n_world: (V, 3) float64; clip: (V, 4) float64; view_depth: (V,) float64
     (-z_view); faces: (F, 3) int32 global indices; face_material: (F,) int32;
-    vertex_material: (V,) int32; materials: (M, 14) float64 (Material.packed rows);
+    vertex_material: (V,) int32; materials: (M, 16) float64 (Material.packed rows);
     uv (V, 2), vcolor (V, 3) float64 (zeros where a mesh has none); maps (M, 5) int64:
     per material the ids in ``textures`` of its four maps (-1: none) and whether its
     mesh's vertex colours modulate p_a and p_d; textures: list of Texture;
@@ -84,12 +84,12 @@ def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.nd
                     textures.append(tex)
                 maps[index, slot] = ids[id(tex)]
         v0, f0 = v0 + nv, f0 + nf
-    materials = np.array([o.material.packed() for o in objects]).reshape(-1, 14)
+    materials = np.array([o.material.packed() for o in objects]).reshape(-1, 16)
     halo = np.array([[*o.material.halo.color, o.material.halo.density] if o.material.halo else [0.0] * 4
                      for o in objects], dtype=np.float64).reshape(-1, 4)
     layered = np.array([o.material.transparent or o.material.halo is not None for o in objects], dtype=bool)
     return Geometry(p_world, n_world, clip, view_depth, faces, face_material, vertex_material, materials,
-                    uv, vcolor, maps, textures, layered, halo, alpha_q(materials[:, 13], halo[:, 3] > 0))
+                    uv, vcolor, maps, textures, layered, halo, alpha_q(np.where(materials[:, 14] == 2, 1.0, materials[:, 13]), halo[:, 3] > 0))
 
 
 def alpha_q(opacity: np.ndarray, is_halo: np.ndarray) -> np.ndarray:
