@@ -3,6 +3,17 @@
 A configuration is ``{"mesh", "size": [w, h], "shading", "reflection", "lights", "threads"}``.
 Meshes: the bunny and the ogre from ../shared/data/meshes (beside the repository), and UV
 spheres with exact triangle counts (``primitives.sphere`` has 2*segments*(rings-1) faces).
+
+Two more groups add keys (and ``"group"``):
+
+- ``"group": "textures"``: ``"texture"`` (None or a filter: nearest, bilinear, trilinear) and
+  ``"samples"`` (1, 4, ...); meshes ``spot`` (examples/spot.toml as it is: camera, lights,
+  material, the spot texture; only size, samples and filter changed) and the UV spheres
+  (suite lights and material, the spot texture, repeat wrap); no ``"lights"`` key.
+- ``"group": "transparency"``: mesh ``spheres-10x10k`` (ten interpenetrating 10k-triangle
+  spheres), ``"surface"`` (opaque, transparent, halo), ``"light_halo"`` (bool) and
+  ``"max_layers"``; ``"lights"`` is 1 (a point light in view, plus ambient).
+
 Used by worker.py (inside the ombrage interpreter) and run.py (names and paths only).
 """
 from __future__ import annotations
@@ -17,6 +28,15 @@ SPHERES = {  # name: (segments, rings) -> 2 * segments * (rings - 1) faces
     "sphere-10k": (100, 51), "sphere-100k": (250, 201),
     "sphere-1m": (1000, 501), "sphere-4m": (2000, 1001),
 }
+SPOT_SCENE = REPO / "examples" / "spot.toml"
+SPOT_FILES = (SPOT_SCENE, REPO / "examples" / "meshes" / "spot.obj", REPO / "examples" / "meshes" / "spot_texture.png")
+SPOT_TEXTURE = SPOT_FILES[2]
+CLUSTER = "spheres-10x10k"          # ten spheres of 2 * 100 * 50 = 10k faces, centres within one radius
+CLUSTER_SPHERE = dict(radius=0.25, segments=100, rings=51, count=10)
+CLUSTER_LIGHT = (0.3, 0.25, 0.45)   # in view, outside the cluster: its LightHalo shows in the frame
+OPACITY = 0.4
+HALO = dict(color=(1.0, 0.8, 0.3), density=2.0)
+LIGHT_HALO = dict(radius=0.3, intensity=0.5)
 FIRST_LIGHT = (2.0, 2.0, 2.0)
 AMBIENT = 0.15
 MATERIAL = dict(ambient=(0.7, 0.55, 0.4), diffuse=(0.7, 0.55, 0.4), specular=(0.4, 0.4, 0.4), shininess=32.0)
@@ -25,8 +45,11 @@ STEP = 0.01  # radians about world Y per frame, for the first point light (as gl
 
 def missing_mesh(name: str) -> str | None:
     """Why configuration mesh ``name`` cannot be built, or None."""
-    if name in SPHERES:
+    if name in SPHERES or name == CLUSTER:
         return None
+    if name == "spot":
+        lost = [str(f) for f in SPOT_FILES if not f.is_file()]
+        return f"file missing: {', '.join(lost)}" if lost else None
     if name not in MESH_FILES:
         return f"unknown mesh {name!r}"
     path = MESH_DIR / MESH_FILES[name]
@@ -35,6 +58,13 @@ def missing_mesh(name: str) -> str | None:
 
 def label(cfg: dict) -> str:
     w, h = cfg["size"]
+    group = cfg.get("group")
+    if group == "textures":
+        return (f"{cfg['mesh']} {w}x{h} {cfg['shading']}/{cfg['reflection']} tex={cfg['texture'] or 'none'} "
+                f"S{cfg['samples']} T{cfg['threads']}")
+    if group == "transparency":
+        return (f"{cfg['mesh']} {w}x{h} {cfg['surface']}{' +light-halo' if cfg['light_halo'] else ''} "
+                f"K{cfg['max_layers']} T{cfg['threads']}")
     return f"{cfg['mesh']} {w}x{h} {cfg['shading']}/{cfg['reflection']} L{cfg['lights']} T{cfg['threads']}"
 
 
@@ -52,10 +82,70 @@ def point_lights(n: int):
     return lights
 
 
+def cluster_centres(n: int, spread: float) -> list[tuple]:
+    """n points on a Fibonacci sphere of radius spread / 2: every two at most ``spread`` apart."""
+    golden = math.pi * (3 - math.sqrt(5))
+    out = []
+    for k in range(n):
+        z = 1 - 2 * (k + 0.5) / n
+        r = math.sqrt(1 - z * z)
+        out.append((spread / 2 * r * math.cos(golden * k), spread / 2 * z, spread / 2 * r * math.sin(golden * k)))
+    return out
+
+
+def build_textured(cfg: dict):
+    """The spot cow of examples/spot.toml, or a UV sphere with the spot texture; texture None = untextured."""
+    import ombrage
+    from ombrage.io.textures import texture_from_file
+    w, h = cfg["size"]
+    if cfg["mesh"] == "spot":
+        scene = ombrage.load_scene(SPOT_SCENE)
+        texture = scene.objects[0].material.texture
+    else:
+        mesh = ombrage.primitives.sphere(0.5, *SPHERES[cfg["mesh"]])
+        scene = ombrage.Scene(objects=[ombrage.SceneObject(mesh, ombrage.Material(**MATERIAL), fit=True)],
+                              lights=[ombrage.AmbientLight(intensity=AMBIENT)] + point_lights(1),
+                              render=ombrage.RenderSettings(width=w, height=h))
+        scene.frame_objects()
+        texture = texture_from_file(SPOT_TEXTURE, srgb=scene.render.encoding == "srgb")
+    for obj in scene.objects:
+        obj.material.texture = None
+        if cfg["texture"]:
+            texture.filter = cfg["texture"]
+            obj.material.texture = texture
+    s = scene.render
+    s.width, s.height, s.samples, s.shading, s.reflection = w, h, cfg["samples"], cfg["shading"], cfg["reflection"]
+    return scene
+
+
+def build_cluster(cfg: dict):
+    """Ten interpenetrating spheres, all opaque, all transparent (OPACITY) or all halos; an ambient
+    light and a point light in view (with a LightHalo if asked)."""
+    import ombrage
+    w, h = cfg["size"]
+    r = CLUSTER_SPHERE["radius"]
+    opacity = OPACITY if cfg["surface"] == "transparent" else 1.0
+    halo = ombrage.Halo(**HALO) if cfg["surface"] == "halo" else None
+    material = ombrage.Material(**MATERIAL, opacity=opacity, halo=halo)
+    mesh = ombrage.primitives.sphere(r, CLUSTER_SPHERE["segments"], CLUSTER_SPHERE["rings"])
+    objects = [ombrage.SceneObject(mesh, material, translate=c, name=f"sphere {k}")
+               for k, c in enumerate(cluster_centres(CLUSTER_SPHERE["count"], r))]
+    scene = ombrage.Scene(objects=objects, render=ombrage.RenderSettings(
+        width=w, height=h, shading=cfg["shading"], reflection=cfg["reflection"], max_layers=cfg["max_layers"]))
+    scene.frame_objects(margin=0.8)
+    scene.lights = [ombrage.AmbientLight(intensity=AMBIENT), ombrage.PointLight(
+        position=CLUSTER_LIGHT, intensity=1.0, halo=ombrage.LightHalo(**LIGHT_HALO) if cfg["light_halo"] else None)]
+    return scene
+
+
 def build_scene(cfg: dict):
     """The ombrage Scene of a configuration (objects fitted to the unit box, camera framing them)."""
     import ombrage
     from ombrage.io.scene_file import scene_from_mesh
+    if cfg.get("group") == "textures":
+        return build_textured(cfg)
+    if cfg.get("group") == "transparency":
+        return build_cluster(cfg)
     w, h = cfg["size"]
     material = ombrage.Material(**MATERIAL)
     if cfg["mesh"] in SPHERES:

@@ -3,9 +3,9 @@
     python worker.py TASK JSON_ARGS SPAWN_TIME
 
 Tasks: ``frames`` (first frame, steady state, peak memory; optionally exports the scene and
-the first image for the GL reference), ``import``, ``cold`` (first frame; run.py points
-NUMBA_CACHE_DIR to an empty folder), ``determinism`` (threads 1 vs 2), ``warm`` (fills the
-numba cache). Prints one line ``RESULT {json}`` on stdout.
+the first image for the GL reference, or saves the first image as a PNG), ``import``, ``cold``
+(first frame; run.py points NUMBA_CACHE_DIR to an empty folder), ``determinism`` (threads 1 vs 2),
+``warm`` (fills the numba cache). Prints one line ``RESULT {json}`` on stdout.
 """
 import time
 
@@ -16,6 +16,7 @@ import json  # noqa: E402
 import resource  # noqa: E402
 import statistics  # noqa: E402
 import sys  # noqa: E402
+import warnings  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -66,13 +67,17 @@ def first_frame(cfg: dict, spawn: float) -> tuple:
     scene = build_scene(cfg)
     setup_s = time.perf_counter() - t
     setup_rss = rss_mib()
-    t = time.perf_counter()
-    frame = ombrage.render(scene, threads=cfg["threads"])
-    first_ms = (time.perf_counter() - t) * 1e3
+    with warnings.catch_warnings(record=True) as caught:  # e.g. more than max_layers transparent layers
+        warnings.simplefilter("always")
+        t = time.perf_counter()
+        frame = ombrage.render(scene, threads=cfg["threads"])
+        first_ms = (time.perf_counter() - t) * 1e3
     info = dict(import_s=import_s, setup_s=setup_s, first_frame_ms=first_ms,
                 to_first_frame_s=time.time() - spawn, in_process_s=time.perf_counter() - T0,
                 jit_compiled=jit_compiled(), setup_rss_mib=setup_rss,
                 faces=int(sum(len(o.mesh.faces) for o in scene.objects)),
+                coverage=float((frame.color[..., 3] > 0).mean()),
+                warnings=list(dict.fromkeys(str(w.message) for w in caught)),
                 color_sha256=hashlib.sha256(frame.color.tobytes()).hexdigest())
     return scene, frame, info
 
@@ -89,7 +94,11 @@ def task_frames(args: dict, spawn: float) -> dict:
         np.savez(folder / "scene.npz", **arrays)
         (folder / "scene.json").write_text(json.dumps(params))
         np.save(folder / "ombrage.npy", frame.color[..., :3])
+    if args.get("image"):
+        Path(args["image"]).parent.mkdir(parents=True, exist_ok=True)
+        frame.save(args["image"])
     del frame
+    warnings.simplefilter("ignore")  # the first frame recorded them; the frames below give the same
     for _ in range(args["warmup"]):
         rotate_first_light(scene)
         ombrage.render(scene, threads=cfg["threads"])
@@ -149,9 +158,12 @@ def task_determinism(args: dict, spawn: float) -> dict:
 
 
 def task_warm(args: dict, spawn: float) -> dict:
-    """Render a small scene in every mode so every kernel is in the numba cache."""
+    """Render a small scene in every mode so every kernel is in the numba cache (and, for the
+    textures and transparency groups, every filter, supersampling, layers, halos)."""
     import ombrage
-    from scenes import build_scene
+    from scenes import CLUSTER, build_scene, missing_mesh
+    warnings.simplefilter("ignore")
+    groups = args.get("groups", ["core"])
     for shading in ("flat", "gouraud", "phong"):
         for reflection in ("lambert", "phong", "blinn-phong"):
             for lights in (1, 8):
@@ -159,6 +171,17 @@ def task_warm(args: dict, spawn: float) -> dict:
                     cfg = dict(mesh="sphere-10k", size=[64, 48], shading=shading, reflection=reflection,
                                lights=lights, threads=threads)
                     ombrage.render(build_scene(cfg), threads=threads)
+    small = dict(size=[64, 48], shading="phong", reflection="blinn-phong", threads=2)
+    if "textures" in groups:
+        for mesh in [m for m in ("spot", "sphere-10k") if missing_mesh(m) is None]:
+            for texture, samples in ((None, 1), ("nearest", 1), ("bilinear", 1), ("trilinear", 1), ("trilinear", 4)):
+                cfg = dict(small, group="textures", mesh=mesh, texture=texture, samples=samples)
+                ombrage.render(build_scene(cfg), threads=2)
+    if "transparency" in groups:
+        for surface, light_halo in (("opaque", False), ("transparent", False), ("halo", False), ("opaque", True)):
+            cfg = dict(small, group="transparency", mesh=CLUSTER, lights=1, surface=surface, light_halo=light_halo,
+                       max_layers=8)
+            ombrage.render(build_scene(cfg), threads=2)
     return dict(jit_compiled=jit_compiled())
 
 

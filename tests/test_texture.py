@@ -219,3 +219,11 @@ def test_vertex_colours_modulate_ambient_and_diffuse_like_a_texture(tmp_path):
     # each pixel is the barycentric mix of red, green, blue: the channels sum to 1
     assert np.allclose(frame.color[covered][:, :3].sum(axis=1), 1.0, atol=1e-5)
     assert frame.color[31, 6, 0] > 0.8 and frame.color[31, 33, 1] > 0.8 and frame.color[6, 20, 2] > 0.8
+
+
+def test_exr_output_keeps_the_floats(tmp_path):
+    openexr = pytest.importorskip("OpenEXR")
+    pixels = np.random.default_rng(2).random((4, 5, 3)).astype(np.float32) * 3.0     # beyond 1: kept
+    write_image(tmp_path / "f.exr", pixels)
+    with openexr.File(str(tmp_path / "f.exr")) as f:
+        assert np.array_equal(f.channels()["RGB"].pixels, pixels)
