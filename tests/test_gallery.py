@@ -94,6 +94,10 @@ def test_figure_5_7_10_numbers_are_the_course_s(gallery):
 
 def test_no_warning_but_the_missing_bunny(gallery):
     expected = [] if BUNNY.exists() else ["figure shading skipped"]
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:                      # an optional dependency: its plot panels are skipped
+        expected.append("matplotlib is not installed")
     unexpected = [w for w in gallery.warnings if not any(w.startswith(e) for e in expected)]
     assert not unexpected, unexpected
 
