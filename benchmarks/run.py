@@ -1,7 +1,14 @@
 """ombrage benchmark suite: steady-state frame time, first frame, import time, peak memory, and the
 same scenes on OpenGL (Mesa llvmpipe) side by side with PSNR. See benchmarks/README.md.
 
-    python benchmarks/run.py [--quick] [--out benchmarks/results] [--frames 10] [--retries N] [--no-gl]
+    python benchmarks/run.py [--quick] [--group core|textures|transparency ...] [--out benchmarks/results]
+                             [--frames 10] [--retries N] [--no-gl]
+
+Groups (all by default; --group may be repeated): core (the mesh/size/shading/lights/threads matrix,
+GL side by side, import time, cold cache, determinism) -> results.md/json; textures (issue 3:
+texture filters and samples = 4 against the untextured single-sample frame) -> results_textures.md/json;
+transparency (issue 4: ten interpenetrating transparent spheres, halos, against the opaque frame)
+-> results_transparency.md/json.
 
 Every measurement runs in a fresh child process (worker.py; gl_worker.py for GL), so first-frame
 latency, import time and peak memory (ru_maxrss of the child) are those of a new process.
@@ -21,19 +28,33 @@ import signal
 import statistics
 import subprocess
 import sys
+import re
 import tempfile
 import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from scenes import REPO, SPHERES, label, missing_mesh  # noqa: E402
+from scenes import CLUSTER, REPO, SPHERES, label, missing_mesh  # noqa: E402
 
 SHADINGS = ("flat", "gouraud", "phong")
 REFLECTIONS = ("lambert", "phong", "blinn-phong")
 VGA, HD, UHD = [640, 480], [1920, 1080], [3840, 2160]
 BASE = dict(mesh="bunny", size=HD, shading="phong", reflection="blinn-phong", lights=1, threads=2)
 GL_PYTHONS = [os.environ.get("OMBRAGE_BENCH_GL_PYTHON", ""), "/tmp/glvenv/bin/python", sys.executable]
+GROUPS = ("core", "textures", "transparency")
+RESULT_STEMS = {"core": "results", "textures": "results_textures", "transparency": "results_transparency"}
+# textures (issue 3): each mesh untextured, then each filter, and samples = 4, at 1920x1080
+TEX_BASE = dict(group="textures", mesh="spot", size=HD, shading="phong", reflection="blinn-phong", threads=2,
+                texture=None, samples=1)
+TEX_MESHES = ("spot", "sphere-100k")
+TEX_ROWS = ((None, 1), ("nearest", 1), ("bilinear", 1), ("trilinear", 1), (None, 4), ("trilinear", 4))
+TEX_QUICK = ((None, 1), ("trilinear", 1), ("trilinear", 4))
+# transparency (issue 4): the ten spheres opaque, transparent, as halos, with a light halo
+TR_BASE = dict(group="transparency", mesh=CLUSTER, size=HD, shading="phong", reflection="blinn-phong", lights=1,
+               threads=2, surface="opaque", light_halo=False, max_layers=8)
+TR_ALL_LAYERS = 20  # each ray crosses at most 10 spheres twice: no pixel overflows 20 layers
+OVERFLOW = re.compile(r"(\d+) pixels had more than max_layers")
 
 
 def vary(**changes) -> dict:
@@ -64,6 +85,25 @@ def default_matrix() -> list[dict]:
 def quick_matrix() -> list[dict]:
     return dedupe([BASE, vary(size=VGA), vary(shading="gouraud"), vary(shading="flat", reflection="lambert"),
                    vary(lights=8), vary(threads=1), vary(mesh="sphere-10k"), vary(mesh="sphere-100k")])
+
+
+def texture_matrix(quick: bool) -> list[dict]:
+    return [dict(TEX_BASE, mesh=m, texture=t, samples=n) for m in TEX_MESHES for t, n in (TEX_QUICK if quick else TEX_ROWS)]
+
+
+def transparency_matrix(quick: bool) -> list[dict]:
+    """--quick: opaque and transparent only, at 640x480 (the transparent 1920x1080 frame takes seconds)."""
+    if quick:
+        return [dict(TR_BASE, size=VGA), dict(TR_BASE, size=VGA, surface="transparent")]
+    return [TR_BASE, dict(TR_BASE, surface="transparent"), dict(TR_BASE, surface="halo"),
+            dict(TR_BASE, light_halo=True), dict(TR_BASE, surface="transparent", max_layers=TR_ALL_LAYERS)]
+
+
+def group_determinism(group: str) -> list[dict]:
+    """threads 1 vs 2 for the groups, at 640x480."""
+    if group == "textures":
+        return [dict(TEX_BASE, mesh=m, size=VGA, texture="trilinear") for m in TEX_MESHES]
+    return [dict(TR_BASE, size=VGA, surface="transparent"), dict(TR_BASE, size=VGA, surface="halo", light_halo=True)]
 
 
 def available(cfgs):
@@ -109,6 +149,8 @@ def find_gl() -> dict:
 # ---------------------------------------------------------------- one row
 
 def gl_skip_reason(cfg: dict, gl: dict) -> str | None:
+    if cfg.get("group"):
+        return f"the GL reference has no {cfg['group']}"
     if not gl["ok"]:
         return gl["reason"]
     if cfg["reflection"] == "phong":
@@ -119,9 +161,11 @@ def gl_skip_reason(cfg: dict, gl: dict) -> str | None:
 def measure(cfg: dict, args, gl: dict, with_gl: bool, images: Path) -> dict:
     """One attempt at a row: the ombrage child, then the GL child and the image comparison."""
     row = {}
+    slug = label(cfg).replace(" ", "_").replace("/", "-")
+    image = str(images / f"{slug}.png") if cfg.get("group") else None  # the groups' first frames, to look at
     with tempfile.TemporaryDirectory(prefix="ombrage-bench-") as tmp:
         res, err = ombrage_child("frames", dict(cfg=cfg, frames=args.frames, warmup=args.warmup,
-                                                export=tmp if with_gl else None))
+                                                export=tmp if with_gl else None, image=image))
         if res is None:
             return dict(error=err)
         row.update(res)
@@ -135,8 +179,7 @@ def measure(cfg: dict, args, gl: dict, with_gl: bool, images: Path) -> dict:
         row["gl"] = res
         row["ratio"] = row["median_ms"] / res["median_ms"]
         # in a child too, so that this process stays small: a child's ru_maxrss starts at its parent's
-        res, err = ombrage_child("compare", dict(folder=tmp, images=str(images),
-                                                 slug=label(cfg).replace(" ", "_").replace("/", "-")))
+        res, err = ombrage_child("compare", dict(folder=tmp, images=str(images), slug=slug))
         row.update(res or dict(compare_error=err))
     return row
 
@@ -307,13 +350,165 @@ def markdown(meta, rows, d, tgts) -> str:
             L.append(f"| cold cache ({cold['label']}): spawn -> first frame | {cold['to_first_frame_s']:.1f} s "
                      f"(import {cold['import_s']:.2f} s, render {cold['first_frame_ms'] / 1e3:.1f} s, "
                      f"{len(cold['jit_compiled'])} kernels compiled) |")
-    L += ["", "## Targets (reported, not asserted)", "", "| target | value | limit | met |", "|---|---|---|---|"]
+    L += targets_table(tgts)
+    return "\n".join(L) + "\n"
+
+
+def targets_table(tgts) -> list[str]:
+    L = ["", "## Targets (reported, not asserted)", "", "| target | value | limit | met |", "|---|---|---|---|"]
     for t in tgts:
         digits = {"ms": 1, "MiB": 0}.get(t["unit"], 2)
         v = t["value"] if isinstance(t["value"], str) else f"{t['value']:.{digits}f} {t['unit']}"
         aim = f" (aim {t['aim']})" if t["aim"] else ""
         limit = t["limit"] if isinstance(t["limit"], str) else f"{t['limit']:.4g}"
         L.append(f"| {t['target']} | {v} | {limit}{aim} | {'yes' if t['ok'] else '**no**'} |")
+    return L
+
+
+# ---------------------------------------------------------------- the textures and transparency groups
+
+def reference_cfg(cfg: dict) -> dict:
+    """The row a group row is compared with: untextured single-sample / the opaque spheres."""
+    if cfg["group"] == "textures":
+        return dict(cfg, texture=None, samples=1)
+    return dict(cfg, surface="opaque", light_halo=False, max_layers=TR_BASE["max_layers"])
+
+
+def uses_layers(cfg: dict) -> bool:
+    return cfg["surface"] != "opaque" or cfg["light_halo"]
+
+
+def layers_mib(cfg: dict) -> float:
+    """The Layers arrays of one frame: face int32, bary 3 x float32, depth float32, each (K, H, W)."""
+    w, h = cfg["size"]
+    return cfg["max_layers"] * w * h * (4 + 12 + 4) / 2**20 if uses_layers(cfg) else 0.0
+
+
+def overflow_pixels(row) -> int | None:
+    """Pixels with more than max_layers transparent layers in the first frame (from ombrage's warning)."""
+    hits = [int(m.group(1)) for w in row.get("warnings", []) if (m := OVERFLOW.search(w))]
+    return hits[0] if hits else (0 if not row.get("warnings") else None)
+
+
+def group_derived(group: str, rows, extra) -> dict:
+    """Each row against its reference row: time ratio, and (transparency) the extra peak memory."""
+    out = dict(relative=[])
+    for r in rows:
+        ref = find(rows, reference_cfg(r["cfg"])) if "median_ms" in r else None
+        if ref is None:
+            continue
+        c = dict(label=r["label"], reference=ref["label"], time_ratio=r["median_ms"] / ref["median_ms"])
+        if group == "transparency":
+            c.update(peak_extra_mib=r["peak_rss_mib"] - ref["peak_rss_mib"], layers_mib=layers_mib(r["cfg"]),
+                     overflow_pixels=overflow_pixels(r))
+        r["vs_reference"] = c["time_ratio"]
+        out["relative"].append(c)
+    out.update(extra)
+    ok_rows = [r for r in rows if "median_ms" in r]
+    out["rows_with_jit_compiles"] = [r["label"] for r in ok_rows if r["jit_compiled"]]
+    return out
+
+
+def group_targets(group: str, rows) -> list[dict]:
+    t = []
+
+    def add(name, value, limit, unit="x"):
+        if value is not None:
+            t.append(dict(target=name, value=value, limit=limit, unit=unit, ok=value <= limit, aim=None))
+
+    if group == "textures":  # issue 3: trilinear texturing adds under 30% to a Phong frame
+        for r in rows:
+            c = r["cfg"]
+            if c["texture"] == "trilinear" and c["samples"] == 1 and "vs_reference" in r:
+                add(f"{label(c)} / untextured S1", r["vs_reference"], 1.3)
+    else:                    # issue 4: ten transparent spheres under 3x the opaque frame time
+        for r in rows:
+            c = r["cfg"]
+            if (c["surface"] == "transparent" and not c["light_halo"] and c["max_layers"] == TR_BASE["max_layers"]
+                    and "vs_reference" in r):
+                add(f"{label(c)} / opaque", r["vs_reference"], 3.0)
+    return t
+
+
+GROUP_TEXT = {
+    "textures": "Issue 3. `spot`: examples/spot.toml as it is (its camera, ambient + point + directional "
+                "light, material with p_a = 1, the 1024x1024 spot texture, repeat), only the size, `samples` "
+                "and the texture filter changed. `sphere-100k`: the suite's material and lights, framed, with the "
+                "same texture (repeat) over its uvs. `tex=none`: the same material without the texture. "
+                "x ref = median ms / median ms of the untextured, single-sample row of the same mesh. "
+                "Coverage: pixels with alpha > 0.",
+    "transparency": "Issue 4. Ten UV spheres of radius 0.25 and 10,000 triangles each (100,000 in all), centres "
+                    "on a Fibonacci sphere so that every two are at most one radius apart, the suite's material; "
+                    "`opaque` opacity 1, `transparent` opacity 0.4, `halo` Halo(color=(1, 0.8, 0.3), density=2) "
+                    "(opacity 1); `+light-halo`: LightHalo(radius=0.3, intensity=0.5) on the point light, which "
+                    "is in view. Kn = max_layers. x ref = median ms / median ms of the opaque row. Peak = ru_maxrss "
+                    "of the whole child; +peak = peak minus the opaque row's peak; Layers = the nominal (K, H, W) "
+                    "arrays of rasterize_transparent (face int32, bary 3 x float32, depth float32: 20 B per "
+                    "layer-pixel; the shaded colour per used layer and the blend weights come on top); over K = "
+                    "pixels with more than max_layers layers in the first frame (ombrage's warning: the farthest "
+                    "are merged into the last). Coverage: pixels with alpha > 0.",
+}
+
+
+def group_markdown(group: str, meta, rows, d, tgts) -> str:
+    L = [f"# ombrage benchmarks: {group} ({meta['mode']})", "",
+         f"{meta['date']} | {meta['cpu']} ({meta['cpus']} CPUs) | Python {meta['python']} | numba {meta['numba']} "
+         f"| numpy {meta['numpy']}", "",
+         f"Median of {meta['frames']} frames after {meta['warmup']} warm-up frames, first point light turned "
+         "0.01 rad about Y each frame; every row is a fresh process; first frame = the first `render` call "
+         "(warm numba cache); fresh->1st = process spawn to first frame done. Other load: CPU time other "
+         "processes used while the frames were timed, % of all CPUs. First frames: `images/` (PNG). "
+         + GROUP_TEXT[group], ""]
+    if group == "textures":
+        L += ["| scene | faces | size | texture | samples | median ms | min ms | x ref | first frame ms "
+              "| fresh->1st s | peak MiB | coverage % | other load % |", "|" + "---|" * 13]
+    else:
+        L += ["| scene | faces | size | surfaces | light halo | K | median ms | min ms | x ref | first frame ms "
+              "| fresh->1st s | peak MiB | +peak MiB | Layers MiB | over K px | coverage % | other load % |",
+              "|" + "---|" * 17]
+    refs = {c["label"]: c for c in d["relative"]}
+    for r in rows:
+        c = r["cfg"]
+        head = f"| {c['mesh']} | {fmt(r.get('faces'))} | {c['size'][0]}x{c['size'][1]} |"
+        head += (f" {c['texture'] or 'none'} | {c['samples']} |" if group == "textures" else
+                 f" {c['surface']} | {'yes' if c['light_halo'] else 'no'} | {c['max_layers']} |")
+        if "median_ms" not in r:
+            L.append(head + f" {'skipped: ' + r['skipped'] if 'skipped' in r else 'FAILED: ' + r['error']} |"
+                     + " |" * (7 if group == "textures" else 10))
+            continue
+        line = head + (f" {fmt(r['median_ms'])} | {fmt(r['min_ms'])} | {fmt(r.get('vs_reference'), 2)} | "
+                       f"{fmt(r['first_frame_ms'])} | {fmt(r['to_first_frame_s'], 2)} | {fmt(r['peak_rss_mib'], 0)} |")
+        if group == "transparency":
+            rel = refs.get(r["label"], {})
+            line += (f" {fmt(rel.get('peak_extra_mib'), 0)} | {fmt(layers_mib(c), 0)} | "
+                     f"{fmt(overflow_pixels(r))} |")
+        L.append(line + f" {fmt(100 * r['coverage'], 1)} | {fmt(other_load(r), 0)} |")
+    notes = []
+    for r in rows:
+        if r.get("jit_compiled"):
+            notes.append(f"- {r['label']}: first frame includes numba compiling {', '.join(r['jit_compiled'])} "
+                         "(cache not warm: was the source edited during the run?)")
+        for w in r.get("warnings", []):
+            notes.append(f"- {r['label']}: ombrage warned: {w}")
+    versions = list(dict.fromkeys(r["source"] for r in rows if "source" in r))
+    if len(versions) > 1:
+        notes.append(f"- src/ombrage changed during the run: rows measured {len(versions)} versions "
+                     f"({', '.join(versions)}; see `source` in the JSON)")
+    busy = [r["label"] for r in rows if (other_load(r) or 0) > meta["max_load"]]
+    if busy:
+        notes.append(f"- {len(busy)} rows ran while other processes used more than {meta['max_load']:.0f}% of the "
+                     f"machine (column 'other load'), even after {meta['retries']} reruns: their times are noisy")
+    L += [""] + notes
+    checks = d.get("determinism", [])
+    if checks or "determinism_error" in d:
+        L += ["", "## threads 1 vs 2", "", "| check | value |", "|---|---|"]
+    for c in checks:
+        L.append(f"| array_equal: {c['label']} | {c['identical']}"
+                 + ("" if c["identical"] else f" ({c['differing_pixels']} px, max diff {c['max_abs_diff']:.3g})")
+                 + " |")
+    if "determinism_error" in d:
+        L.append(f"| array_equal | FAILED: {d['determinism_error']} |")
+    L += targets_table(tgts)
     return "\n".join(L) + "\n"
 
 
@@ -345,30 +540,50 @@ def jsonable(x):
     return x
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="a subset that runs in about 2 minutes")
-    ap.add_argument("--out", type=Path, default=HERE / "results", help="folder for results.md / results.json")
-    ap.add_argument("--frames", type=int, default=10, help="timed frames per row (at least 10)")
-    ap.add_argument("--warmup", type=int, default=2, help="untimed frames after the first one")
-    ap.add_argument("--no-gl", dest="gl", action="store_false", help="skip the OpenGL side by side")
-    ap.add_argument("--retries", type=int, default=None,
-                    help="reruns of a row disturbed by other processes (default 1; 0 with --quick)")
-    ap.add_argument("--max-load", type=float, default=10.0,
-                    help="other processes' CPU use (%% of the machine) above which a row is rerun")
-    args = ap.parse_args()
-    args.frames = max(args.frames, 10)
-    args.retries = (0 if args.quick else 1) if args.retries is None else args.retries
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # so children are killed and temp folders removed
-    started = time.perf_counter()
-    log = lambda *a: print(*a, flush=True)  # noqa: E731
+def run_matrix(matrix: list[dict], args, gl: dict, state: dict, log) -> list[dict]:
+    rows = []
+    for i, cfg in enumerate(matrix, 1):
+        if state["warmed"] != (version := source_hash()):  # (re)fill the numba cache: first frames are warm-cache ones
+            res, err = ombrage_child("warm", dict(groups=args.groups))
+            log(f"numba cache warmed for source {version}" if res else f"cache warm-up failed: {err}",
+                f"({len(res['jit_compiled'])} kernels compiled)" if res else "")
+            state["warmed"] = version
+        row = run_row(cfg, args, gl, args.out / "images")
+        rows.append(row)
+        status = row.get("skipped") or row.get("error") or (
+            f"{row['median_ms']:.1f} ms, first {row['first_frame_ms']:.0f} ms, peak {row['peak_rss_mib']:.0f} MiB"
+            + (f", llvmpipe {row['gl']['median_ms']:.1f} ms, ratio {row['ratio']:.2f}, PSNR {row['psnr_db']:.1f} dB"
+               if "gl" in row else "")
+            + (f", other load {other_load(row):.0f}%" if cfg.get("group") else ""))
+        log(f"[{i}/{len(matrix)}] {row['label']}: {status}")
+    return rows
 
+
+def check_determinism(cfgs: list[dict], extra: dict, log) -> None:
+    res, err = ombrage_child("determinism", dict(cfgs=available(cfgs)))
+    extra["determinism"] = res["checks"] if res else []
+    if res is None:
+        extra["determinism_error"] = err
+    log("threads 1 vs 2:", err or ", ".join(f"{c['label']}: {'identical' if c['identical'] else 'DIFFERENT'}"
+                                           for c in res["checks"]))
+
+
+def write_results(args, stem: str, meta, rows, d, tgts, text: str, log) -> None:
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"{stem}.json").write_text(json.dumps(jsonable(dict(meta=meta, rows=rows, checks=d, targets=tgts)),
+                                                      indent=1))
+    (args.out / f"{stem}.md").write_text(text)
+    log("\n" + text)
+    log(f"wrote {args.out / (stem + '.md')} and {args.out / (stem + '.json')} in {meta['elapsed_s']:.0f} s")
+
+
+def run_core(args, state: dict, log) -> None:
+    started = time.perf_counter()
     gl = find_gl() if args.gl else dict(ok=False, reason="--no-gl")
     log("GL reference:", gl.get("renderer") or f"SKIPPED ({gl['reason']})")
     for name in ("bunny", "ogre"):
         if (why := missing_mesh(name)) is not None:
             log(f"SKIPPING {name} rows: {why}")
-
 
     extra = {}
     runs = [r["import_s"] for _ in range(3 if args.quick else 7) if (r := ombrage_child("import", {})[0])]
@@ -376,21 +591,7 @@ def main() -> None:
         extra.update(import_s=statistics.median(runs), import_runs_s=runs)
         log(f"import ombrage: median {extra['import_s']:.3f} s over {len(runs)} processes")
 
-    rows, warmed = [], None
-    matrix = quick_matrix() if args.quick else default_matrix()
-    for i, cfg in enumerate(matrix, 1):
-        if warmed != (version := source_hash()):  # (re)fill the numba cache: first frames are warm-cache ones
-            res, err = ombrage_child("warm", {})
-            log(f"numba cache warmed for source {version}" if res else f"cache warm-up failed: {err}",
-                f"({len(res['jit_compiled'])} kernels compiled)" if res else "")
-            warmed = version
-        row = run_row(cfg, args, gl, args.out / "images")
-        rows.append(row)
-        status = row.get("skipped") or row.get("error") or (
-            f"{row['median_ms']:.1f} ms, first {row['first_frame_ms']:.0f} ms, peak {row['peak_rss_mib']:.0f} MiB"
-            + (f", llvmpipe {row['gl']['median_ms']:.1f} ms, ratio {row['ratio']:.2f}, PSNR {row['psnr_db']:.1f} dB"
-               if "gl" in row else ""))
-        log(f"[{i}/{len(matrix)}] {row['label']}: {status}")
+    rows = run_matrix(quick_matrix() if args.quick else default_matrix(), args, gl, state, log)
 
     cold_cfg = next(iter(available([BASE, vary(mesh="sphere-100k")])))
     with tempfile.TemporaryDirectory(prefix="ombrage-cold-cache-") as cache:
@@ -403,24 +604,58 @@ def main() -> None:
     if not args.quick:
         det += [vary(reflection="lambert"), vary(reflection="phong"), vary(lights=8), vary(mesh="ogre"),
                 vary(mesh="sphere-1m")]
-    res, err = ombrage_child("determinism", dict(cfgs=available(det)))
-    extra["determinism"] = res["checks"] if res else []
-    if res is None:
-        extra["determinism_error"] = err
-    log("threads 1 vs 2:", err or ", ".join(f"{c['label']}: {'identical' if c['identical'] else 'DIFFERENT'}"
-                                           for c in res["checks"]))
+    check_determinism(det, extra, log)
 
     d = derived(rows, extra)
     tgts = targets(rows, d)
-    meta = metadata(args, gl)
+    meta = dict(metadata(args, gl), group="core")
     meta["elapsed_s"] = time.perf_counter() - started
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "results.json").write_text(json.dumps(jsonable(dict(meta=meta, rows=rows, checks=d, targets=tgts)),
-                                                      indent=1))
-    text = markdown(meta, rows, d, tgts)
-    (args.out / "results.md").write_text(text)
-    log("\n" + text)
-    log(f"wrote {args.out / 'results.md'} and {args.out / 'results.json'} in {meta['elapsed_s']:.0f} s")
+    write_results(args, RESULT_STEMS["core"], meta, rows, d, tgts, markdown(meta, rows, d, tgts), log)
+
+
+def run_group(group: str, args, state: dict, log) -> None:
+    """The textures or the transparency group: rows, threads 1 vs 2, ratios to the reference rows."""
+    started = time.perf_counter()
+    gl = dict(ok=False, reason=f"the GL reference has no {group}")
+    if (why := missing_mesh("spot")) is not None and group == "textures":
+        log(f"SKIPPING spot rows: {why}")
+    rows = run_matrix(texture_matrix(args.quick) if group == "textures" else transparency_matrix(args.quick),
+                      args, gl, state, log)
+    extra = {}
+    check_determinism(group_determinism(group), extra, log)
+    d = group_derived(group, rows, extra)
+    tgts = group_targets(group, rows)
+    meta = dict(metadata(args, gl), group=group)
+    meta["elapsed_s"] = time.perf_counter() - started
+    write_results(args, RESULT_STEMS[group], meta, rows, d, tgts, group_markdown(group, meta, rows, d, tgts), log)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="a subset of every group that runs in a few minutes")
+    ap.add_argument("--group", dest="groups", action="append", choices=GROUPS,
+                    help="run this group only (repeat for several; default: all of them)")
+    ap.add_argument("--out", type=Path, default=HERE / "results", help="folder for results*.md / results*.json")
+    ap.add_argument("--frames", type=int, default=10, help="timed frames per row (at least 10)")
+    ap.add_argument("--warmup", type=int, default=2, help="untimed frames after the first one")
+    ap.add_argument("--no-gl", dest="gl", action="store_false", help="skip the OpenGL side by side")
+    ap.add_argument("--retries", type=int, default=None,
+                    help="reruns of a row disturbed by other processes (default 1; 0 with --quick)")
+    ap.add_argument("--max-load", type=float, default=10.0,
+                    help="other processes' CPU use (%% of the machine) above which a row is rerun")
+    args = ap.parse_args()
+    args.groups = [g for g in GROUPS if g in (args.groups or GROUPS)]
+    args.frames = max(args.frames, 10)
+    args.retries = (0 if args.quick else 1) if args.retries is None else args.retries
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # so children are killed and temp folders removed
+    log = lambda *a: print(*a, flush=True)  # noqa: E731
+    state = dict(warmed=None)  # the source version the numba cache was last warmed for
+    for group in args.groups:
+        log(f"== group {group}")
+        if group == "core":
+            run_core(args, state, log)
+        else:
+            run_group(group, args, state, log)
 
 
 if __name__ == "__main__":

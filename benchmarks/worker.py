@@ -146,6 +146,7 @@ def task_determinism(args: dict, spawn: float) -> dict:
     import numpy as np
     import ombrage
     from scenes import build_scene, label
+    warnings.simplefilter("ignore")
     checks = []
     for cfg in args["cfgs"]:
         scene = build_scene(cfg)

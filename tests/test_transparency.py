@@ -104,7 +104,6 @@ def test_a_glass_sphere_shows_its_front_and_its_back_lit_with_their_own_normals(
     material = ombrage.Material(diffuse=(0.5, 0.5, 0.5), specular=(0, 0, 0), ambient=(0, 0, 0), opacity=0.5)
     light = ombrage.DirectionalLight(direction=(0, 0, -1))         # lights faces turned to the camera
     scene = ombrage.Scene([ombrage.SceneObject(primitives.sphere(0.5, 64, 32), material)], [light], ORTHO)
-    from ombrage.pipeline.raster import rasterize_transparent  # noqa: F401  (the path under test)
     frame = ombrage.render(scene, width=40, height=40, aovs=("diffuse",))
     # at the centre: front (N.L = 1) at weight 0.5, back: its flipped normal also faces the
     # camera (two-sided), N.L = 1, weight 0.25
