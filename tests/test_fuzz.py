@@ -275,13 +275,15 @@ def meshes(draw):
                 "".join(f"{len(f)} " + " ".join(map(str, f)) + "\n" for f in faces)
             data = (head + body).encode()
         else:
-            data = head.encode() + b"".join(struct.pack("<3f", *np.float32(v)) for v in verts) + \
-                b"".join(struct.pack("<B", len(f)) + struct.pack(f"<{len(f)}i", *f) for f in faces)
+            with np.errstate(over="ignore"):                # 1e308 -> inf in float32: wanted
+                data = head.encode() + b"".join(struct.pack("<3f", *np.float32(v)) for v in verts) + \
+                    b"".join(struct.pack("<B", len(f)) + struct.pack(f"<{len(f)}i", *f) for f in faces)
         ext = ".ply"
     else:
         tris = [[verts[i] for i in f[:3]] for f in faces if len(f) >= 3 and all(0 <= i < n for i in f[:3])]
-        data = b"\0" * 80 + struct.pack("<I", len(tris)) + b"".join(
-            struct.pack("<12fH", 0, 0, 1, *np.float32([c for v in t for c in v]), 0) for t in tris)
+        with np.errstate(over="ignore"):
+            data = b"\0" * 80 + struct.pack("<I", len(tris)) + b"".join(
+                struct.pack("<12fH", 0, 0, 1, *np.float32([c for v in t for c in v]), 0) for t in tris)
     if draw(one_in(9)) and data:                             # truncated
         data = data[: draw(st.integers(0, len(data) - 1))]
     return ext, data
@@ -289,8 +291,8 @@ def meshes(draw):
 
 # ---------------------------------------------------------------- the contract
 
-def check_contract(folder: Path, source: Path, flags=(), aovs=()):
-    out = folder / "out" / "o.npy"
+def check_contract(folder: Path, source: Path, flags=(), aovs=(), suffix=".npy"):
+    out = folder / "out" / f"o{suffix}"
     out.parent.mkdir(exist_ok=True)
     out.write_bytes(b"precious")
     before = sorted(out.parent.iterdir())
@@ -306,8 +308,14 @@ def check_contract(folder: Path, source: Path, flags=(), aovs=()):
     assert status in (0, 2), f"status {status}: {err}"
     if status == 0:
         assert all(line.startswith("warning: ") for line in lines), err
+        if suffix == ".png":                       # a PNG has no NaN to look for: it must decode
+            from PIL import Image
+            for path in [out] + [out.with_name(f"o.{name}.png") for name in aovs]:
+                with Image.open(path) as image:
+                    image.load()
+            return "ok"
         img = np.load(out)
-        assert img.ndim == 3 and img.shape[2] == 3
+        assert img.ndim == 3 and img.shape[2] in (3, 4)
         assert np.all(np.isfinite(img)), "NaN or infinite pixels"
         for name in aovs:
             aov = np.load(out.with_name(f"o.{name}.npy"))
@@ -348,16 +356,21 @@ AOV_CHOICES = st.lists(st.sampled_from(["depth", "normal", "emission", "ambient"
                        unique=True, max_size=3)
 
 
+OUTPUTS = st.sampled_from([(".npy", []), (".npy", []), (".npy", ["--alpha"]), (".png", []),
+                           (".png", ["--bits", "16"]), (".png", ["--alpha", "--bits", "16"])])
+
+
 @FUZZ
-@given(scene=scene_files(), mesh=meshes(), aovs=AOV_CHOICES)
-def test_random_scenes_render_or_fail_with_one_line(scene, mesh, aovs):
+@given(scene=scene_files(), mesh=meshes(), aovs=AOV_CHOICES, output=OUTPUTS)
+def test_random_scenes_render_or_fail_with_one_line(scene, mesh, aovs, output):
     name, text = scene
+    suffix, flags = output
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         write_assets(folder, mesh)
         source = folder / name
         source.write_bytes(text)
-        event(outcome(check_contract(folder, source, aovs=aovs)))
+        event(outcome(check_contract(folder, source, flags, aovs=aovs, suffix=suffix)))
 
 
 SIZE_FLAGS = st.lists(st.sampled_from([["--width", "16"], ["--height", "9"], ["--shading", "flat"],

@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .kernels.vertex import used_bounds
 from .transforms import normalize
 
 __all__ = ["Mesh", "face_normals", "vertex_normals"]
@@ -81,6 +80,8 @@ class Mesh:
 
     def bounds(self) -> np.ndarray:
         """(2, 3) float64: min and max corner of the vertices used by faces."""
+        from .kernels.vertex import used_bounds          # numba loads when first needed
+
         out = np.zeros((2, 3))
         if len(self.faces) and (self.faces.min() < 0 or self.faces.max() >= len(self.positions)):
             return out                                      # invalid faces: reported when rendered
