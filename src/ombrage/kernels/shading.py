@@ -77,6 +77,14 @@ def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection,
 
 
 @njit(cache=True, error_model="numpy")
+def clamp01(x):
+    """x clamped to [0, 1], NaN to 0 (so no NaN pixel can come out)."""
+    if not x > 0.0:
+        return 0.0
+    return 1.0 if x > 1.0 else x
+
+
+@njit(cache=True, error_model="numpy")
 def _unit(x, y, z):
     n = math.sqrt(x * x + y * y + z * z)
     if n == 0.0:
@@ -255,10 +263,10 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
             dr, dg, db, sr, sg, sb = dr * k[0], dg * k[1], db * k[2], sr * k[3], sg * k[4], sb * k[5]
             ar, ag, ab = materials[m, 0] * ambient[0] * k[0], materials[m, 1] * ambient[1] * k[1], materials[m, 2] * ambient[2] * k[2]
             er, eg, eb = materials[m, 9] * k[6], materials[m, 10] * k[7], materials[m, 11] * k[8]
-            color[i, j, 0] = min(max(er + ar + dr + sr, 0.0), 1.0)
-            color[i, j, 1] = min(max(eg + ag + dg + sg, 0.0), 1.0)
-            color[i, j, 2] = min(max(eb + ab + db + sb, 0.0), 1.0)
-            alpha = min(max(materials[m, 13] * k[9], 0.0), 1.0)
+            color[i, j, 0] = clamp01(er + ar + dr + sr)
+            color[i, j, 1] = clamp01(eg + ag + dg + sg)
+            color[i, j, 2] = clamp01(eb + ab + db + sb)
+            alpha = clamp01(materials[m, 13] * k[9])
             if materials[m, 14] == 1.0:                              # alpha mode "opaque"
                 alpha = 1.0
             elif materials[m, 14] == 2.0:                            # "mask"
