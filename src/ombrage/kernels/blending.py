@@ -112,7 +112,7 @@ def blend_weights(row0, row1, face, depth, alpha, count, q_total, q_face, opaque
             glow[i, j, 0], glow[i, j, 1], glow[i, j, 2] = gr, gg, gb
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _front(f, faces, p_world, dx, dy, dz):
     """Does face f face the ray (its counter-clockwise normal against the ray direction)?"""
     a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
@@ -122,7 +122,7 @@ def _front(f, faces, p_world, dx, dy, dz):
     return gx * dx + gy * dy + gz * dz < 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _glow(light_halo, n, ox, oy, oz, dx, dy, dz):
     """(1 - r / radius)^2 * intensity, r = distance from the light to the ray (0 beyond radius)."""
     px, py, pz = light_halo[n, 0] - ox, light_halo[n, 1] - oy, light_halo[n, 2] - oz

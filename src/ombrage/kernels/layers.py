@@ -72,5 +72,5 @@ def rasterize_layers(tile0, tile1, start, items, tiles_x, tris, edges, bias, are
                 count[i, j] = n[i - ti0, j - tj0]
                 q_total[i, j] = q[i - ti0, j - tj0]
                 for s in range(n_layers):
-                    resolve_pixel(i, j, ts[i - ti0, j - tj0, s], tris, edges, area2, inv_w, view_depth, n_direct,
-                                  parent, piece_bary, n_vertices, perspective_correct, face[s], bary[s], depth[s])
+                    resolve_pixel(s, i, j, ts[i - ti0, j - tj0, s], tris, edges, area2, inv_w, view_depth, n_direct,
+                                  parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)

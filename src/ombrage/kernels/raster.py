@@ -121,12 +121,12 @@ def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     """Z-buffer rasterization into Fragments, one tile per task (no shared pixels, no races).
 
     Each tile keeps its own z-buffer (z_ndc) and triangle ids while its triangles are
-    drawn, then resolves every pixel once (see ``resolve_pixel``) into face (H, W) int32,
-    bary (H, W, 3) float32 and depth (H, W) float32, and writes its z-buffer to zndc (H, W)
+    drawn, then resolves every pixel once (see ``resolve_pixel``) into face (1, H, W) int32,
+    bary (1, H, W, 3) float32 and depth (1, H, W) float32, and writes its z-buffer to zndc (H, W)
     float32 (+inf where empty). A fragment wins when strictly
     nearer, so on a tie the lower triangle index stays, whatever the thread count.
     """
-    height, width = face.shape
+    height, width = zndc.shape
     for k in range(tile0, tile1):
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
@@ -159,15 +159,16 @@ def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
         for i in range(ti0, ti1 + 1):
             for j in range(tj0, tj1 + 1):
                 zndc[i, j] = zbuf[i - ti0, j - tj0]
-                resolve_pixel(i, j, tbuf[i - ti0, j - tj0], tris, edges, area2, inv_w, view_depth, n_direct,
+                resolve_pixel(0, i, j, tbuf[i - ti0, j - tj0], tris, edges, area2, inv_w, view_depth, n_direct,
                               parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
+def resolve_pixel(s, i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
                   n_vertices, perspective_correct, face, bary, depth):
-    """Writes pixel (i, j)'s Fragment: the face its triangle t comes from (-1 if t < 0), the
-    barycentrics in that face (perspective-correct unless asked otherwise), the view depth.
+    """Writes layer s of pixel (i, j)'s Fragment: the face its triangle t comes from (-1 if
+    t < 0), the barycentrics in that face (perspective-correct unless asked otherwise), the
+    view depth, into face (K, H, W), bary (K, H, W, 3), depth (K, H, W) (K = 1 when opaque).
 
     inv_w, view_depth (V',) float64 per raster vertex (1 / w_clip and -z_view). Triangles
     below ``n_direct`` are the scene's faces themselves; triangle t >= n_direct is a clipped
@@ -175,9 +176,9 @@ def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, pare
     piece_bary[v - n_vertices] (3,) in its face.
     """
     if t < 0:
-        face[i, j] = -1
-        bary[i, j, 0] = bary[i, j, 1] = bary[i, j, 2] = 0.0
-        depth[i, j] = np.inf
+        face[s, i, j] = -1
+        bary[s, i, j, 0] = bary[s, i, j, 1] = bary[s, i, j, 2] = 0.0
+        depth[s, i, j] = np.inf
         return
     px, py = j * SUBPIXEL + HALF, i * SUBPIXEL + HALF
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
@@ -187,12 +188,12 @@ def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, pare
     l2 = 1.0 - l0 - l1
     if perspective_correct:
         l0, l1, l2 = perspective_weights(l0, l1, l2, inv_w[v0], inv_w[v1], inv_w[v2])
-    depth[i, j] = l0 * view_depth[v0] + l1 * view_depth[v1] + l2 * view_depth[v2]
+    depth[s, i, j] = l0 * view_depth[v0] + l1 * view_depth[v1] + l2 * view_depth[v2]
     if t < n_direct:
-        face[i, j] = t
-        bary[i, j, 0], bary[i, j, 1], bary[i, j, 2] = l0, l1, l2
+        face[s, i, j] = t
+        bary[s, i, j, 0], bary[s, i, j, 1], bary[s, i, j, 2] = l0, l1, l2
     else:
-        face[i, j] = parent[t - n_direct]
+        face[s, i, j] = parent[t - n_direct]
         u0, u1, u2 = v0 - n_vertices, v1 - n_vertices, v2 - n_vertices
         for c in range(3):
-            bary[i, j, c] = l0 * piece_bary[u0, c] + l1 * piece_bary[u1, c] + l2 * piece_bary[u2, c]
+            bary[s, i, j, c] = l0 * piece_bary[u0, c] + l1 * piece_bary[u1, c] + l2 * piece_bary[u2, c]

@@ -127,7 +127,7 @@ def _interp3(arr, a, b, c, w0, w1, w2, o=0):
             w0 * arr[a, o + 2] + w1 * arr[b, o + 2] + w2 * arr[c, o + 2])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
     """How many level-0 texels one pixel covers at NDC (x, y) (OpenGL's rho), exactly,
     from the face's clip-space vertices (homogeneous barycentrics: valid even for w <= 0).

@@ -41,37 +41,38 @@ def composite(layers: Layers, layer_colors: list, geo: Geometry, opaque_color: n
     for k, c in enumerate(layer_colors):
         alpha[k] = c[..., 3]
     weights = np.empty(layers.face.shape, np.float32)
-    transmit = np.empty((height, width), np.float64)
-    glow = np.empty((height, width, 3), np.float64)
-    view_from_world = camera.view_from_world()
-    world_from_view = np.linalg.inv(view_from_world)
-    if camera.is_orthographic:
-        tan_y = camera.height / 2
-    else:
-        tan_y = np.tan(np.radians(camera.fov_y) / 2)
+    transmit = np.empty((height, width), np.float32)
+    glow = np.empty((height, width, 3), np.float32)
+    world_from_view = np.linalg.inv(camera.view_from_world())
+    tan_y = camera.height / 2 if camera.is_orthographic else np.tan(np.radians(camera.fov_y) / 2)
     tan_x = tan_y * width / height
-    q_face = geo.alpha_q[geo.face_material] if len(geo.faces) else np.zeros(1, np.int64)
-    face = np.where(layers.face >= 0, layers.face, 0).astype(np.int32) if len(geo.faces) else layers.face
-    parallel_for(blend_weights, height, face, layers.depth, alpha, layers.count, layers.q_total, q_face, opaque_depth,
-                  geo.face_material if len(geo.faces) else np.zeros(1, np.int32),
-                  geo.halo if len(geo.halo) else np.zeros((1, 4)), geo.faces if len(geo.faces) else np.zeros((1, 3), np.int32),
-                  geo.p_world if len(geo.p_world) else np.zeros((1, 3)),
-                  np.asarray(camera.position, np.float64), camera.is_orthographic, camera.forward(),
-                  world_from_view, tan_x, tan_y, halos, weights, transmit, glow)
+    empty = len(geo.faces) == 0                     # the kernel wants arrays it can index
+    parallel_for(blend_weights, height, layers.face, layers.depth, alpha, layers.count, layers.q_total,
+                 np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material], opaque_depth,
+                 np.zeros(1, np.int32) if empty else geo.face_material,
+                 np.zeros((1, 4)) if empty else geo.halo, np.zeros((1, 3), np.int32) if empty else geo.faces,
+                 np.zeros((1, 3)) if empty else geo.p_world,
+                 np.asarray(camera.position, np.float64), camera.is_orthographic, camera.forward(),
+                 world_from_view, tan_x, tan_y, halos, weights, transmit, glow)
     overflow = int((layers.count > n_layers).sum())
     if overflow:
         warnings.warn(f"{overflow} pixels had more than max_layers = {n_layers} transparent layers: "
                       "the farthest were merged into the last (raise [render] max_layers)", UserWarning)
-    rgb = transmit[..., None] * opaque_color[..., :3] + glow
-    for k in range(k_used):
-        rgb += weights[k][..., None] * layer_colors[k][..., :3]
     out = np.empty_like(opaque_color)
-    out[..., :3] = np.clip(rgb, 0.0, 1.0)
     out[..., 3] = 1.0 - transmit * (1.0 - opaque_color[..., 3])
-    composed = []
-    for layer_values, opaque_values in extra:
-        v = transmit[..., None] * opaque_values
-        for k in range(k_used):
-            v = v + weights[k][..., None] * layer_values[k]
-        composed.append(v.astype(np.float32))
-    return out, composed, glow.astype(np.float32)
+    rgb = _weighted_sum(transmit, opaque_color[..., :3], weights, [c[..., :3] for c in layer_colors])
+    rgb += glow
+    np.clip(rgb, 0.0, 1.0, out=out[..., :3])
+    composed = [_weighted_sum(transmit, opaque_values, weights, layer_values)
+                for layer_values, opaque_values in extra]
+    return out, composed, glow
+
+
+def _weighted_sum(transmit, behind, weights, layer_values) -> np.ndarray:
+    """(H, W, C) float32: transmit * behind + sum_k weights[k] * layer_values[k], in place."""
+    total = behind * transmit[..., None]
+    scratch = np.empty_like(total)
+    for k, values in enumerate(layer_values):
+        np.multiply(values, weights[k][..., None], out=scratch)
+        total += scratch
+    return total

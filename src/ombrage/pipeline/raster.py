@@ -75,7 +75,8 @@ def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
     select (T,) bool: the triangles to draw (default: all)."""
     out = Fragments.empty(width, height)
     args = _prepare(ri, width, height, cull_backfaces, select)
-    parallel_for(rasterize_tiles, len(args[0]) - 1, *args, perspective_correct, out.face, out.bary, out.depth, out.zndc)
+    parallel_for(rasterize_tiles, len(args[0]) - 1, *args, perspective_correct,
+                 out.face[None], out.bary[None], out.depth[None], out.zndc)
     return out
 
 
