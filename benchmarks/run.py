@@ -23,18 +23,19 @@ import json
 import math
 import os
 import platform
+import re
 import shutil
 import signal
 import statistics
 import subprocess
 import sys
-import re
 import tempfile
 import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+from cpuload import OtherLoad  # noqa: E402
 from scenes import CLUSTER, REPO, SPHERES, label, missing_mesh  # noqa: E402
 
 SHADINGS = ("flat", "gouraud", "phong")
@@ -184,14 +185,30 @@ def measure(cfg: dict, args, gl: dict, with_gl: bool, images: Path) -> dict:
     return row
 
 
+def wait_quiet(args) -> float | None:
+    """With --wait-quiet S: wait (at most S seconds, in 1 s samples) until other processes use at most
+    --max-load % of the machine. Returns the seconds waited (None: gave up, or waiting is off)."""
+    if args.wait_quiet <= 0:
+        return None
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < args.wait_quiet:
+        with OtherLoad() as load:
+            time.sleep(1.0)
+        if load.pct <= args.max_load:
+            return time.perf_counter() - t0
+    return None
+
+
 def run_row(cfg: dict, args, gl: dict, images: Path) -> dict:
-    """A row; rerun (up to --retries times) while other processes disturbed it, keep the quietest."""
+    """A row; rerun (up to --retries times) while other processes disturbed it, keep the quietest.
+    With --wait-quiet, each attempt first waits for the machine to be quiet."""
     row = dict(cfg=cfg, label=label(cfg), source=source_hash())
     if (why := missing_mesh(cfg["mesh"])) is not None:
         return dict(row, skipped=why)
     with_gl = args.gl and gl_skip_reason(cfg, gl) is None and (not args.quick or cfg["mesh"] == "bunny")
     attempts = []
     for _ in range(1 + args.retries):
+        wait_quiet(args)
         attempts.append(measure(cfg, args, gl, with_gl, images))
         if "median_ms" not in attempts[-1] or other_load(attempts[-1]) <= args.max_load:
             break
@@ -390,6 +407,42 @@ def overflow_pixels(row) -> int | None:
     return hits[0] if hits else (0 if not row.get("warnings") else None)
 
 
+def paired_sets(group: str, rows) -> list[list[dict]]:
+    """[reference, variants...] per reference row, for worker.py paired (not the 20-layer row: ~6 s a frame)."""
+    sets = {}
+    for r in rows:
+        c = r["cfg"]
+        if "median_ms" in r and not (group == "transparency" and c["max_layers"] > TR_BASE["max_layers"]):
+            sets.setdefault(json.dumps(reference_cfg(c), sort_keys=True), []).append(c)
+    out = []
+    for key, cfgs in sets.items():
+        ref = json.loads(key)
+        variants = [c for c in cfgs if c != ref]
+        if variants and any(c == ref for c in cfgs):
+            out.append([ref] + variants)
+    return out
+
+
+def run_paired(group: str, rows, args, log) -> list[dict]:
+    """Each reference and its variants in turn in one process, --frames rounds (ratios under the same load)."""
+    out = []
+    for cfgs in paired_sets(group, rows):
+        wait_quiet(args)
+        res, err = ombrage_child("paired", dict(cfgs=cfgs, rounds=args.frames, warmup=args.warmup))
+        if res is None:
+            out.append(dict(reference=label(cfgs[0]), error=err))
+            log(f"paired {label(cfgs[0])}: FAILED: {err}")
+            continue
+        out.append(dict(reference=label(cfgs[0]), rounds=args.frames, other_cpu_pct=res["other_cpu_pct"],
+                        peak_rss_mib=res["peak_rss_mib"],
+                        rows=[dict(label=label(c), cfg=c, median_ms=m, ratio_median=q, ratio_min=lo, ratio_max=hi)
+                              for c, m, q, lo, hi in zip(cfgs, res["median_ms"], res["ratio_median"],
+                                                         res["ratio_min"], res["ratio_max"])][1:]))
+        log(f"paired {label(cfgs[0])} ({res['other_cpu_pct']:.0f}% other load): "
+            + ", ".join(f"{r['label'].split(' ', 2)[-1]} {r['ratio_median']:.2f}x" for r in out[-1]["rows"]))
+    return out
+
+
 def group_derived(group: str, rows, extra) -> dict:
     """Each row against its reference row: time ratio, and (transparency) the extra peak memory."""
     out = dict(relative=[])
@@ -397,11 +450,12 @@ def group_derived(group: str, rows, extra) -> dict:
         ref = find(rows, reference_cfg(r["cfg"])) if "median_ms" in r else None
         if ref is None:
             continue
-        c = dict(label=r["label"], reference=ref["label"], time_ratio=r["median_ms"] / ref["median_ms"])
+        c = dict(label=r["label"], reference=ref["label"], time_ratio=r["median_ms"] / ref["median_ms"],
+                 min_ratio=r["min_ms"] / ref["min_ms"])
         if group == "transparency":
             c.update(peak_extra_mib=r["peak_rss_mib"] - ref["peak_rss_mib"], layers_mib=layers_mib(r["cfg"]),
                      overflow_pixels=overflow_pixels(r))
-        r["vs_reference"] = c["time_ratio"]
+        r["vs_reference"], r["vs_reference_min"] = c["time_ratio"], c["min_ratio"]
         out["relative"].append(c)
     out.update(extra)
     ok_rows = [r for r in rows if "median_ms" in r]
@@ -409,8 +463,9 @@ def group_derived(group: str, rows, extra) -> dict:
     return out
 
 
-def group_targets(group: str, rows) -> list[dict]:
+def group_targets(group: str, rows, d: dict | None = None) -> list[dict]:
     t = []
+    paired = {p["label"]: p for s in (d or {}).get("paired", []) for p in s.get("rows", [])}
 
     def add(name, value, limit, unit="x"):
         if value is not None:
@@ -421,12 +476,14 @@ def group_targets(group: str, rows) -> list[dict]:
             c = r["cfg"]
             if c["texture"] == "trilinear" and c["samples"] == 1 and "vs_reference" in r:
                 add(f"{label(c)} / untextured S1", r["vs_reference"], 1.3)
+                add(f"{label(c)} / untextured S1, paired in one process", paired.get(label(c), {}).get("ratio_median"), 1.3)
     else:                    # issue 4: ten transparent spheres under 3x the opaque frame time
         for r in rows:
             c = r["cfg"]
             if (c["surface"] == "transparent" and not c["light_halo"] and c["max_layers"] == TR_BASE["max_layers"]
                     and "vs_reference" in r):
                 add(f"{label(c)} / opaque", r["vs_reference"], 3.0)
+                add(f"{label(c)} / opaque, paired in one process", paired.get(label(c), {}).get("ratio_median"), 3.0)
     return t
 
 
@@ -435,13 +492,15 @@ GROUP_TEXT = {
                 "light, material with p_a = 1, the 1024x1024 spot texture, repeat), only the size, `samples` "
                 "and the texture filter changed. `sphere-100k`: the suite's material and lights, framed, with the "
                 "same texture (repeat) over its uvs. `tex=none`: the same material without the texture. "
-                "x ref = median ms / median ms of the untextured, single-sample row of the same mesh. "
+                "x ref = median ms / median ms of the untextured, single-sample row of the same mesh; x ref min: "
+                "the same with min ms (less sensitive to other processes on a shared machine). "
                 "Coverage: pixels with alpha > 0.",
     "transparency": "Issue 4. Ten UV spheres of radius 0.25 and 10,000 triangles each (100,000 in all), centres "
                     "on a Fibonacci sphere so that every two are at most one radius apart, the suite's material; "
                     "`opaque` opacity 1, `transparent` opacity 0.4, `halo` Halo(color=(1, 0.8, 0.3), density=2) "
                     "(opacity 1); `+light-halo`: LightHalo(radius=0.3, intensity=0.5) on the point light, which "
-                    "is in view. Kn = max_layers. x ref = median ms / median ms of the opaque row. Peak = ru_maxrss "
+                    "is in view. K (K8 in the labels) = max_layers. x ref = median ms / median ms of the opaque row; x ref min: the same "
+                    "with min ms (less sensitive to other processes on a shared machine). Peak = ru_maxrss "
                     "of the whole child; +peak = peak minus the opaque row's peak; Layers = the nominal (K, H, W) "
                     "arrays of rasterize_transparent (face int32, bary 3 x float32, depth float32: 20 B per "
                     "layer-pixel; the shaded colour per used layer and the blend weights come on top); over K = "
@@ -460,12 +519,12 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
          "processes used while the frames were timed, % of all CPUs. First frames: `images/` (PNG). "
          + GROUP_TEXT[group], ""]
     if group == "textures":
-        L += ["| scene | faces | size | texture | samples | median ms | min ms | x ref | first frame ms "
-              "| fresh->1st s | peak MiB | coverage % | other load % |", "|" + "---|" * 13]
+        L += ["| scene | faces | size | texture | samples | median ms | min ms | x ref | x ref min | first frame ms "
+              "| fresh->1st s | peak MiB | coverage % | other load % |", "|" + "---|" * 14]
     else:
-        L += ["| scene | faces | size | surfaces | light halo | K | median ms | min ms | x ref | first frame ms "
-              "| fresh->1st s | peak MiB | +peak MiB | Layers MiB | over K px | coverage % | other load % |",
-              "|" + "---|" * 17]
+        L += ["| scene | faces | size | surfaces | light halo | K | median ms | min ms | x ref | x ref min "
+              "| first frame ms | fresh->1st s | peak MiB | +peak MiB | Layers MiB | over K px | coverage % "
+              "| other load % |", "|" + "---|" * 18]
     refs = {c["label"]: c for c in d["relative"]}
     for r in rows:
         c = r["cfg"]
@@ -474,9 +533,10 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
                  f" {c['surface']} | {'yes' if c['light_halo'] else 'no'} | {c['max_layers']} |")
         if "median_ms" not in r:
             L.append(head + f" {'skipped: ' + r['skipped'] if 'skipped' in r else 'FAILED: ' + r['error']} |"
-                     + " |" * (7 if group == "textures" else 10))
+                     + " |" * (8 if group == "textures" else 11))
             continue
         line = head + (f" {fmt(r['median_ms'])} | {fmt(r['min_ms'])} | {fmt(r.get('vs_reference'), 2)} | "
+                       f"{fmt(r.get('vs_reference_min'), 2)} | "
                        f"{fmt(r['first_frame_ms'])} | {fmt(r['to_first_frame_s'], 2)} | {fmt(r['peak_rss_mib'], 0)} |")
         if group == "transparency":
             rel = refs.get(r["label"], {})
@@ -499,6 +559,19 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
         notes.append(f"- {len(busy)} rows ran while other processes used more than {meta['max_load']:.0f}% of the "
                      f"machine (column 'other load'), even after {meta['retries']} reruns: their times are noisy")
     L += [""] + notes
+    if d.get("paired"):
+        L += ["", "## Paired: reference and variants in turn, in one process", "",
+              f"Each set ({d['paired'][0].get('rounds', '?')} rounds) renders its reference and its variants one after "
+              "the other in the same process, the order reversed every round; ratio = median over the rounds of "
+              "variant ms / reference ms of that round (min and max beside it), so that both share the load of "
+              "the moment.", "",
+              "| row | reference | ratio | min | max | median ms (paired) | other load % |", "|---|---|---|---|---|---|---|"]
+        for s in d["paired"]:
+            if "error" in s:
+                L.append(f"| - | {s['reference']} | FAILED: {s['error']} | | | | |")
+            for p in s.get("rows", []):
+                L.append(f"| {p['label']} | {s['reference']} | {p['ratio_median']:.2f} | {p['ratio_min']:.2f} | "
+                         f"{p['ratio_max']:.2f} | {p['median_ms']:.1f} | {s['other_cpu_pct']:.0f} |")
     checks = d.get("determinism", [])
     if checks or "determinism_error" in d:
         L += ["", "## threads 1 vs 2", "", "| check | value |", "|---|---|"]
@@ -527,7 +600,7 @@ def metadata(args, gl) -> dict:
                 cpus=os.cpu_count(), python=platform.python_version(), numba=md.version("numba"),
                 numpy=md.version("numpy"), ombrage=md.version("ombrage"),
                 frames=args.frames, warmup=args.warmup,
-                retries=args.retries, max_load=args.max_load, gl=gl)
+                retries=args.retries, max_load=args.max_load, wait_quiet=args.wait_quiet, gl=gl)
 
 
 def jsonable(x):
@@ -622,9 +695,11 @@ def run_group(group: str, args, state: dict, log) -> None:
     rows = run_matrix(texture_matrix(args.quick) if group == "textures" else transparency_matrix(args.quick),
                       args, gl, state, log)
     extra = {}
+    if not args.quick:
+        extra["paired"] = run_paired(group, rows, args, log)
     check_determinism(group_determinism(group), extra, log)
     d = group_derived(group, rows, extra)
-    tgts = group_targets(group, rows)
+    tgts = group_targets(group, rows, d)
     meta = dict(metadata(args, gl), group=group)
     meta["elapsed_s"] = time.perf_counter() - started
     write_results(args, RESULT_STEMS[group], meta, rows, d, tgts, group_markdown(group, meta, rows, d, tgts), log)
@@ -643,6 +718,8 @@ def main() -> None:
                     help="reruns of a row disturbed by other processes (default 1; 0 with --quick)")
     ap.add_argument("--max-load", type=float, default=10.0,
                     help="other processes' CPU use (%% of the machine) above which a row is rerun")
+    ap.add_argument("--wait-quiet", type=float, default=0.0, metavar="S",
+                    help="before each attempt, wait up to S seconds for other load <= --max-load (default 0: off)")
     args = ap.parse_args()
     args.groups = [g for g in GROUPS if g in (args.groups or GROUPS)]
     args.frames = max(args.frames, 10)

@@ -5,7 +5,8 @@
 Tasks: ``frames`` (first frame, steady state, peak memory; optionally exports the scene and
 the first image for the GL reference, or saves the first image as a PNG), ``import``, ``cold``
 (first frame; run.py points NUMBA_CACHE_DIR to an empty folder), ``determinism`` (threads 1 vs 2),
-``warm`` (fills the numba cache). Prints one line ``RESULT {json}`` on stdout.
+``paired`` (a reference and its variants in turn, in one process), ``warm`` (fills the numba cache).
+Prints one line ``RESULT {json}`` on stdout.
 """
 import time
 
@@ -158,6 +159,35 @@ def task_determinism(args: dict, spawn: float) -> dict:
     return dict(checks=checks)
 
 
+def task_paired(args: dict, spawn: float) -> dict:
+    """cfgs[0] (the reference) and the others rendered in turn, ``rounds`` times, in this one process:
+    the ratios of one round share the load of that moment, so their median resists other processes
+    better than two fresh processes measured minutes apart. The order alternates every round."""
+    import ombrage
+    from scenes import build_scene, rotate_first_light
+    warnings.simplefilter("ignore")
+    cfgs = args["cfgs"]
+    scenes = [build_scene(c) for c in cfgs]
+    for scene, cfg in zip(scenes, cfgs):
+        for _ in range(1 + args["warmup"]):
+            rotate_first_light(scene)
+            ombrage.render(scene, threads=cfg["threads"])
+    times = [[] for _ in cfgs]
+    order = list(range(len(cfgs)))
+    with OtherLoad() as load:
+        for _ in range(args["rounds"]):
+            for k in order:
+                rotate_first_light(scenes[k])
+                t = time.perf_counter()
+                ombrage.render(scenes[k], threads=cfgs[k]["threads"])
+                times[k].append((time.perf_counter() - t) * 1e3)
+            order.reverse()
+    ratios = [[t / r for t, r in zip(ts, times[0])] for ts in times]
+    return dict(times_ms=times, median_ms=[statistics.median(t) for t in times],
+                ratio_median=[statistics.median(r) for r in ratios], ratio_min=[min(r) for r in ratios],
+                ratio_max=[max(r) for r in ratios], other_cpu_pct=load.pct, peak_rss_mib=rss_mib())
+
+
 def task_warm(args: dict, spawn: float) -> dict:
     """Render a small scene in every mode so every kernel is in the numba cache (and, for the
     textures and transparency groups, every filter, supersampling, layers, halos)."""
@@ -187,7 +217,7 @@ def task_warm(args: dict, spawn: float) -> dict:
 
 
 TASKS = {"frames": task_frames, "compare": task_compare, "import": task_import, "cold": task_cold,
-         "determinism": task_determinism, "warm": task_warm}
+         "determinism": task_determinism, "paired": task_paired, "warm": task_warm}
 
 if __name__ == "__main__":
     task, args, spawn = sys.argv[1], json.loads(sys.argv[2]), float(sys.argv[3])
