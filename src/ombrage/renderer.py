@@ -118,7 +118,7 @@ def _blend(raster_input, layered_tri, frags, geo, color, components, halos, s, s
     alpha_q = geo.alpha_q[geo.face_material][np.concatenate([np.arange(raster_input.n_faces), raster_input.parent])] \
         if len(geo.faces) else np.zeros(0, np.int64)
     layers = rasterize_transparent(raster_input, s.width, s.height, s.perspective_correct, layered_tri,
-                                   frags.zndc, alpha_q, s.max_layers)
+                                   frags.zndc, alpha_q, s.max_layers if layered_tri.any() else 1)
     used = int(min(layers.count.max(initial=0), s.max_layers))
     shaded = [shade(layers.layer(k), *shade_args, True, *view, want) for k in range(used)]
     extra = [([c[1][i] for c in shaded], components[i]) for i in range(4)] if want else []

@@ -22,7 +22,8 @@ def rasterize_layers(tile0, tile1, start, items, tiles_x, tris, edges, bias, are
 
     alpha_q (T,) int64: each triangle's opacity as round(-log2(1 - alpha) * 2**24).
     Writes face (K, H, W) int32, bary (K, H, W, 3) float32, depth (K, H, W) float32 (the
-    K nearest fragments, nearest first; face -1 past the last), count (H, W) int32 the
+    K nearest fragments, nearest first; face -1 past the last, where bary and depth are
+    left unwritten), count (H, W) int32 the
     number of fragments (may exceed K), q_total (H, W) int64 the sum of their alpha_q.
     """
     n_layers = face.shape[0]
@@ -72,5 +73,9 @@ def rasterize_layers(tile0, tile1, start, items, tiles_x, tris, edges, bias, are
                 count[i, j] = n[i - ti0, j - tj0]
                 q_total[i, j] = q[i - ti0, j - tj0]
                 for s in range(n_layers):
-                    resolve_pixel(s, i, j, ts[i - ti0, j - tj0, s], tris, edges, area2, inv_w, view_depth, n_direct,
+                    t = ts[i - ti0, j - tj0, s]
+                    if t < 0:                  # past the last layer: only the face id is read
+                        face[s, i, j] = -1
+                        continue
+                    resolve_pixel(s, i, j, t, tris, edges, area2, inv_w, view_depth, n_direct,
                                   parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)

@@ -39,7 +39,8 @@ class Fragments:
 @dataclass
 class Layers:
     """Up to K depth-sorted fragments per pixel: face (K, H, W) int32 (-1 past the last),
-    bary (K, H, W, 3) float32, depth (K, H, W) float32; count (H, W) int32 how many
+    bary (K, H, W, 3) float32, depth (K, H, W) float32 (undefined where face is -1);
+    count (H, W) int32 how many
     fragments the pixel had (beyond K the farthest were merged); q_total (H, W) int64 the
     sum of their quantised opacities (kernels/blending.py)."""
 
