@@ -35,7 +35,6 @@ def composite(layers: Layers, layer_colors: list, geo: Geometry, opaque_color: n
 
     layer_colors: one (H, W, 4) shaded colour per used layer (alpha = the surface's opacity).
     """
-    k_used = len(layer_colors)
     n_layers = layers.face.shape[0]
     alpha = np.zeros(layers.face.shape, np.float32)
     for k, c in enumerate(layer_colors):
