@@ -205,7 +205,8 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
     ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (p_d*d, p_s*s for the
     front, then the back), GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights.
     maps (M, 5) int64: texture ids (diffuse, specular, emission, opacity; -1 none) and
-    a vertex-colour flag; uv (V, 2), vcolor (V, 3), clip (V, 4) float64; the TexturePack.
+    a vertex-colour flag; uv (V, 2), vcolor (V, 3), clip (V, 4) float64; the TexturePack
+    (texels None: no material of the frame has a map or vertex colours).
     Writes color (H, W, 4) float32 (clamped, alpha = coverage * opacity) and, if
     want_components, components (4, H, W, 3) float32: emission, ambient, diffuse,
     specular (unclamped, so they add up to the colour before clamping).
@@ -254,12 +255,16 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
                 o = 6 * back
                 dr, dg, db = face_light[f, o], face_light[f, o + 1], face_light[f, o + 2]
                 sr, sg, sb = face_light[f, o + 3], face_light[f, o + 4], face_light[f, o + 5]
-            if maps[m, 0] < 0 and maps[m, 1] < 0 and maps[m, 2] < 0 and maps[m, 3] < 0 and not maps[m, 4]:
-                for n in range(10):
+            if texels is None:                   # no texture nor vertex colour in the frame: numba
+                for n in range(10):              # compiles this kernel without the texture code
                     k[n] = 1.0
             else:
-                surface_at(f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
-                           texels, levels, info, k, texel, scratch)
+                if maps[m, 0] < 0 and maps[m, 1] < 0 and maps[m, 2] < 0 and maps[m, 3] < 0 and not maps[m, 4]:
+                    for n in range(10):
+                        k[n] = 1.0
+                else:
+                    surface_at(f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
+                               texels, levels, info, k, texel, scratch)
             dr, dg, db, sr, sg, sb = dr * k[0], dg * k[1], db * k[2], sr * k[3], sg * k[4], sb * k[5]
             ar, ag, ab = materials[m, 0] * ambient[0] * k[0], materials[m, 1] * ambient[1] * k[1], materials[m, 2] * ambient[2] * k[2]
             er, eg, eb = materials[m, 9] * k[6], materials[m, 10] * k[7], materials[m, 11] * k[8]

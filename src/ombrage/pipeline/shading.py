@@ -62,6 +62,7 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
                    mode, refl, two_sided, eye, ortho, forward, face_light, vertex_light,
                    lights.kind, lights.position, lights.axis, lights.radiance, lights.attenuation,
                    lights.cos_cutoff, lights.exponent, maps, geo.uv, geo.vcolor, geo.clip,
-                   pack.texels, pack.levels, pack.info, np.asarray(background, np.float64), color,
+                   pack.texels if geo.textures or np.any(maps[:, 4] > 0) else None, pack.levels, pack.info,
+                   np.asarray(background, np.float64), color,
                    components, want_components)
     return color, (components if want_components else None)
