@@ -204,7 +204,7 @@ def test_classify_and_clip_match_the_python_twin():
     planes = clip_planes(64, 64)
     planes[2:, 3] = 1.2                               # a tight guard band so that every plane cuts
     code = np.empty(len(tris), np.uint8)
-    kclip.classify(clip, tris, planes, code)
+    kclip.classify(0, len(tris), clip, tris, planes, code)
     assert np.array_equal(code, ref.classify(clip, tris, planes))
     verts = np.concatenate([clip[tris], rng.random((len(tris), 3, 4))], axis=2)
     pieces, source = kclip.clip_triangles(verts, planes)

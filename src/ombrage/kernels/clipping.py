@@ -9,19 +9,19 @@ A plane (a, b, c, d) keeps the points where a*x + b*y + c*z + d*w >= 0.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 INSIDE, OUTSIDE, CROSSING = 0, 1, 2
 MAX_PIECES = 7          # a triangle cut by 6 planes is a polygon of at most 9 vertices
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def classify(clip, tris, planes, code):
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def classify(lo, hi, clip, tris, planes, code):
     """code (T,) uint8: INSIDE every plane, OUTSIDE one plane entirely, or CROSSING.
 
     clip: (V, 4) float64 vertices; tris: (T, 3) int32; planes: (P, 4) float64.
     """
-    for t in prange(tris.shape[0]):
+    for t in range(lo, hi):
         all_in = True
         code[t] = INSIDE
         for p in range(planes.shape[0]):

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
-from numba import njit, prange
+from numba import njit
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def transform_vertices(positions, normals, world_from_object, normal_matrix, clip_from_world,
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def transform_vertices(lo, hi, positions, normals, world_from_object, normal_matrix, clip_from_world,
                        eye_forward, offset, p_world, n_world, clip, view_depth):
     """Transforms one object's vertices into rows offset.. of the output arrays.
 
@@ -18,7 +18,7 @@ def transform_vertices(positions, normals, world_from_object, normal_matrix, cli
     clip (V, 4) and view_depth (V,) = distance along the view direction (-z_view).
     """
     m, c, g = world_from_object, clip_from_world, normal_matrix
-    for i in prange(positions.shape[0]):
+    for i in range(lo, hi):
         o = offset + i
         x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
         for r in range(3):

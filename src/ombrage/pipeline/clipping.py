@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.clipping import CROSSING, INSIDE, classify, clip_triangles
+from .parallel import parallel_for
 
 __all__ = ["RasterInput", "clip_faces", "clip_planes"]
 
@@ -48,7 +49,7 @@ def clip_faces(clip: np.ndarray, view_depth: np.ndarray, faces: np.ndarray, plan
     """Classifies every face, clips those that cross a plane (usually none)."""
     n_v, n_f = len(clip), len(faces)
     code = np.empty(n_f, dtype=np.uint8)
-    classify(clip, faces, planes, code)
+    parallel_for(classify, n_f, clip, faces, planes, code)
     skip = code != INSIDE
     crossing = np.flatnonzero(code == CROSSING).astype(np.int32)
     if len(crossing) == 0:

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..kernels.vertex import transform_vertices
+from .parallel import parallel_for
 
 __all__ = ["Geometry", "gather"]
 
@@ -67,7 +68,7 @@ def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.nd
             raise SceneError(f"face {bad} refers to a vertex out of range [0, {nv})", where=f"objects[{index}]")
         m = obj.world_from_object()
         normal_matrix = np.ascontiguousarray(np.linalg.inv(m[:3, :3]).T)
-        transform_vertices(mesh.positions, np.ascontiguousarray(mesh.vertex_normals), m, normal_matrix,
+        parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), m, normal_matrix,
                            clip_from_world, eye_forward, v0, p_world, n_world, clip, view_depth)
         faces[f0:f0 + nf] = mesh.faces + v0
         face_material[f0:f0 + nf] = index

@@ -1,0 +1,63 @@
+"""The remaining kernels against their pure-Python twins (tests/reference.py) or numpy."""
+
+import numpy as np
+import pytest
+
+import ombrage
+import reference as ref
+from ombrage.kernels import resolve, shading, vertex
+from ombrage.lights import pack_lights
+from ombrage.material import Material
+
+
+def test_transform_vertices_matches_the_twin():
+    rng = np.random.default_rng(4)
+    positions, normals = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    obj = ombrage.SceneObject(ombrage.Mesh(positions, np.zeros((0, 3))), translate=(1, 2, 3), rotate=(10, 20, 30),
+                              scale=(1.0, 2.0, 0.5))
+    m = obj.world_from_object()
+    cam = ombrage.Camera(position=(1, 2, 5), target=(0, 0, 0))
+    clip_from_world = cam.clip_from_view(1.5) @ cam.view_from_world()
+    eye, forward = np.asarray(cam.position, float), cam.forward()
+    out = [np.empty((50, 3)), np.empty((50, 3)), np.empty((50, 4)), np.empty(50)]
+    vertex.transform_vertices(0, 50, positions, normals, m, np.linalg.inv(m[:3, :3]).T.copy(), clip_from_world,
+                              np.array([eye, forward]), 0, *out)
+    for got, want in zip(out, ref.transform_vertices(positions, normals, m, clip_from_world, eye, forward)):
+        assert np.allclose(got, want, atol=1e-12)
+
+
+@pytest.mark.parametrize("reflection", ["lambert", "phong", "blinn-phong"])
+def test_light_sums_match_the_twin_for_every_light_type(reflection):
+    rng = np.random.default_rng(9)
+    lights = [ombrage.AmbientLight(), ombrage.PointLight(position=(1, 2, 1), attenuation=(1, 0.3, 0.2)),
+              ombrage.PointLight(position=(-1, 1, 2), direction=(1, -1, -1), exponent=3.0),
+              ombrage.DirectionalLight(direction=(0.3, -1, -0.2), color=(0.2, 0.5, 1.0)),
+              ombrage.SpotLight(position=(0, 2, 0), cutoff=50, exponent=4),
+              ombrage.AreaLight(position=(0, 1.5, 1), samples=4)]
+    p = rng.uniform(-0.5, 0.5, (200, 3))
+    n = rng.normal(size=(200, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    eye = np.array([0.2, 0.3, 3.0])
+    v = (eye - p) / np.linalg.norm(eye - p, axis=1, keepdims=True)
+    material = Material(diffuse=(1, 1, 1), specular=(1, 1, 1), shininess=17.0)
+    packed = pack_lights(lights)
+    out = np.empty((200, 6))
+    mode = {"lambert": shading.LAMBERT, "phong": shading.PHONG, "blinn-phong": shading.BLINN_PHONG}[reflection]
+    shading.shade_points(p, n, np.zeros(200, np.int32), material.packed()[None], mode, eye, False, np.zeros(3),
+                         packed.kind, packed.position, packed.axis, packed.radiance, packed.attenuation,
+                         packed.cos_cutoff, packed.exponent, out)
+    diffuse, specular = ref.light_sums(p, n, v, 17.0, reflection, lights)
+    assert np.allclose(out[:, :3], diffuse, atol=1e-12)
+    assert np.allclose(out[:, 3:], specular, atol=1e-12)
+    assert diffuse.max() > 0.1 and (reflection == "lambert" or specular.max() > 0.01)
+
+
+def test_supersampling_filters_match_numpy():
+    rng = np.random.default_rng(1)
+    fine = rng.random((12, 18, 4)).astype(np.float32)
+    out = np.empty((4, 6, 4), np.float32)
+    resolve.box_filter(fine, 3, out)
+    assert np.allclose(out, fine.reshape(4, 3, 6, 3, 4).mean(axis=(1, 3)), atol=1e-6)
+    depth = np.empty((4, 6), np.float32)
+    resolve.min_filter(fine[..., 0].copy(), 3, depth)
+    assert np.array_equal(depth, fine[..., 0].reshape(4, 3, 6, 3).min(axis=(1, 3)))
