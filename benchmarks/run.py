@@ -487,6 +487,10 @@ def group_targets(group: str, rows, d: dict | None = None) -> list[dict]:
     return t
 
 
+FAULTS_TEXT = ("faults/frame: minor page faults per timed frame (memory the allocator took fresh from the "
+               "kernel): glibc hands big per-frame buffers back to the kernel unless an earlier large free raised "
+               "its mmap threshold (loading a texture does), so the same frame can cost more in one process than "
+               "in another; the paired ratios below share one process.")
 GROUP_TEXT = {
     "textures": "Issue 3. `spot`: examples/spot.toml as it is (its camera, ambient + point + directional "
                 "light, material with p_a = 1, the 1024x1024 spot texture, repeat), only the size, `samples` "
@@ -494,7 +498,7 @@ GROUP_TEXT = {
                 "same texture (repeat) over its uvs. `tex=none`: the same material without the texture. "
                 "x ref = median ms / median ms of the untextured, single-sample row of the same mesh; x ref min: "
                 "the same with min ms (less sensitive to other processes on a shared machine). "
-                "Coverage: pixels with alpha > 0.",
+                "Coverage: pixels with alpha > 0. " + FAULTS_TEXT,
     "transparency": "Issue 4. Ten UV spheres of radius 0.25 and 10,000 triangles each (100,000 in all), centres "
                     "on a Fibonacci sphere so that every two are at most one radius apart, the suite's material; "
                     "`opaque` opacity 1, `transparent` opacity 0.4, `halo` Halo(color=(1, 0.8, 0.3), density=2) "
@@ -505,7 +509,7 @@ GROUP_TEXT = {
                     "arrays of rasterize_transparent (face int32, bary 3 x float32, depth float32: 20 B per "
                     "layer-pixel; the shaded colour per used layer and the blend weights come on top); over K = "
                     "pixels with more than max_layers layers in the first frame (ombrage's warning: the farthest "
-                    "are merged into the last). Coverage: pixels with alpha > 0.",
+                    "are merged into the last). Coverage: pixels with alpha > 0. " + FAULTS_TEXT,
 }
 
 
@@ -520,11 +524,11 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
          + GROUP_TEXT[group], ""]
     if group == "textures":
         L += ["| scene | faces | size | texture | samples | median ms | min ms | x ref | x ref min | first frame ms "
-              "| fresh->1st s | peak MiB | coverage % | other load % |", "|" + "---|" * 14]
+              "| fresh->1st s | peak MiB | faults/frame | coverage % | other load % |", "|" + "---|" * 15]
     else:
         L += ["| scene | faces | size | surfaces | light halo | K | median ms | min ms | x ref | x ref min "
-              "| first frame ms | fresh->1st s | peak MiB | +peak MiB | Layers MiB | over K px | coverage % "
-              "| other load % |", "|" + "---|" * 18]
+              "| first frame ms | fresh->1st s | peak MiB | +peak MiB | Layers MiB | over K px | faults/frame "
+              "| coverage % | other load % |", "|" + "---|" * 19]
     refs = {c["label"]: c for c in d["relative"]}
     for r in rows:
         c = r["cfg"]
@@ -533,7 +537,7 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
                  f" {c['surface']} | {'yes' if c['light_halo'] else 'no'} | {c['max_layers']} |")
         if "median_ms" not in r:
             L.append(head + f" {'skipped: ' + r['skipped'] if 'skipped' in r else 'FAILED: ' + r['error']} |"
-                     + " |" * (8 if group == "textures" else 11))
+                     + " |" * (9 if group == "textures" else 12))
             continue
         line = head + (f" {fmt(r['median_ms'])} | {fmt(r['min_ms'])} | {fmt(r.get('vs_reference'), 2)} | "
                        f"{fmt(r.get('vs_reference_min'), 2)} | "
@@ -542,7 +546,8 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
             rel = refs.get(r["label"], {})
             line += (f" {fmt(rel.get('peak_extra_mib'), 0)} | {fmt(layers_mib(c), 0)} | "
                      f"{fmt(overflow_pixels(r))} |")
-        L.append(line + f" {fmt(100 * r['coverage'], 1)} | {fmt(other_load(r), 0)} |")
+        L.append(line + f" {fmt(r.get('minflt_per_frame'), 0)} | {fmt(100 * r['coverage'], 1)} | "
+                 f"{fmt(other_load(r), 0)} |")
     notes = []
     for r in rows:
         if r.get("jit_compiled"):

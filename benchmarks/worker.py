@@ -104,6 +104,7 @@ def task_frames(args: dict, spawn: float) -> dict:
         rotate_first_light(scene)
         ombrage.render(scene, threads=cfg["threads"])
     times = []
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     with OtherLoad() as load:
         for _ in range(args["frames"]):
             rotate_first_light(scene)
@@ -111,6 +112,8 @@ def task_frames(args: dict, spawn: float) -> dict:
             ombrage.render(scene, threads=cfg["threads"])
             times.append((time.perf_counter() - t) * 1e3)
     out["other_cpu_pct"] = load.pct
+    # minor page faults per timed frame: buffers the allocator got fresh from the kernel (zeroed pages)
+    out["minflt_per_frame"] = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / args["frames"]
     out.update(median_ms=statistics.median(times), min_ms=min(times), max_ms=max(times), times_ms=times,
                peak_rss_mib=rss_mib(), vm_hwm_mib=hwm_mib())
     return out
