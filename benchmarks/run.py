@@ -89,7 +89,8 @@ def quick_matrix() -> list[dict]:
 
 
 def texture_matrix(quick: bool) -> list[dict]:
-    return [dict(TEX_BASE, mesh=m, texture=t, samples=n) for m in TEX_MESHES for t, n in (TEX_QUICK if quick else TEX_ROWS)]
+    rows = TEX_QUICK if quick else TEX_ROWS
+    return [dict(TEX_BASE, mesh=m, texture=t, samples=n) for m in TEX_MESHES for t, n in rows]
 
 
 def transparency_matrix(quick: bool) -> list[dict]:
@@ -408,7 +409,7 @@ def overflow_pixels(row) -> int | None:
 
 
 def paired_sets(group: str, rows) -> list[list[dict]]:
-    """[reference, variants...] per reference row, for worker.py paired (not the 20-layer row: ~6 s a frame)."""
+    """[reference, variants...] per reference row, for worker.py paired (not the 20-layer row: seconds a frame)."""
     sets = {}
     for r in rows:
         c = r["cfg"]
@@ -476,14 +477,16 @@ def group_targets(group: str, rows, d: dict | None = None) -> list[dict]:
             c = r["cfg"]
             if c["texture"] == "trilinear" and c["samples"] == 1 and "vs_reference" in r:
                 add(f"{label(c)} / untextured S1", r["vs_reference"], 1.3)
-                add(f"{label(c)} / untextured S1, paired in one process", paired.get(label(c), {}).get("ratio_median"), 1.3)
+                add(f"{label(c)} / untextured S1, paired in one process",
+                    paired.get(label(c), {}).get("ratio_median"), 1.3)
     else:                    # issue 4: ten transparent spheres under 3x the opaque frame time
         for r in rows:
             c = r["cfg"]
             if (c["surface"] == "transparent" and not c["light_halo"] and c["max_layers"] == TR_BASE["max_layers"]
                     and "vs_reference" in r):
                 add(f"{label(c)} / opaque", r["vs_reference"], 3.0)
-                add(f"{label(c)} / opaque, paired in one process", paired.get(label(c), {}).get("ratio_median"), 3.0)
+                add(f"{label(c)} / opaque, paired in one process",
+                    paired.get(label(c), {}).get("ratio_median"), 3.0)
     return t
 
 
@@ -499,17 +502,17 @@ GROUP_TEXT = {
                 "x ref = median ms / median ms of the untextured, single-sample row of the same mesh; x ref min: "
                 "the same with min ms (less sensitive to other processes on a shared machine). "
                 "Coverage: pixels with alpha > 0. " + FAULTS_TEXT,
-    "transparency": "Issue 4. Ten UV spheres of radius 0.25 and 10,000 triangles each (100,000 in all), centres "
-                    "on a Fibonacci sphere so that every two are at most one radius apart, the suite's material; "
-                    "`opaque` opacity 1, `transparent` opacity 0.4, `halo` Halo(color=(1, 0.8, 0.3), density=2) "
-                    "(opacity 1); `+light-halo`: LightHalo(radius=0.3, intensity=0.5) on the point light, which "
-                    "is in view. K (K8 in the labels) = max_layers. x ref = median ms / median ms of the opaque row; x ref min: the same "
-                    "with min ms (less sensitive to other processes on a shared machine). Peak = ru_maxrss "
-                    "of the whole child; +peak = peak minus the opaque row's peak; Layers = the nominal (K, H, W) "
-                    "arrays of rasterize_transparent (face int32, bary 3 x float32, depth float32: 20 B per "
-                    "layer-pixel; the shaded colour per used layer and the blend weights come on top); over K = "
-                    "pixels with more than max_layers layers in the first frame (ombrage's warning: the farthest "
-                    "are merged into the last). Coverage: pixels with alpha > 0. " + FAULTS_TEXT,
+    "transparency": "Issue 4. Ten UV spheres of radius 0.25 and 10,000 triangles each (100,000 in all), centres on a "
+                    "Fibonacci sphere so that every two are at most one radius apart, the suite's material; `opaque` "
+                    "opacity 1, `transparent` opacity 0.4, `halo` Halo(color=(1, 0.8, 0.3), density=2) (opacity 1); "
+                    "`+light-halo`: LightHalo(radius=0.3, intensity=0.5) on the point light, which is in view. K (K8 "
+                    "in the labels) = max_layers. x ref = median ms / median ms of the opaque row; x ref min: the "
+                    "same with min ms (less sensitive to other processes on a shared machine). Peak = ru_maxrss of "
+                    "the whole child; +peak = peak minus the opaque row's peak; Layers = the nominal (K, H, W) arrays"
+                    " of rasterize_transparent (face int32, bary 3 x float32, depth float32: 20 B per layer-pixel; "
+                    "the shaded colour per used layer and the blend weights come on top); over K = pixels with more "
+                    "than max_layers layers in the first frame (ombrage's warning: the farthest are merged into the "
+                    "last). Coverage: pixels with alpha > 0. " + FAULTS_TEXT,
 }
 
 
@@ -570,7 +573,7 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
               "the other in the same process, the order reversed every round; ratio = median over the rounds of "
               "variant ms / reference ms of that round (min and max beside it), so that both share the load of "
               "the moment.", "",
-              "| row | reference | ratio | min | max | median ms (paired) | other load % |", "|---|---|---|---|---|---|---|"]
+              "| row | reference | ratio | min | max | median ms (paired) | other load % |", "|" + "---|" * 7]
         for s in d["paired"]:
             if "error" in s:
                 L.append(f"| - | {s['reference']} | FAILED: {s['error']} | | | | |")

@@ -208,3 +208,14 @@ def test_gltf_alpha_modes_opaque_mask_and_blend():
     assert np.allclose(results["opaque"][10, 15, :3], 1.0)                 # alpha ignored
     assert np.allclose(results["mask"][10, 15, :3], bg)                    # below the cutoff: absent
     assert np.allclose(results["mask"][10, 4, :3], 1.0)                    # above: opaque
+
+
+def test_a_halo_past_the_layer_budget_does_not_glow_to_infinity():
+    # nine transparent quads in front of a glowing sphere: with 4 layers its exit is dropped
+    quads = [quad(1.0 + 0.05 * k, glass((0.5, 0.5, 0.5), 0.1)) for k in range(9)]
+    sphere = ombrage.SceneObject(primitives.sphere(0.5, 64, 32), ombrage.Material(halo=Halo((1, 1, 1), 1.0)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        few = render(quads + [sphere], max_layers=4).color
+    full = render(quads + [sphere], max_layers=16).color
+    assert np.all(np.isfinite(few)) and few[20, 20, 0] <= full[20, 20, 0] + 1e-6

@@ -73,15 +73,20 @@ def blend_weights(row0, row1, face, depth, alpha, count, q_total, q_face, opaque
                 d = end if k == used else depth[k, i, j]
                 if k < used and d > end:
                     d = end
+                d_vol = d
+                if k == used and not d < np.inf:
+                    # nothing opaque behind: a volume still open here lost its exit to the
+                    # layer budget; it ends at the last fragment kept, not at infinity
+                    d_vol = depth[used - 1, i, j] if used > 0 else 0.0
                 # the glowing volumes we are inside, up to d
                 for m in range(n_mat):
-                    if inside[m] >= 0.0 and d > inside[m]:
-                        a = 1.0 - math.exp(-halo[m, 3] * (d - inside[m]) * stretch)
+                    if inside[m] >= 0.0 and d_vol > inside[m]:
+                        a = 1.0 - math.exp(-halo[m, 3] * (d_vol - inside[m]) * stretch)
                         gr += t * a * halo[m, 0]
                         gg += t * a * halo[m, 1]
                         gb += t * a * halo[m, 2]
                         t *= 1.0 - a
-                        inside[m] = d
+                        inside[m] = d_vol
                 for n in range(light_halo.shape[0]):            # light glows in this stretch
                     ld = light_halo[n, 7]
                     before = depth[k - 1, i, j] if k > 0 else 0.0
