@@ -91,7 +91,7 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     geo = gather(scene.objects, clip_from_world, eye, forward)
     raster_input = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(s.width, s.height))
     layered = geo.layered[geo.face_material] if len(geo.faces) else np.zeros(0, bool)
-    layered_tri = np.concatenate([layered, layered[raster_input.parent]])
+    layered_tri = layered[raster_input.face_of_triangles()]
     frags = rasterize(raster_input, s.width, s.height, s.cull_backfaces, s.perspective_correct,
                       select=~layered_tri if layered.any() else None)
     lights = pack_lights(scene.lights)
@@ -115,7 +115,7 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
 
 def _blend(raster_input, layered_tri, frags, geo, color, components, halos, s, scene, shade_args, view, want):
     """Transparent layers (both faces, lit on the side they show) over the opaque image."""
-    alpha_q = geo.alpha_q[geo.face_material][np.concatenate([np.arange(raster_input.n_faces), raster_input.parent])] \
+    alpha_q = geo.alpha_q[geo.face_material][raster_input.face_of_triangles()] \
         if len(geo.faces) else np.zeros(0, np.int64)
     layers = rasterize_transparent(raster_input, s.width, s.height, s.perspective_correct, layered_tri,
                                    frags.zndc, alpha_q, s.max_layers if layered_tri.any() else 1)

@@ -36,6 +36,10 @@ class RasterInput:
     n_faces: int
     n_vertices: int
 
+    def face_of_triangles(self) -> np.ndarray:
+        """(T,) int32: the scene face each triangle is, or is a piece of."""
+        return np.concatenate([np.arange(self.n_faces, dtype=np.int32), self.parent])
+
 
 def clip_planes(width: int, height: int) -> np.ndarray:
     """(6, 4) float64 planes: near, far, then a guard band keeping screen coordinates within
