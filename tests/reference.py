@@ -180,3 +180,45 @@ def light_sums(p, n, v, shininess, reflection, lights):
                 s = refl.specular(reflection, n[i:i + 1], l[None], v[i:i + 1], shininess)[0]
                 spec[i] += f * np.asarray(radiance) * s
     return diffuse, spec
+
+
+# --- texture sampling ---------------------------------------------------------------
+
+def wrap_texel(i, n, wrap):
+    if wrap == "clamp":
+        return min(max(i, 0), n - 1)
+    if wrap == "mirror":
+        m = i % (2 * n)
+        return m if m < n else 2 * n - 1 - m
+    return i % n
+
+
+def sample_level(level, u, v, bilinear, wrap):
+    """level (H, W, 4): RGBA at (u, v), texel centres at (u W - 0.5, v H - 0.5), v up."""
+    h, w = level.shape[:2]
+    x, y = u * w, (1.0 - v) * h
+    if not bilinear:
+        return level[wrap_texel(math.floor(y), h, wrap), wrap_texel(math.floor(x), w, wrap)].astype(np.float64)
+    x, y = x - 0.5, y - 0.5
+    j, i = math.floor(x), math.floor(y)
+    fx, fy = x - j, y - i
+    out = np.zeros(4)
+    for di, wi in ((0, 1 - fy), (1, fy)):
+        for dj, wj in ((0, 1 - fx), (1, fx)):
+            out += wi * wj * level[wrap_texel(i + di, h, wrap), wrap_texel(j + dj, w, wrap)]
+    return out
+
+
+def sample_texture(levels, u, v, rho, filter, wrap):
+    """OpenGL's sampling: lambda = log2 rho clamped to [0, top]; trilinear blends
+    floor(lambda) and the next level by the fraction of lambda."""
+    if filter != "trilinear" or len(levels) == 1:
+        return sample_level(levels[0], u, v, filter != "nearest", wrap)
+    lam = math.log2(rho) if rho > 0 else 0.0
+    lam = min(max(lam, 0.0), len(levels) - 1.0)
+    lo = math.floor(lam)
+    f = lam - lo
+    out = sample_level(levels[lo], u, v, True, wrap)
+    if f > 0:
+        out = (1 - f) * out + f * sample_level(levels[lo + 1], u, v, True, wrap)
+    return out

@@ -62,6 +62,22 @@ def test_mip_levels_average_and_trilinear_blends_between_them():
     assert np.allclose(sample(tex, uv, np.array([1e6]))[0, :3], 0.5)      # clamped to the last level
 
 
+@pytest.mark.parametrize("filt", ["nearest", "bilinear", "trilinear"])
+@pytest.mark.parametrize("wrap", ["repeat", "clamp", "mirror"])
+def test_sampling_equals_its_pure_python_twin(filt, wrap):
+    import reference
+    rng = np.random.default_rng(7)
+    tex = Texture(rng.random((24, 40, 4)).astype(np.float32), filter=filt, wrap=wrap)
+    n = 400
+    uv = rng.uniform(-1.5, 2.5, (n, 2))
+    # footprints: magnified, between levels, exactly on a level (powers of 2), past the top, 0
+    rho = np.concatenate([rng.uniform(0, 1, 100), 2 ** rng.uniform(0, 6, 200), 2.0 ** rng.integers(0, 7, 60),
+                          [0.0] * 20, [1e6] * 20])
+    got = sample(tex, uv, rho)
+    want = np.array([reference.sample_texture(tex.levels(), u, v, r, filt, wrap) for (u, v), r in zip(uv, rho)])
+    assert np.allclose(got, want, rtol=0, atol=1e-6)
+
+
 def test_16_bit_and_srgb_images_round_trip(tmp_path):
     ramp = np.linspace(0, 1, 64, dtype=np.float32).reshape(8, 8, 1).repeat(3, axis=2)
     write_image(tmp_path / "r16.png", ramp, bits=16)

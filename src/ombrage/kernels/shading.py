@@ -128,75 +128,111 @@ def _interp3(arr, a, b, c, w0, w1, w2, o=0):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
-    """How many level-0 texels one pixel covers at NDC (x, y) (OpenGL's rho), exactly,
-    from the face's clip-space vertices (homogeneous barycentrics: valid even for w <= 0).
+def _face_uv_forms(clip, uv, a, b, c, out):
+    """The linear forms of NDC (x, y) whose ratios are u and v on the face with vertices
+    a, b, c, into out (9,): (s_x, s_y, s_0, U_x, U_y, U_0, V_x, V_y, V_0) with
+    s = s_x x + s_y y + s_0, u = U / s, v = V / s.
 
-    b ~ inverse([X; Y; W] of the vertices) @ (x, y, 1); u = sum b_i u_i; differentiate.
-    """
+    The homogeneous barycentrics are q ~ inverse([X; Y; W] of the vertices) @ (x, y, 1)
+    (valid even for w <= 0, so for clipped faces too); the adjugate stands for the
+    inverse, its determinant cancels in the ratios. s = sum q_i, U = sum q_i u_i."""
     m00, m01, m02 = clip[a, 0], clip[b, 0], clip[c, 0]
     m10, m11, m12 = clip[a, 1], clip[b, 1], clip[c, 1]
     m20, m21, m22 = clip[a, 3], clip[b, 3], clip[c, 3]
-    # rows of the adjugate = rows of the inverse up to the determinant (which cancels)
     i00, i01, i02 = m11 * m22 - m12 * m21, m02 * m21 - m01 * m22, m01 * m12 - m02 * m11
     i10, i11, i12 = m12 * m20 - m10 * m22, m00 * m22 - m02 * m20, m02 * m10 - m00 * m12
     i20, i21, i22 = m10 * m21 - m11 * m20, m01 * m20 - m00 * m21, m00 * m11 - m01 * m10
-    q0, q1, q2 = i00 * x_ndc + i01 * y_ndc + i02, i10 * x_ndc + i11 * y_ndc + i12, i20 * x_ndc + i21 * y_ndc + i22
-    s = q0 + q1 + q2
-    if s == 0.0:
-        return 0.0
-    u = (q0 * uv[a, 0] + q1 * uv[b, 0] + q2 * uv[c, 0]) / s
-    v = (q0 * uv[a, 1] + q1 * uv[b, 1] + q2 * uv[c, 1]) / s
-    # d/dx_ndc then d/dy_ndc of u and v; one pixel is 2/width (x) and 2/height (y) in NDC
-    sx, sy = i00 + i10 + i20, i01 + i11 + i21
-    dux = ((i00 * uv[a, 0] + i10 * uv[b, 0] + i20 * uv[c, 0]) - u * sx) / s * (2.0 / width)
-    dvx = ((i00 * uv[a, 1] + i10 * uv[b, 1] + i20 * uv[c, 1]) - v * sx) / s * (2.0 / width)
-    duy = ((i01 * uv[a, 0] + i11 * uv[b, 0] + i21 * uv[c, 0]) - u * sy) / s * (2.0 / height)
-    dvy = ((i01 * uv[a, 1] + i11 * uv[b, 1] + i21 * uv[c, 1]) - v * sy) / s * (2.0 / height)
-    rx = math.sqrt((dux * tex_w) ** 2 + (dvx * tex_h) ** 2)
-    ry = math.sqrt((duy * tex_w) ** 2 + (dvy * tex_h) ** 2)
-    return max(rx, ry)
+    out[0], out[1], out[2] = i00 + i10 + i20, i01 + i11 + i21, i02 + i12 + i22
+    for r in range(2):
+        out[3 + 3 * r] = i00 * uv[a, r] + i10 * uv[b, r] + i20 * uv[c, r]
+        out[4 + 3 * r] = i01 * uv[a, r] + i11 * uv[b, r] + i21 * uv[c, r]
+        out[5 + 3 * r] = i02 * uv[a, r] + i12 * uv[b, r] + i22 * uv[c, r]
+
+
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def uv_forms(lo, hi, faces, clip, uv, out):
+    """_face_uv_forms of faces lo..hi-1 into out (F, 9): computed once per face and frame,
+    so that a pixel's mip level costs a few products (used by trilinear filtering)."""
+    for f in range(lo, hi):
+        _face_uv_forms(clip, uv, faces[f, 0], faces[f, 1], faces[f, 2], out[f])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
-               texels, levels, info, out, texel, scratch):
-    """The texture and vertex-colour factors at one pixel of face f, into out (10,):
-    k_ad (3) multiplies p_a and p_d, k_s (3) p_s, k_e (3) the emission, then opacity.
-    texel, scratch: (4,) float64 work space."""
-    for n in range(9):
-        out[n] = 1.0
-    out[9] = 1.0
+def uv_derivatives(forms, f, x_ndc, y_ndc, width, height):
+    """(du/dx, dv/dx, du/dy, dv/dy) per pixel at NDC (x, y) on face f, exactly (the
+    derivatives of U / s and V / s; one pixel is 2/width in x and 2/height in y in NDC)."""
+    s = forms[f, 0] * x_ndc + forms[f, 1] * y_ndc + forms[f, 2]
+    if s == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    u = (forms[f, 3] * x_ndc + forms[f, 4] * y_ndc + forms[f, 5]) / s
+    v = (forms[f, 6] * x_ndc + forms[f, 7] * y_ndc + forms[f, 8]) / s
+    kx, ky = 2.0 / (width * s), 2.0 / (height * s)
+    return ((forms[f, 3] - u * forms[f, 0]) * kx, (forms[f, 6] - v * forms[f, 0]) * kx,
+            (forms[f, 4] - u * forms[f, 1]) * ky, (forms[f, 7] - v * forms[f, 1]) * ky)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def footprint2(dux, dvx, duy, dvy, tex_w, tex_h):
+    """rho^2, rho = the longer of the pixel's two sides in level-0 texels (OpenGL's
+    scale factor; 0 where it is not finite)."""
+    rx2 = (dux * tex_w) ** 2 + (dvx * tex_h) ** 2
+    ry2 = (duy * tex_w) ** 2 + (dvy * tex_h) ** 2
+    r2 = max(rx2, ry2)
+    return r2 if r2 < math.inf else 0.0                 # NaN fails the test too
+
+
+@njit(cache=True, error_model="numpy")
+def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
+    """How many level-0 texels one pixel covers at NDC (x, y) on the face a, b, c
+    (OpenGL's rho), by the renderer's own functions. For tests and tools."""
+    forms = np.empty((1, 9))
+    _face_uv_forms(clip, uv, a, b, c, forms[0])
+    dux, dvx, duy, dvy = uv_derivatives(forms, 0, x_ndc, y_ndc, width, height)
+    return math.sqrt(footprint2(dux, dvx, duy, dvy, tex_w, tex_h))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _map_at(texels, levels, info, tex, u, v, dux, dvx, duy, dvy):
+    """RGBA of map ``tex`` at (u, v) (1, 1, 1, 1 if tex < 0, no map)."""
+    if tex < 0:
+        return 1.0, 1.0, 1.0, 1.0
+    rho2 = 0.0
+    if info[tex, 2] == TRILINEAR:
+        lev = info[tex, 0]
+        rho2 = footprint2(dux, dvx, duy, dvy, levels[lev, 2], levels[lev, 1])
+    return sample(texels, levels, info, tex, u, v, rho2)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, forms,
+               texels, levels, info):
+    """The texture and vertex-colour factors at one pixel of face f, a 10-tuple:
+    k_ad (3) multiplies p_a and p_d, k_s (3) p_s, k_e (3) the emission, then opacity."""
+    kr = kg = kb = 1.0
     if maps[m, 4]:                                               # vertex colours
-        out[0], out[1], out[2] = _interp3(vcolor, a, b, c, w0, w1, w2)
-    if maps[m, 0] < 0 and maps[m, 1] < 0 and maps[m, 2] < 0 and maps[m, 3] < 0:
-        return
+        kr, kg, kb = _interp3(vcolor, a, b, c, w0, w1, w2)
+    t0, t1, t2, t3 = maps[m, 0], maps[m, 1], maps[m, 2], maps[m, 3]
+    if t0 < 0 and t1 < 0 and t2 < 0 and t3 < 0:
+        return kr, kg, kb, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0
     u = w0 * uv[a, 0] + w1 * uv[b, 0] + w2 * uv[c, 0]
     v = w0 * uv[a, 1] + w1 * uv[b, 1] + w2 * uv[c, 1]
-    x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
-    for slot in range(4):
-        tex = maps[m, slot]
-        if tex < 0:
-            continue
-        rho = 0.0
-        if info[tex, 2] == TRILINEAR:
-            lev = info[tex, 0]
-            rho = uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, levels[lev, 2], levels[lev, 1])
-        sample(texels, levels, info, tex, u, v, rho, texel, scratch)
-        if slot == 3:                                            # opacity map: its first channel
-            out[9] *= texel[0]
-            continue
-        o = 3 * slot
-        out[o], out[o + 1], out[o + 2] = out[o] * texel[0], out[o + 1] * texel[1], out[o + 2] * texel[2]
-        if slot == 0:                                            # the texture's alpha is opacity
-            out[9] *= texel[3]
+    dux = dvx = duy = dvy = 0.0
+    if ((t0 >= 0 and info[t0, 2] == TRILINEAR) or (t1 >= 0 and info[t1, 2] == TRILINEAR)
+            or (t2 >= 0 and info[t2, 2] == TRILINEAR) or (t3 >= 0 and info[t3, 2] == TRILINEAR)):
+        x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
+        dux, dvx, duy, dvy = uv_derivatives(forms, f, x_ndc, y_ndc, width, height)
+    dr, dg, db, da = _map_at(texels, levels, info, t0, u, v, dux, dvx, duy, dvy)
+    sr, sg, sb, _ = _map_at(texels, levels, info, t1, u, v, dux, dvx, duy, dvy)
+    er, eg, eb, _ = _map_at(texels, levels, info, t2, u, v, dux, dvx, duy, dvy)
+    opacity, _, _, _ = _map_at(texels, levels, info, t3, u, v, dux, dvx, duy, dvy)  # its first channel
+    return kr * dr, kg * dg, kb * db, sr, sg, sb, er, eg, eb, da * opacity      # the texture's alpha too
 
 
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material, materials, ambient,
                  mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light,
                  kind, position, axis, radiance, attenuation, cos_cutoff, exponent,
-                 maps, uv, vcolor, clip, texels, levels, info,
+                 maps, uv, vcolor, forms, texels, levels, info,
                  background, color, components, want_components):
     """Deferred shading: each covered pixel once, whatever the overdraw.
 
@@ -205,7 +241,8 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
     ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (p_d*d, p_s*s for the
     front, then the back), GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights.
     maps (M, 5) int64: texture ids (diffuse, specular, emission, opacity; -1 none) and
-    a vertex-colour flag; uv (V, 2), vcolor (V, 3), clip (V, 4) float64; the TexturePack
+    a vertex-colour flag; uv (V, 2), vcolor (V, 3) float64; forms (F, 9) the faces'
+    uv_forms (read only for trilinear maps); the TexturePack
     (texels None: no material of the frame has a map or vertex colours).
     Writes color (H, W, 4) float32 (clamped, alpha = coverage * opacity) and, if
     want_components, components (4, H, W, 3) float32: emission, ambient, diffuse,
@@ -213,9 +250,6 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
     """
     height, width = face.shape
     for i in range(row0, row1):
-        k = np.empty(10)
-        texel = np.empty(4)
-        scratch = np.empty(4)
         for j in range(width):
             f = face[i, j]
             if f < 0:
@@ -256,22 +290,17 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
                 dr, dg, db = face_light[f, o], face_light[f, o + 1], face_light[f, o + 2]
                 sr, sg, sb = face_light[f, o + 3], face_light[f, o + 4], face_light[f, o + 5]
             if texels is None:                   # no texture nor vertex colour in the frame: numba
-                for n in range(10):              # compiles this kernel without the texture code
-                    k[n] = 1.0
+                k0 = k1 = k2 = k3 = k4 = k5 = k6 = k7 = k8 = k9 = 1.0   # compiles this kernel without them
             else:
-                if maps[m, 0] < 0 and maps[m, 1] < 0 and maps[m, 2] < 0 and maps[m, 3] < 0 and not maps[m, 4]:
-                    for n in range(10):
-                        k[n] = 1.0
-                else:
-                    surface_at(f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, clip,
-                               texels, levels, info, k, texel, scratch)
-            dr, dg, db, sr, sg, sb = dr * k[0], dg * k[1], db * k[2], sr * k[3], sg * k[4], sb * k[5]
-            ar, ag, ab = materials[m, 0] * ambient[0] * k[0], materials[m, 1] * ambient[1] * k[1], materials[m, 2] * ambient[2] * k[2]
-            er, eg, eb = materials[m, 9] * k[6], materials[m, 10] * k[7], materials[m, 11] * k[8]
+                k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = surface_at(
+                    f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, forms, texels, levels, info)
+            dr, dg, db, sr, sg, sb = dr * k0, dg * k1, db * k2, sr * k3, sg * k4, sb * k5
+            ar, ag, ab = materials[m, 0] * ambient[0] * k0, materials[m, 1] * ambient[1] * k1, materials[m, 2] * ambient[2] * k2
+            er, eg, eb = materials[m, 9] * k6, materials[m, 10] * k7, materials[m, 11] * k8
             color[i, j, 0] = clamp01(er + ar + dr + sr)
             color[i, j, 1] = clamp01(eg + ag + dg + sg)
             color[i, j, 2] = clamp01(eb + ab + db + sb)
-            alpha = clamp01(materials[m, 13] * k[9])
+            alpha = clamp01(materials[m, 13] * k9)
             if materials[m, 14] == 1.0:                              # alpha mode "opaque"
                 alpha = 1.0
             elif materials[m, 14] == 2.0:                            # "mask"

@@ -13,11 +13,14 @@ from numba import njit
 
 NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 REPEAT, CLAMP, MIRROR = 0, 1, 2
+_1, _2, _3 = np.uint64(1), np.uint64(2), np.uint64(3)
 
 
 @njit(cache=True, error_model="numpy")
 def wrap_index(i, n, mode):
     """Texel index i folded into [0, n) by the wrap mode."""
+    if 0 <= i < n:                      # the common case, without an integer division
+        return i
     if mode == CLAMP:
         return min(max(i, 0), n - 1)
     if mode == MIRROR:
@@ -27,54 +30,60 @@ def wrap_index(i, n, mode):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _level_sample(texels, levels, level, u, v, bilinear, wrap, out):
-    """Adds nothing: writes the RGBA sample of one level into out (4,)."""
+def level_sample(texels, levels, level, u, v, bilinear, wrap):
+    """The RGBA sample (a 4-tuple) of one mipmap level at (u, v)."""
     offset, h, w = levels[level, 0], levels[level, 1], levels[level, 2]
     x, y = u * w, (1.0 - v) * h                         # y grows downwards through the rows
+    # texel offsets as unsigned integers: numba then indexes without its negative-index test
     if not bilinear:
         i = wrap_index(np.int64(math.floor(y)), h, wrap)
         j = wrap_index(np.int64(math.floor(x)), w, wrap)
-        base = offset + (i * w + j) * 4
-        for c in range(4):
-            out[c] = texels[base + c]
-        return
+        base = np.uint64(offset + (i * w + j) * 4)
+        return (np.float64(texels[base]), np.float64(texels[base + _1]),
+                np.float64(texels[base + _2]), np.float64(texels[base + _3]))
     x, y = x - 0.5, y - 0.5
     j0, i0 = math.floor(x), math.floor(y)
     fx, fy = x - j0, y - i0
     ja, jb = wrap_index(np.int64(j0), w, wrap), wrap_index(np.int64(j0) + 1, w, wrap)
     ia, ib = wrap_index(np.int64(i0), h, wrap), wrap_index(np.int64(i0) + 1, h, wrap)
-    for c in range(4):
-        t00 = texels[offset + (ia * w + ja) * 4 + c]
-        t01 = texels[offset + (ia * w + jb) * 4 + c]
-        t10 = texels[offset + (ib * w + ja) * 4 + c]
-        t11 = texels[offset + (ib * w + jb) * 4 + c]
-        out[c] = (1 - fy) * ((1 - fx) * t00 + fx * t01) + fy * ((1 - fx) * t10 + fx * t11)
+    p00, p01 = np.uint64(offset + (ia * w + ja) * 4), np.uint64(offset + (ia * w + jb) * 4)
+    p10, p11 = np.uint64(offset + (ib * w + ja) * 4), np.uint64(offset + (ib * w + jb) * 4)
+    w00, w01, w10, w11 = (1 - fy) * (1 - fx), (1 - fy) * fx, fy * (1 - fx), fy * fx
+    return (w00 * texels[p00] + w01 * texels[p01] + w10 * texels[p10] + w11 * texels[p11],
+            w00 * texels[p00 + _1] + w01 * texels[p01 + _1] + w10 * texels[p10 + _1] + w11 * texels[p11 + _1],
+            w00 * texels[p00 + _2] + w01 * texels[p01 + _2] + w10 * texels[p10 + _2] + w11 * texels[p11 + _2],
+            w00 * texels[p00 + _3] + w01 * texels[p01 + _3] + w10 * texels[p10 + _3] + w11 * texels[p11 + _3])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def sample(texels, levels, info, tex, u, v, rho, out, scratch):
-    """RGBA of texture ``tex`` at (u, v) into out (4,). rho: the footprint of a pixel in
-    level-0 texels (from the screen derivatives of u, v); used by trilinear only.
-    scratch: (4,) float64 work space."""
+def sample(texels, levels, info, tex, u, v, rho2):
+    """RGBA (a 4-tuple) of texture ``tex`` at (u, v). rho2: the square of the footprint of
+    a pixel in level-0 texels (OpenGL's rho); used by trilinear only.
+
+    Trilinear: lambda = log2 rho = 0.5 log2 rho2, clamped to [0, levels - 1]; the levels
+    floor(lambda) and the next, blended by the fraction of lambda. floor(lambda) is found
+    by comparing rho2 with powers of 4, not from the logarithm: the texel address then
+    does not wait for a log2 (a long dependency chain per pixel that cost 70 % more time).
+    """
     first, count, filt, wrap = info[tex, 0], info[tex, 1], info[tex, 2], info[tex, 3]
     if filt != TRILINEAR or count == 1:
-        _level_sample(texels, levels, first, u, v, filt != NEAREST, wrap, out)
-        return
-    lod = math.log2(rho) if rho > 0.0 else 0.0
-    lod = min(max(lod, 0.0), count - 1.0)
-    lo = int(math.floor(lod))
-    hi = min(lo + 1, count - 1)
-    f = lod - lo
-    _level_sample(texels, levels, first + lo, u, v, True, wrap, out)
-    if f > 0.0 and hi != lo:
-        _level_sample(texels, levels, first + hi, u, v, True, wrap, scratch)
-        for c in range(4):
-            out[c] = (1.0 - f) * out[c] + f * scratch[c]
+        return level_sample(texels, levels, first, u, v, filt != NEAREST, wrap)
+    lo = 0
+    while rho2 >= 4.0 and lo < count - 1:               # rho2 / 4^lo in [1, 4) below the top level
+        rho2 *= 0.25
+        lo += 1
+    r, g, b, a = level_sample(texels, levels, first + lo, u, v, True, wrap)
+    if rho2 > 1.0 and lo < count - 1:
+        f = 0.5 * math.log2(rho2)                       # the fraction of lambda, in (0, 1)
+        r1, g1, b1, a1 = level_sample(texels, levels, first + lo + 1, u, v, True, wrap)
+        r, g, b, a = r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b), a + f * (a1 - a)
+    return r, g, b, a
 
 
 @njit(cache=True, error_model="numpy", parallel=False)
 def sample_many(texels, levels, info, tex, uv, rho, out):
-    """Samples N points: uv (N, 2), rho (N,) -> out (N, 4). For tests and tools."""
-    scratch = np.empty(4)
+    """Samples N points: uv (N, 2), rho (N,) the footprints in level-0 texels -> out (N, 4).
+    For tests and tools."""
     for n in range(uv.shape[0]):
-        sample(texels, levels, info, tex, uv[n, 0], uv[n, 1], rho[n], out[n], scratch)
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3] = sample(texels, levels, info, tex, uv[n, 0], uv[n, 1],
+                                                            rho[n] * rho[n])

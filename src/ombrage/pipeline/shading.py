@@ -56,12 +56,16 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
         color = np.empty((height, width, 4), np.float32)
     pack = pack_textures(geo.textures)
     maps = geo.maps if len(geo.maps) else np.full((1, 5), -1, np.int64)
+    forms = np.zeros((1, 9))
+    if len(geo.faces) and any(t.filter == "trilinear" for t in geo.textures):
+        forms = np.empty((len(geo.faces), 9))
+        parallel_for(k.uv_forms, len(geo.faces), geo.faces, geo.clip, geo.uv, forms)
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
     parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
                    geo.materials if len(geo.materials) else np.zeros((1, 16)), lights.ambient,
                    mode, refl, two_sided, eye, ortho, forward, face_light, vertex_light,
                    lights.kind, lights.position, lights.axis, lights.radiance, lights.attenuation,
-                   lights.cos_cutoff, lights.exponent, maps, geo.uv, geo.vcolor, geo.clip,
+                   lights.cos_cutoff, lights.exponent, maps, geo.uv, geo.vcolor, forms,
                    pack.texels if geo.textures or np.any(maps[:, 4] > 0) else None, pack.levels, pack.info,
                    np.asarray(background, np.float64), color,
                    components, want_components)
