@@ -44,8 +44,7 @@ def test_light_sums_match_the_twin_for_every_light_type(reflection):
     out = np.empty((200, 6))
     mode = {"lambert": shading.LAMBERT, "phong": shading.PHONG, "blinn-phong": shading.BLINN_PHONG}[reflection]
     shading.shade_points(p, n, np.zeros(200, np.int32), material.packed()[None], mode, eye, False, np.zeros(3),
-                         packed.kind, packed.position, packed.axis, packed.radiance, packed.attenuation,
-                         packed.cos_cutoff, packed.exponent, out)
+                         packed.table, out)
     diffuse, specular = ref.light_sums(p, n, v, 17.0, reflection, lights)
     assert np.allclose(out[:, :3], diffuse, atol=1e-12)
     assert np.allclose(out[:, 3:], specular, atol=1e-12)

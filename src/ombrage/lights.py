@@ -239,22 +239,21 @@ LIGHT_TYPES = {"ambient": AmbientLight, "point": PointLight, "directional": Dire
                "spot": SpotLight, "area": AreaLight}
 
 
+# columns of LightArrays.table
+L_KIND, L_POSITION, L_AXIS, L_RADIANCE, L_ATTENUATION, L_COS_CUTOFF, L_EXPONENT = 0, 1, 4, 7, 10, 13, 14
+
+
 @dataclass(frozen=True)
 class LightArrays:
     """Lights packed for the kernels (L emitters; area lights expanded into their samples).
 
-    kind (L,) int32 (0 positional, 1 directional); position, axis, radiance,
-    attenuation (L, 3) float64; cos_cutoff, exponent (L,) float64; ambient (3,) float64.
-    ``axis`` is the spot/anisotropic axis (or a directional light's travel direction), 0 if none.
+    table (L, 15) float64, one row per emitter: kind (0 positional, 1 directional),
+    position (3), axis (3), radiance (3), attenuation (3), cos_cutoff, exponent (columns
+    L_KIND, L_POSITION, ...); ambient (3,) float64. ``axis`` is the spot/anisotropic
+    axis (or a directional light's travel direction), 0 if none.
     """
 
-    kind: np.ndarray
-    position: np.ndarray
-    axis: np.ndarray
-    radiance: np.ndarray
-    attenuation: np.ndarray
-    cos_cutoff: np.ndarray
-    exponent: np.ndarray
+    table: np.ndarray
     ambient: np.ndarray
 
 
@@ -266,11 +265,6 @@ def pack_lights(lights) -> LightArrays:
         if isinstance(light, AmbientLight):
             ambient += light.radiance()
         else:
-            rows.extend(light.emitters())
-    cols = list(zip(*rows)) if rows else [[] for _ in range(7)]
-
-    def arr(i, shape):
-        return np.ascontiguousarray(np.array(cols[i], dtype=np.float64).reshape(shape))
-
-    return LightArrays(np.array(cols[0], dtype=np.int32), arr(1, (-1, 3)), arr(2, (-1, 3)),
-                       arr(3, (-1, 3)), arr(4, (-1, 3)), arr(5, (-1,)), arr(6, (-1,)), ambient)
+            for kind, position, axis, radiance, attenuation, cos_cutoff, exponent in light.emitters():
+                rows.append([kind, *position, *axis, *radiance, *attenuation, cos_cutoff, exponent])
+    return LightArrays(np.array(rows, dtype=np.float64).reshape(-1, 15), ambient)

@@ -33,33 +33,35 @@ def _pow(x, n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection,
-               kind, position, axis, radiance, attenuation, cos_cutoff, exponent):
+def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection, lights):
     """Sums over the lights at one point: (dr, dg, db, sr, sg, sb) with
-    d = sum F S I max(0, N.L) and s = sum F S I spec. All vectors unit, pointing away."""
+    d = sum F S I max(0, N.L) and s = sum F S I spec. All vectors unit, pointing away.
+    lights: LightArrays.table (L, 15)."""
     dr = dg = db = sr = sg = sb = 0.0
-    for k in range(kind.shape[0]):
-        if kind[k] == 1:                                    # directional
-            lx, ly, lz = -axis[k, 0], -axis[k, 1], -axis[k, 2]
+    for k in range(lights.shape[0]):
+        ax, ay, az = lights[k, 4], lights[k, 5], lights[k, 6]            # the axis
+        if lights[k, 0] == 1.0:                             # directional
+            lx, ly, lz = -ax, -ay, -az
             f = 1.0
         else:
-            lx, ly, lz = position[k, 0] - px, position[k, 1] - py, position[k, 2] - pz
+            lx, ly, lz = lights[k, 1] - px, lights[k, 2] - py, lights[k, 3] - pz
             d = math.sqrt(lx * lx + ly * ly + lz * lz)
             if d == 0.0:                                    # light on the surface
                 continue
             lx, ly, lz = lx / d, ly / d, lz / d
-            f = 1.0 / max(attenuation[k, 0] + (attenuation[k, 1] + attenuation[k, 2] * d) * d, 1e-30)
-            if axis[k, 0] != 0.0 or axis[k, 1] != 0.0 or axis[k, 2] != 0.0:
-                cos_a = -(lx * axis[k, 0] + ly * axis[k, 1] + lz * axis[k, 2])
-                if cos_a < cos_cutoff[k]:
+            f = 1.0 / max(lights[k, 10] + (lights[k, 11] + lights[k, 12] * d) * d, 1e-30)
+            if ax != 0.0 or ay != 0.0 or az != 0.0:
+                cos_a = -(lx * ax + ly * ay + lz * az)
+                if cos_a < lights[k, 13]:                   # outside the cone
                     continue
-                f *= _pow(max(cos_a, 0.0), exponent[k])
+                f *= _pow(max(cos_a, 0.0), lights[k, 14])
         ndotl = nx * lx + ny * ly + nz * lz
         if ndotl <= 0.0:
             continue
-        dr += f * radiance[k, 0] * ndotl
-        dg += f * radiance[k, 1] * ndotl
-        db += f * radiance[k, 2] * ndotl
+        rr, rg, rb = lights[k, 7], lights[k, 8], lights[k, 9]            # the radiance
+        dr += f * rr * ndotl
+        dg += f * rg * ndotl
+        db += f * rb * ndotl
         if reflection == PHONG:
             rx, ry, rz = 2.0 * ndotl * nx - lx, 2.0 * ndotl * ny - ly, 2.0 * ndotl * nz - lz
             c = rx * vx + ry * vy + rz * vz
@@ -70,9 +72,9 @@ def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection,
         else:
             continue
         s = f * _pow(max(c, 0.0), shininess)
-        sr += s * radiance[k, 0]
-        sg += s * radiance[k, 1]
-        sb += s * radiance[k, 2]
+        sr += s * rr
+        sg += s * rg
+        sb += s * rb
     return dr, dg, db, sr, sg, sb
 
 
@@ -101,8 +103,7 @@ def view_vector(px, py, pz, eye, ortho, forward):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def shade_points(p, n, material_id, materials, reflection, eye, ortho, forward,
-                 kind, position, axis, radiance, attenuation, cos_cutoff, exponent, out):
+def shade_points(p, n, material_id, materials, reflection, eye, ortho, forward, lights, out):
     """Diffuse and specular light at N points: out (N, 6) = p_d * d (3), p_s * s (3).
 
     p, n: (N, 3) float64 positions and unit normals (world); material_id (N,) int32.
@@ -113,8 +114,7 @@ def shade_points(p, n, material_id, materials, reflection, eye, ortho, forward,
         vx, vy, vz = view_vector(p[i, 0], p[i, 1], p[i, 2], eye, ortho, forward)
         dr, dg, db, sr, sg, sb = light_sums(
             p[i, 0], p[i, 1], p[i, 2], n[i, 0], n[i, 1], n[i, 2], vx, vy, vz,
-            materials[m, MAT_SHININESS], reflection,
-            kind, position, axis, radiance, attenuation, cos_cutoff, exponent)
+            materials[m, MAT_SHININESS], reflection, lights)
         out[i, 0], out[i, 1], out[i, 2] = materials[m, 3] * dr, materials[m, 4] * dg, materials[m, 5] * db
         out[i, 3], out[i, 4], out[i, 5] = materials[m, 6] * sr, materials[m, 7] * sg, materials[m, 8] * sb
 
@@ -228,10 +228,64 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
     return kr * dr, kg * dg, kb * db, sr, sg, sb, er, eg, eb, da * opacity      # the texture's alpha too
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def shade_fragment(f, w0, w1, w2, i, j, width, height, two_sided, faces, p_world, n_world, face_material,
+                   materials, ambient, mode, reflection, eye, ortho, forward, face_light, vertex_light,
+                   lights, maps, uv, vcolor, forms, texels, levels, info):
+    """The lighting equation at one fragment: face f, barycentrics (w0, w1, w2) in it, at
+    pixel (i, j) of a width x height image. Returns the 13-tuple emission (3), ambient (3),
+    diffuse (3), specular (3) (unclamped: they add up to the colour) and the opacity
+    (clamped, after the material's alpha mode). See ``shade_pixels`` for the arrays.
+    (At most 30 arguments: numba cannot inline a call with more; nor pass arrays in
+    tuples here, which costs a reference count per pixel.)"""
+    a, b, c3 = faces[f, 0], faces[f, 1], faces[f, 2]
+    m = face_material[f]
+    back = 0
+    px = py = pz = vx = vy = vz = 0.0
+    if two_sided or mode == PHONG_SHADING:
+        px, py, pz = _interp3(p_world, a, b, c3, w0, w1, w2)
+        vx, vy, vz = view_vector(px, py, pz, eye, ortho, forward)
+        if two_sided:
+            e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
+            e2x, e2y, e2z = p_world[c3, 0] - p_world[a, 0], p_world[c3, 1] - p_world[a, 1], p_world[c3, 2] - p_world[a, 2]
+            gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+            if gx * vx + gy * vy + gz * vz < 0.0:
+                back = 1
+    if mode == PHONG_SHADING:
+        nx, ny, nz = _interp3(n_world, a, b, c3, w0, w1, w2)
+        nx, ny, nz = _unit(nx, ny, nz)
+        if back:
+            nx, ny, nz = -nx, -ny, -nz
+        dr, dg, db, sr, sg, sb = light_sums(
+            px, py, pz, nx, ny, nz, vx, vy, vz, materials[m, MAT_SHININESS], reflection, lights)
+        dr, dg, db = materials[m, 3] * dr, materials[m, 4] * dg, materials[m, 5] * db
+        sr, sg, sb = materials[m, 6] * sr, materials[m, 7] * sg, materials[m, 8] * sb
+    elif mode == GOURAUD:
+        dr, dg, db = _interp3(vertex_light, a, b, c3, w0, w1, w2, 6 * back)
+        sr, sg, sb = _interp3(vertex_light, a, b, c3, w0, w1, w2, 6 * back + 3)
+    else:
+        o = 6 * back
+        dr, dg, db = face_light[f, o], face_light[f, o + 1], face_light[f, o + 2]
+        sr, sg, sb = face_light[f, o + 3], face_light[f, o + 4], face_light[f, o + 5]
+    if texels is None:                   # no texture nor vertex colour in the frame: numba
+        k0 = k1 = k2 = k3 = k4 = k5 = k6 = k7 = k8 = k9 = 1.0   # compiles the kernel without them
+    else:
+        k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = surface_at(
+            f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, forms, texels, levels, info)
+    dr, dg, db, sr, sg, sb = dr * k0, dg * k1, db * k2, sr * k3, sg * k4, sb * k5
+    ar, ag, ab = materials[m, 0] * ambient[0] * k0, materials[m, 1] * ambient[1] * k1, materials[m, 2] * ambient[2] * k2
+    er, eg, eb = materials[m, 9] * k6, materials[m, 10] * k7, materials[m, 11] * k8
+    alpha = clamp01(materials[m, 13] * k9)
+    if materials[m, 14] == 1.0:                              # alpha mode "opaque"
+        alpha = 1.0
+    elif materials[m, 14] == 2.0:                            # "mask"
+        alpha = 1.0 if alpha >= materials[m, 15] else 0.0
+    return er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha
+
+
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material, materials, ambient,
-                 mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light,
-                 kind, position, axis, radiance, attenuation, cos_cutoff, exponent,
+                 mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light, lights,
                  maps, uv, vcolor, forms, texels, levels, info,
                  background, color, components, want_components):
     """Deferred shading: each covered pixel once, whatever the overdraw.
@@ -239,8 +293,8 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
     face (H, W) int32, bary (H, W, 3) float32: the Fragments. faces (F, 3) int32;
     p_world, n_world (V, 3) float64; face_material (F,) int32; materials (M, 16);
     ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (p_d*d, p_s*s for the
-    front, then the back), GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights.
-    maps (M, 5) int64: texture ids (diffuse, specular, emission, opacity; -1 none) and
+    front, then the back), GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights
+    (LightArrays.table). maps (M, 5) int64: texture ids (diffuse, specular, emission, opacity; -1 none) and
     a vertex-colour flag; uv (V, 2), vcolor (V, 3) float64; forms (F, 9) the faces'
     uv_forms (read only for trilinear maps); the TexturePack
     (texels None: no material of the frame has a map or vertex colours).
@@ -259,52 +313,14 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
                     for c in range(4):
                         components[c, i, j, 0] = components[c, i, j, 1] = components[c, i, j, 2] = 0.0
                 continue
-            a, b, c3 = faces[f, 0], faces[f, 1], faces[f, 2]
-            w0, w1, w2 = np.float64(bary[i, j, 0]), np.float64(bary[i, j, 1]), np.float64(bary[i, j, 2])
-            m = face_material[f]
-            back = 0
-            if two_sided or mode == PHONG_SHADING:
-                px, py, pz = _interp3(p_world, a, b, c3, w0, w1, w2)
-                vx, vy, vz = view_vector(px, py, pz, eye, ortho, forward)
-                if two_sided:
-                    e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
-                    e2x, e2y, e2z = p_world[c3, 0] - p_world[a, 0], p_world[c3, 1] - p_world[a, 1], p_world[c3, 2] - p_world[a, 2]
-                    gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-                    if gx * vx + gy * vy + gz * vz < 0.0:
-                        back = 1
-            if mode == PHONG_SHADING:
-                nx, ny, nz = _interp3(n_world, a, b, c3, w0, w1, w2)
-                nx, ny, nz = _unit(nx, ny, nz)
-                if back:
-                    nx, ny, nz = -nx, -ny, -nz
-                dr, dg, db, sr, sg, sb = light_sums(
-                    px, py, pz, nx, ny, nz, vx, vy, vz, materials[m, MAT_SHININESS], reflection,
-                    kind, position, axis, radiance, attenuation, cos_cutoff, exponent)
-                dr, dg, db = materials[m, 3] * dr, materials[m, 4] * dg, materials[m, 5] * db
-                sr, sg, sb = materials[m, 6] * sr, materials[m, 7] * sg, materials[m, 8] * sb
-            elif mode == GOURAUD:
-                dr, dg, db = _interp3(vertex_light, a, b, c3, w0, w1, w2, 6 * back)
-                sr, sg, sb = _interp3(vertex_light, a, b, c3, w0, w1, w2, 6 * back + 3)
-            else:
-                o = 6 * back
-                dr, dg, db = face_light[f, o], face_light[f, o + 1], face_light[f, o + 2]
-                sr, sg, sb = face_light[f, o + 3], face_light[f, o + 4], face_light[f, o + 5]
-            if texels is None:                   # no texture nor vertex colour in the frame: numba
-                k0 = k1 = k2 = k3 = k4 = k5 = k6 = k7 = k8 = k9 = 1.0   # compiles this kernel without them
-            else:
-                k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = surface_at(
-                    f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, forms, texels, levels, info)
-            dr, dg, db, sr, sg, sb = dr * k0, dg * k1, db * k2, sr * k3, sg * k4, sb * k5
-            ar, ag, ab = materials[m, 0] * ambient[0] * k0, materials[m, 1] * ambient[1] * k1, materials[m, 2] * ambient[2] * k2
-            er, eg, eb = materials[m, 9] * k6, materials[m, 10] * k7, materials[m, 11] * k8
+            er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
+                f, np.float64(bary[i, j, 0]), np.float64(bary[i, j, 1]), np.float64(bary[i, j, 2]), i, j,
+                width, height, two_sided, faces, p_world, n_world, face_material, materials, ambient,
+                mode, reflection, eye, ortho, forward, face_light, vertex_light,
+                lights, maps, uv, vcolor, forms, texels, levels, info)
             color[i, j, 0] = clamp01(er + ar + dr + sr)
             color[i, j, 1] = clamp01(eg + ag + dg + sg)
             color[i, j, 2] = clamp01(eb + ab + db + sb)
-            alpha = clamp01(materials[m, 13] * k9)
-            if materials[m, 14] == 1.0:                              # alpha mode "opaque"
-                alpha = 1.0
-            elif materials[m, 14] == 2.0:                            # "mask"
-                alpha = 1.0 if alpha >= materials[m, 15] else 0.0
             color[i, j, 3] = alpha
             if want_components:
                 components[0, i, j, 0], components[0, i, j, 1], components[0, i, j, 2] = er, eg, eb

@@ -25,8 +25,7 @@ REFLECTIONS = {"lambert": k.LAMBERT, "phong": k.PHONG, "blinn-phong": k.BLINN_PH
 def _light_at(p, n, material_id, geo, lights, reflection, eye, ortho, forward, two_sided):
     """(N, 12) float64: p_d*d and p_s*s (6) for normal n, then the same for -n if two-sided."""
     out = np.zeros((len(p), 12))
-    args = (geo.materials, reflection, eye, ortho, forward, lights.kind, lights.position, lights.axis,
-            lights.radiance, lights.attenuation, lights.cos_cutoff, lights.exponent)
+    args = (geo.materials, reflection, eye, ortho, forward, lights.table)
     front = np.empty((len(p), 6))
     k.shade_points(p, n, material_id, *args, front)
     out[:, :6] = front
@@ -64,8 +63,7 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
                    geo.materials if len(geo.materials) else np.zeros((1, 16)), lights.ambient,
                    mode, refl, two_sided, eye, ortho, forward, face_light, vertex_light,
-                   lights.kind, lights.position, lights.axis, lights.radiance, lights.attenuation,
-                   lights.cos_cutoff, lights.exponent, maps, geo.uv, geo.vcolor, forms,
+                   lights.table, maps, geo.uv, geo.vcolor, forms,
                    pack.texels if geo.textures or np.any(maps[:, 4] > 0) else None, pack.levels, pack.info,
                    np.asarray(background, np.float64), color,
                    components, want_components)
