@@ -155,7 +155,7 @@ def kernel_raster(ri: RasterInput, width, height, cull=False, perspective_correc
     bary = np.empty((height, width, 3), np.float32)
     depth = np.empty((height, width), np.float32)
     kr.rasterize_tiles(0, len(start) - 1, start, items, tiles_x, ri.tris, edges, bias, area2, zplane, bbox, ri.inv_w, ri.view_depth,
-                       ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices, perspective_correct, face[None], bary[None], depth[None],
+                       ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices, perspective_correct, face, bary, depth,
                        np.empty((height, width), np.float32))
     return face, bary, depth
 

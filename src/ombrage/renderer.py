@@ -14,7 +14,7 @@ from .kernels.resolve import box_filter, min_filter
 from .lights import pack_lights
 from .pipeline.clipping import clip_faces, clip_planes
 from .pipeline.blending import composite, light_halos
-from .pipeline.raster import rasterize, rasterize_transparent
+from .pipeline.raster import rasterize
 from .pipeline.shading import shade
 from .pipeline.vertex import gather
 from .scene import Scene
@@ -96,13 +96,12 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
                       select=~layered_tri if layered.any() else None)
     lights = pack_lights(scene.lights)
     want = any(a in COMPONENTS for a in aovs)
-    shade_args = (geo, lights, s.shading, s.reflection)
-    view = (eye, forward, cam.is_orthographic, s.background)
-    color, components = shade(frags, *shade_args, s.two_sided, *view, want)
+    color, components = shade(frags, geo, lights, s.shading, s.reflection, s.two_sided, eye, forward,
+                              cam.is_orthographic, s.background, want)
     halos = light_halos(scene.lights, cam.view_from_world())
     if layered.any() or len(halos):
-        color, components = _blend(raster_input, layered_tri, frags, geo, color, components, halos, s, scene,
-                                   shade_args, view, want)
+        composite(raster_input, layered_tri, frags, geo, lights, s.shading, s.reflection, cam, s.width, s.height,
+                  s.perspective_correct, s.max_layers, halos, color, components)
     out = {}
     if want:
         for index, name in enumerate(COMPONENTS):
@@ -111,23 +110,6 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     if "normal" in aovs:
         out["normal"] = _normals(frags, geo)
     return Frame(color, frags.depth, out, s.encoding, tuple(s.background))
-
-
-def _blend(raster_input, layered_tri, frags, geo, color, components, halos, s, scene, shade_args, view, want):
-    """Transparent layers (both faces, lit on the side they show) over the opaque image."""
-    alpha_q = geo.alpha_q[geo.face_material][raster_input.face_of_triangles()] \
-        if len(geo.faces) else np.zeros(0, np.int64)
-    layers = rasterize_transparent(raster_input, s.width, s.height, s.perspective_correct, layered_tri,
-                                   frags.zndc, alpha_q, s.max_layers if layered_tri.any() else 1)
-    used = int(min(layers.count.max(initial=0), s.max_layers))
-    shaded = [shade(layers.layer(k), *shade_args, True, *view, want) for k in range(used)]
-    extra = [([c[1][i] for c in shaded], components[i]) for i in range(4)] if want else []
-    color, composed, glow = composite(layers, [c[0] for c in shaded], geo, color, frags.depth, scene.camera,
-                                      s.width, s.height, halos, extra)
-    if want:
-        composed[0] = composed[0] + glow                 # halos glow: the emission AOV counts them
-        components = np.stack(composed)
-    return color, components
 
 
 def _normals(frags, geo) -> np.ndarray:

@@ -1,33 +1,85 @@
-"""Rasterization of transparent (and halo) surfaces into per-pixel depth-sorted layers.
+"""Transparent and halo surfaces, per tile: rasterized, depth-sorted, shaded, composited.
 
-Every fragment in front of the nearest opaque surface is kept, sorted by (z, triangle),
-in up to K slots per pixel; beyond K, only the K nearest are kept but every fragment's
-opacity is still counted (as an integer sum of quantised -log2(1 - alpha)), so the
-layers merged into the last slot attenuate exactly as they would, whatever the order.
+Per 32 x 32 tile, every fragment in front of the nearest opaque surface is kept, sorted
+by (z, triangle), in up to K slots per pixel; beyond K, only the K nearest are kept but
+every fragment's opacity is still counted (as an integer sum of quantised
+-log2(1 - alpha)), so the layers merged into the last slot attenuate exactly as they
+would, whatever the order. Then each pixel's layers are resolved, shaded (those that can
+still be seen) and composited front to back over the opaque colour (course 4.6):
+
+    I_final = t * I(P) + (1 - t) * I(behind P)
+
+layer k gets weight T_k * t_k with T_0 = 1, T_{k+1} = T_k (1 - t_k), and what is behind
+the last layer (the opaque surface or the background) gets T. Halo volumes (closed
+meshes) add color * (1 - exp(-density * thickness)) over each stretch of the ray they
+enclose; light halos add a glow at the light's depth. No frame-sized array per layer is
+ever made: memory is K slots per pixel of one tile per thread.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
-from .raster import HALF, SUBPIXEL, TILE, resolve_pixel
+from .blending import Q_SCALE, front_facing, glow, pixel_ray
+from .raster import HALF, SUBPIXEL, TILE, resolve_fragment
+from .shading import clamp01, shade_fragment
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sorted_insert(zs, ts, n, a, b, z, t, n_layers):
+    """Fragment (z, t) into pixel (a, b)'s slots, sorted by (z, t); the farthest may fall off."""
+    used = min(n[a, b], n_layers)
+    n[a, b] += 1
+    pos = used
+    while pos > 0 and (zs[a, b, pos - 1] > z or (zs[a, b, pos - 1] == z and ts[a, b, pos - 1] > t)):
+        pos -= 1
+    if pos >= n_layers:
+        return
+    for s in range(min(used, n_layers - 1), pos, -1):
+        zs[a, b, s] = zs[a, b, s - 1]
+        ts[a, b, s] = ts[a, b, s - 1]
+    zs[a, b, pos] = z
+    ts[a, b, pos] = t
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _over(components, c, i, j, tr, r, g, b):
+    """Component c of pixel (i, j): tr times what is behind, plus the layers' (r, g, b)."""
+    components[c, i, j, 0] = tr * components[c, i, j, 0] + r
+    components[c, i, j, 1] = tr * components[c, i, j, 1] + g
+    components[c, i, j, 2] = tr * components[c, i, j, 2] + b
 
 
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
-def rasterize_layers(tile0, tile1, start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
-                     n_direct, parent, piece_bary, n_vertices, perspective_correct, opaque_zndc, alpha_q,
-                     face, bary, depth, count, q_total):
-    """Depth-sorted layers of the binned triangles, in front of opaque_zndc (H, W) float32.
+def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w,
+                    view_depth, n_direct, parent, piece_bary, n_vertices, perspective_correct,
+                    opaque_zndc, opaque_depth, alpha_q, n_layers,
+                    faces, p_world, n_world, face_material, materials, ambient, mode, reflection,
+                    eye, ortho, forward, face_light, vertex_light, lights,
+                    maps, uv, vcolor, forms, texels, levels, info,
+                    q_face, halo, any_halo, world_from_view, tan_x, tan_y, light_halo,
+                    color, components, want_components, overflow):
+    """Composites the binned layered triangles of tiles tile0..tile1-1 over color.
 
-    alpha_q (T,) int64: each triangle's opacity as round(-log2(1 - alpha) * 2**24).
-    Writes face (K, H, W) int32, bary (K, H, W, 3) float32, depth (K, H, W) float32 (the
-    K nearest fragments, nearest first; face -1 past the last, where bary and depth are
-    left unwritten), count (H, W) int32 the
-    number of fragments (may exceed K), q_total (H, W) int64 the sum of their alpha_q.
+    The raster arguments are rasterize_tiles'; opaque_zndc, opaque_depth (H, W) float32
+    the opaque surface's z-buffer value and view depth (+inf: none); alpha_q (T,) int64
+    each triangle's opacity as round(-log2(1 - alpha) * Q_SCALE); n_layers = K.
+    The shading arguments are shade_pixels' (both faces are lit, on the side they show;
+    FLAT and GOURAUD read the two-sided face_light / vertex_light). q_face (F,) int64 each
+    face's alpha_q; halo (M, 4) per material r, g, b, density (0: not a halo volume),
+    any_halo whether one is; world_from_view (4, 4), tan_x, tan_y: the pixel rays;
+    light_halo (L, 8) rows: position (3), radius, glow colour * intensity (3), the light's
+    view depth.
+    color (H, W, 4) float32 holds the opaque colour and receives the composite (alpha =
+    1 - T (1 - opaque alpha)); components (4, H, W, 3) likewise if want_components (the
+    glow counts as emission). overflow (tiles,) int64: per tile, the pixels that had
+    more than K fragments.
     """
-    n_layers = face.shape[0]
     height, width = opaque_zndc.shape
+    n_mat = halo.shape[0]
     for k in range(tile0, tile1):
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
@@ -39,43 +91,144 @@ def rasterize_layers(tile0, tile1, start, items, tiles_x, tris, edges, bias, are
             t = items[m]
             i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
             j0, j1 = max(bbox[t, 2], tj0), min(bbox[t, 3], tj1)
+            a0, b0 = edges[t, 0, 0], edges[t, 0, 1]
+            a1, b1 = edges[t, 1, 0], edges[t, 1, 1]
+            a2, b2 = edges[t, 2, 0], edges[t, 2, 1]
+            za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
+            px0 = j0 * SUBPIXEL + HALF
             for i in range(i0, i1 + 1):
                 py = i * SUBPIXEL + HALF
+                w0 = a0 * px0 + b0 * py + edges[t, 0, 2] + bias[t, 0]
+                w1 = a1 * px0 + b1 * py + edges[t, 1, 2] + bias[t, 1]
+                w2 = a2 * px0 + b2 * py + edges[t, 2, 2] + bias[t, 2]
+                zrow = zb * py + zc
                 for j in range(j0, j1 + 1):
-                    px = j * SUBPIXEL + HALF
-                    inside = True
-                    for e in range(3):
-                        if edges[t, e, 0] * px + edges[t, e, 1] * py + edges[t, e, 2] + bias[t, e] < 0:
-                            inside = False
-                    if not inside:
-                        continue
-                    z = np.float32(zplane[t, 0] * px + zplane[t, 1] * py + zplane[t, 2])
-                    if not z < opaque_zndc[i, j]:
-                        continue
-                    a, b = i - ti0, j - tj0
-                    q[a, b] += alpha_q[t]
-                    used = min(n[a, b], n_layers)
-                    n[a, b] += 1
-                    # insertion into the sorted slots, key (z, t); the farthest may fall off
-                    pos = used
-                    while pos > 0 and (zs[a, b, pos - 1] > z or (zs[a, b, pos - 1] == z and ts[a, b, pos - 1] > t)):
-                        pos -= 1
-                    if pos >= n_layers:
-                        continue
-                    last = min(used, n_layers - 1)
-                    for s in range(last, pos, -1):
-                        zs[a, b, s] = zs[a, b, s - 1]
-                        ts[a, b, s] = ts[a, b, s - 1]
-                    zs[a, b, pos] = z
-                    ts[a, b, pos] = t
+                    if (w0 | w1 | w2) >= 0:
+                        z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)      # as rasterize_tiles
+                        if z < opaque_zndc[i, j]:
+                            q[i - ti0, j - tj0] += alpha_q[t]
+                            _sorted_insert(zs, ts, n, i - ti0, j - tj0, z, t, n_layers)
+                    w0 += a0 * SUBPIXEL
+                    w1 += a1 * SUBPIXEL
+                    w2 += a2 * SUBPIXEL
+        # resolve, then shade, every kept fragment of the tile: two tight loops
+        lf = np.empty((TILE, TILE, n_layers), dtype=np.int32)          # face
+        lb = np.empty((TILE, TILE, n_layers, 3), dtype=np.float32)     # barycentrics
+        ld = np.empty((TILE, TILE, n_layers), dtype=np.float32)        # view depth
+        lc = np.empty((TILE, TILE, n_layers, 4), dtype=np.float32)     # colour, opacity
+        lx = np.empty((TILE, TILE, n_layers if want_components else 1, 12), dtype=np.float32)
         for i in range(ti0, ti1 + 1):
             for j in range(tj0, tj1 + 1):
-                count[i, j] = n[i - ti0, j - tj0]
-                q_total[i, j] = q[i - ti0, j - tj0]
-                for s in range(n_layers):
-                    t = ts[i - ti0, j - tj0, s]
-                    if t < 0:                  # past the last layer: only the face id is read
-                        face[s, i, j] = -1
+                a, b = i - ti0, j - tj0
+                for s in range(min(n[a, b], n_layers)):
+                    f, l0, l1, l2, d = resolve_fragment(i, j, ts[a, b, s], tris, edges, area2, inv_w, view_depth,
+                                                        n_direct, parent, piece_bary, n_vertices, perspective_correct)
+                    lf[a, b, s] = f
+                    lb[a, b, s, 0], lb[a, b, s, 1], lb[a, b, s, 2] = l0, l1, l2
+                    ld[a, b, s] = d
+        for i in range(ti0, ti1 + 1):
+            for j in range(tj0, tj1 + 1):
+                a, b = i - ti0, j - tj0
+                for s in range(min(n[a, b], n_layers)):
+                    f = lf[a, b, s]
+                    if halo[face_material[f], 3] > 0.0:              # a halo volume's surface: not lit
                         continue
-                    resolve_pixel(s, i, j, t, tris, edges, area2, inv_w, view_depth, n_direct,
-                                  parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)
+                    er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
+                        f, np.float64(lb[a, b, s, 0]), np.float64(lb[a, b, s, 1]), np.float64(lb[a, b, s, 2]),
+                        i, j, width, height, True, faces, p_world, n_world, face_material, materials, ambient,
+                        mode, reflection, eye, ortho, forward, face_light, vertex_light, lights,
+                        maps, uv, vcolor, forms, texels, levels, info)
+                    lc[a, b, s, 0] = clamp01(er + ar + dr + sr)
+                    lc[a, b, s, 1] = clamp01(eg + ag + dg + sg)
+                    lc[a, b, s, 2] = clamp01(eb + ab + db + sb)
+                    lc[a, b, s, 3] = alpha
+                    if want_components:
+                        for c, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
+                            lx[a, b, s, c] = x
+        # composite each pixel front to back
+        inside = np.full(max(n_mat, 1), -1.0)               # depth where the ray entered volume m
+        over = 0
+        for i in range(ti0, ti1 + 1):
+            for j in range(tj0, tj1 + 1):
+                a, b = i - ti0, j - tj0
+                count = n[a, b]
+                used = min(count, n_layers)
+                if used == 0 and light_halo.shape[0] == 0:
+                    continue                                # the opaque colour stays as it is
+                if count > n_layers:
+                    over += 1
+                ox, oy, oz, dx, dy, dz, stretch = pixel_ray(i, j, width, height, eye, ortho, forward,
+                                                             world_from_view, tan_x, tan_y)
+                end = opaque_depth[i, j]
+                if any_halo:
+                    for m in range(n_mat):
+                        inside[m] = -1.0
+                    # a halo volume whose first fragment is an exit contains the camera
+                    for m in range(n_mat):
+                        if halo[m, 3] > 0.0:
+                            for s in range(used):
+                                if face_material[lf[a, b, s]] == m:
+                                    if not front_facing(lf[a, b, s], faces, p_world, dx, dy, dz):
+                                        inside[m] = 0.0
+                                    break
+                tr = 1.0                                    # T: what still passes
+                cr = cg = cb = 0.0                          # the layers' weighted colours
+                gr = gg = gb = 0.0                          # the glows
+                er_ = eg_ = eb_ = ar_ = ag_ = ab_ = dr_ = dg_ = db_ = sr_ = sg_ = sb_ = 0.0   # and components
+                q_exact = np.int64(0)
+                for s in range(used + 1):
+                    d = end if s == used else min(np.float64(ld[a, b, s]), end)
+                    if any_halo:
+                        d_vol = d
+                        if s == used and not d < np.inf:
+                            # nothing opaque behind: a volume still open here lost its exit to the
+                            # layer budget; it ends at the last fragment kept, not at infinity
+                            d_vol = ld[a, b, used - 1] if used > 0 else 0.0
+                        for m in range(n_mat):              # the glowing volumes we are inside, up to d
+                            if inside[m] >= 0.0 and d_vol > inside[m]:
+                                h = 1.0 - math.exp(-halo[m, 3] * (d_vol - inside[m]) * stretch)
+                                gr += tr * h * halo[m, 0]
+                                gg += tr * h * halo[m, 1]
+                                gb += tr * h * halo[m, 2]
+                                tr *= 1.0 - h
+                                inside[m] = d_vol
+                    for h in range(light_halo.shape[0]):    # light glows in this stretch
+                        before = ld[a, b, s - 1] if s > 0 else 0.0
+                        if before <= light_halo[h, 7] < d:
+                            g = glow(light_halo, h, ox, oy, oz, dx, dy, dz)
+                            gr += tr * g * light_halo[h, 4]
+                            gg += tr * g * light_halo[h, 5]
+                            gb += tr * g * light_halo[h, 6]
+                    if s == used or tr == 0.0:              # nothing behind can show any more
+                        break
+                    f = lf[a, b, s]
+                    m = face_material[f]
+                    if halo[m, 3] > 0.0:                    # a halo mesh's surface: enter or leave
+                        inside[m] = ld[a, b, s] if front_facing(f, faces, p_world, dx, dy, dz) else -1.0
+                        continue
+                    if s == n_layers - 1 and count > n_layers:
+                        # the last slot stands for every fragment past the K - 1 nearest
+                        alpha = 1.0 - 2.0 ** (-(q[a, b] - q_exact) / Q_SCALE)
+                    else:
+                        alpha = np.float64(lc[a, b, s, 3])
+                        q_exact += q_face[f]
+                    w = tr * alpha
+                    cr += w * lc[a, b, s, 0]
+                    cg += w * lc[a, b, s, 1]
+                    cb += w * lc[a, b, s, 2]
+                    if want_components:
+                        er_, eg_, eb_ = er_ + w * lx[a, b, s, 0], eg_ + w * lx[a, b, s, 1], eb_ + w * lx[a, b, s, 2]
+                        ar_, ag_, ab_ = ar_ + w * lx[a, b, s, 3], ag_ + w * lx[a, b, s, 4], ab_ + w * lx[a, b, s, 5]
+                        dr_, dg_, db_ = dr_ + w * lx[a, b, s, 6], dg_ + w * lx[a, b, s, 7], db_ + w * lx[a, b, s, 8]
+                        sr_, sg_, sb_ = sr_ + w * lx[a, b, s, 9], sg_ + w * lx[a, b, s, 10], sb_ + w * lx[a, b, s, 11]
+                    tr *= 1.0 - alpha
+                color[i, j, 0] = clamp01(tr * color[i, j, 0] + cr + gr)
+                color[i, j, 1] = clamp01(tr * color[i, j, 1] + cg + gg)
+                color[i, j, 2] = clamp01(tr * color[i, j, 2] + cb + gb)
+                color[i, j, 3] = 1.0 - tr * (1.0 - color[i, j, 3])
+                if want_components:
+                    _over(components, 0, i, j, tr, er_ + gr, eg_ + gg, eb_ + gb)
+                    _over(components, 1, i, j, tr, ar_, ag_, ab_)
+                    _over(components, 2, i, j, tr, dr_, dg_, db_)
+                    _over(components, 3, i, j, tr, sr_, sg_, sb_)
+        overflow[k] = over

@@ -121,8 +121,8 @@ def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     """Z-buffer rasterization into Fragments, one tile per task (no shared pixels, no races).
 
     Each tile keeps its own z-buffer (z_ndc) and triangle ids while its triangles are
-    drawn, then resolves every pixel once (see ``resolve_pixel``) into face (1, H, W) int32,
-    bary (1, H, W, 3) float32 and depth (1, H, W) float32, and writes its z-buffer to zndc (H, W)
+    drawn, then resolves every pixel once (see ``resolve_pixel``) into face (H, W) int32,
+    bary (H, W, 3) float32 and depth (H, W) float32, and writes its z-buffer to zndc (H, W)
     float32 (+inf where empty). A fragment wins when strictly
     nearer, so on a tie the lower triangle index stays, whatever the thread count.
     """
@@ -159,27 +159,22 @@ def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
         for i in range(ti0, ti1 + 1):
             for j in range(tj0, tj1 + 1):
                 zndc[i, j] = zbuf[i - ti0, j - tj0]
-                resolve_pixel(0, i, j, tbuf[i - ti0, j - tj0], tris, edges, area2, inv_w, view_depth, n_direct,
+                resolve_pixel(i, j, tbuf[i - ti0, j - tj0], tris, edges, area2, inv_w, view_depth, n_direct,
                               parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def resolve_pixel(s, i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
-                  n_vertices, perspective_correct, face, bary, depth):
-    """Writes layer s of pixel (i, j)'s Fragment: the face its triangle t comes from (-1 if
-    t < 0), the barycentrics in that face (perspective-correct unless asked otherwise), the
-    view depth, into face (K, H, W), bary (K, H, W, 3), depth (K, H, W) (K = 1 when opaque).
+def resolve_fragment(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
+                     n_vertices, perspective_correct):
+    """Pixel (i, j)'s fragment of triangle t (t >= 0): (face, b0, b1, b2, depth), the face
+    the triangle comes from, the barycentrics in that face (perspective-correct unless
+    asked otherwise) and the view depth, in float64.
 
     inv_w, view_depth (V',) float64 per raster vertex (1 / w_clip and -z_view). Triangles
     below ``n_direct`` are the scene's faces themselves; triangle t >= n_direct is a clipped
     piece of face parent[t - n_direct], and raster vertex v >= n_vertices has barycentrics
     piece_bary[v - n_vertices] (3,) in its face.
     """
-    if t < 0:
-        face[s, i, j] = -1
-        bary[s, i, j, 0] = bary[s, i, j, 1] = bary[s, i, j, 2] = 0.0
-        depth[s, i, j] = np.inf
-        return
     px, py = j * SUBPIXEL + HALF, i * SUBPIXEL + HALF
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
     inv_area = 1.0 / area2[t]
@@ -188,12 +183,26 @@ def resolve_pixel(s, i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, p
     l2 = 1.0 - l0 - l1
     if perspective_correct:
         l0, l1, l2 = perspective_weights(l0, l1, l2, inv_w[v0], inv_w[v1], inv_w[v2])
-    depth[s, i, j] = l0 * view_depth[v0] + l1 * view_depth[v1] + l2 * view_depth[v2]
+    depth = l0 * view_depth[v0] + l1 * view_depth[v1] + l2 * view_depth[v2]
     if t < n_direct:
-        face[s, i, j] = t
-        bary[s, i, j, 0], bary[s, i, j, 1], bary[s, i, j, 2] = l0, l1, l2
-    else:
-        face[s, i, j] = parent[t - n_direct]
-        u0, u1, u2 = v0 - n_vertices, v1 - n_vertices, v2 - n_vertices
-        for c in range(3):
-            bary[s, i, j, c] = l0 * piece_bary[u0, c] + l1 * piece_bary[u1, c] + l2 * piece_bary[u2, c]
+        return t, l0, l1, l2, depth
+    u0, u1, u2 = v0 - n_vertices, v1 - n_vertices, v2 - n_vertices
+    return (parent[t - n_direct],
+            l0 * piece_bary[u0, 0] + l1 * piece_bary[u1, 0] + l2 * piece_bary[u2, 0],
+            l0 * piece_bary[u0, 1] + l1 * piece_bary[u1, 1] + l2 * piece_bary[u2, 1],
+            l0 * piece_bary[u0, 2] + l1 * piece_bary[u1, 2] + l2 * piece_bary[u2, 2], depth)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
+                  n_vertices, perspective_correct, face, bary, depth):
+    """Writes pixel (i, j)'s Fragment, ``resolve_fragment`` of triangle t (face -1, bary 0,
+    depth +inf if t < 0), into face (H, W), bary (H, W, 3) float32, depth (H, W) float32."""
+    if t < 0:
+        face[i, j] = -1
+        bary[i, j, 0] = bary[i, j, 1] = bary[i, j, 2] = 0.0
+        depth[i, j] = np.inf
+        return
+    face[i, j], bary[i, j, 0], bary[i, j, 1], bary[i, j, 2], depth[i, j] = resolve_fragment(
+        i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary, n_vertices,
+        perspective_correct)

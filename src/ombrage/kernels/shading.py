@@ -24,11 +24,21 @@ MAT_SHININESS = 12
 
 @njit(cache=True, error_model="numpy")
 def _pow(x, n):
-    """x**n for x in [0, 1], n >= 0, with 0**0 = 1 as C's pow."""
+    """x**n for x in [0, 1], n >= 0, with 0**0 = 1 as C's pow. A whole n up to 1024 (the
+    usual shininess) by repeated squaring: a few products instead of an exp and a log."""
     if n == 0.0:
         return 1.0
     if x <= 0.0:
         return 0.0
+    if n <= 1024.0 and n == math.floor(n):
+        k = int(n)
+        result = 1.0
+        while k > 0:
+            if k & 1:
+                result *= x
+            x *= x
+            k >>= 1
+        return result
     return math.exp(n * math.log(x))
 
 

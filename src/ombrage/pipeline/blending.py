@@ -1,5 +1,6 @@
-"""Blending stage: depth-sorted transparent layers, halo volumes and light glows
-composited over the opaque image, front to back, whatever the drawing order."""
+"""Blending stage: transparent surfaces, halo volumes and light glows composited over the
+opaque image, front to back in exact depth order, whatever the drawing order
+(kernels/layers.py does the work, tile by tile)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,12 @@ import warnings
 
 import numpy as np
 
-from ..kernels.blending import blend_weights
+from ..kernels.layers import composite_tiles
+from ..lights import LightArrays
+from .clipping import RasterInput
 from .parallel import parallel_for
-from .raster import Layers
+from .raster import Fragments, prepare
+from .shading import REFLECTIONS, SHADINGS, light_tables, materials_of, surface_arrays
 from .vertex import Geometry
 
 __all__ = ["light_halos", "composite"]
@@ -27,51 +31,38 @@ def light_halos(lights, view_from_world: np.ndarray) -> np.ndarray:
     return np.array(rows, dtype=np.float64).reshape(-1, 8)
 
 
-def composite(layers: Layers, layer_colors: list, geo: Geometry, opaque_color: np.ndarray, opaque_depth: np.ndarray,
-              camera, width: int, height: int, halos: np.ndarray, extra: list = ()):
-    """Returns the composited colour (H, W, 4), for each pair (layer values list, opaque
-    values) in ``extra`` the same composite of those values (the lighting AOVs), and the
-    glow (H, W, 3) of the halos (part of the colour: the AOVs count it as emission).
+def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geometry, lights: LightArrays,
+              shading: str, reflection: str, camera, width: int, height: int, perspective_correct: bool,
+              max_layers: int, halos: np.ndarray, color: np.ndarray, components: np.ndarray | None) -> None:
+    """Composites, in place over color (H, W, 4) (and components (4, H, W, 3) if given),
+    the triangles flagged ``layered`` (T,) (transparent or halo), both faces, lit on the
+    side they show, and the light halos (L, 8) rows of ``light_halos``.
 
-    layer_colors: one (H, W, 4) shaded colour per used layer (alpha = the surface's opacity).
-    """
-    n_layers = layers.face.shape[0]
-    alpha = np.zeros(layers.face.shape, np.float32)
-    for k, c in enumerate(layer_colors):
-        alpha[k] = c[..., 3]
-    weights = np.empty(layers.face.shape, np.float32)
-    transmit = np.empty((height, width), np.float32)
-    glow = np.empty((height, width, 3), np.float32)
+    Up to ``max_layers`` fragments per pixel are kept; past them, the farthest are merged
+    into the last, with a warning that counts the pixels."""
+    n_layers = max_layers if layered.any() else 1
+    alpha_q = geo.alpha_q[geo.face_material][ri.face_of_triangles()] if len(geo.faces) else np.zeros(0, np.int64)
+    args = prepare(ri, width, height, False, layered)
+    mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
+    eye = np.asarray(camera.position, np.float64)
+    forward = np.asarray(camera.forward(), np.float64)
+    ortho = camera.is_orthographic
+    face_light, vertex_light = light_tables(geo, lights, mode, refl, eye, forward, ortho, True)
     world_from_view = np.linalg.inv(camera.view_from_world())
-    tan_y = camera.height / 2 if camera.is_orthographic else np.tan(np.radians(camera.fov_y) / 2)
+    tan_y = camera.height / 2 if ortho else np.tan(np.radians(camera.fov_y) / 2)
     tan_x = tan_y * width / height
     empty = len(geo.faces) == 0                     # the kernel wants arrays it can index
-    parallel_for(blend_weights, height, layers.face, layers.depth, alpha, layers.count, layers.q_total,
-                 np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material], opaque_depth,
-                 np.zeros(1, np.int32) if empty else geo.face_material,
-                 np.zeros((1, 4)) if empty else geo.halo, np.zeros((1, 3), np.int32) if empty else geo.faces,
-                 np.zeros((1, 3)) if empty else geo.p_world,
-                 np.asarray(camera.position, np.float64), camera.is_orthographic, camera.forward(),
-                 world_from_view, tan_x, tan_y, halos, weights, transmit, glow)
-    overflow = int((layers.count > n_layers).sum())
-    if overflow:
-        warnings.warn(f"{overflow} pixels had more than max_layers = {n_layers} transparent layers: "
+    halo = np.zeros((1, 4)) if empty else geo.halo
+    want = components is not None
+    overflow = np.zeros(len(args[0]) - 1, np.int64)
+    parallel_for(composite_tiles, len(args[0]) - 1, *args, perspective_correct,
+                 opaque.zndc, opaque.depth, alpha_q, n_layers,
+                 np.zeros((1, 3), np.int32) if empty else geo.faces, geo.p_world, geo.n_world,
+                 np.zeros(1, np.int32) if empty else geo.face_material, materials_of(geo), lights.ambient,
+                 mode, refl, eye, ortho, forward, face_light, vertex_light, lights.table, *surface_arrays(geo),
+                 np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material], halo, bool((halo[:, 3] > 0).any()),
+                 world_from_view, tan_x, tan_y, halos, color,
+                 components if want else np.zeros((4, 1, 1, 3), np.float32), want, overflow)
+    if overflow.sum():
+        warnings.warn(f"{int(overflow.sum())} pixels had more than max_layers = {n_layers} transparent layers: "
                       "the farthest were merged into the last (raise [render] max_layers)", UserWarning)
-    out = np.empty_like(opaque_color)
-    out[..., 3] = 1.0 - transmit * (1.0 - opaque_color[..., 3])
-    rgb = _weighted_sum(transmit, opaque_color[..., :3], weights, [c[..., :3] for c in layer_colors])
-    rgb += glow
-    np.clip(rgb, 0.0, 1.0, out=out[..., :3])
-    composed = [_weighted_sum(transmit, opaque_values, weights, layer_values)
-                for layer_values, opaque_values in extra]
-    return out, composed, glow
-
-
-def _weighted_sum(transmit, behind, weights, layer_values) -> np.ndarray:
-    """(H, W, C) float32: transmit * behind + sum_k weights[k] * layer_values[k], in place."""
-    total = behind * transmit[..., None]
-    scratch = np.empty_like(total)
-    for k, values in enumerate(layer_values):
-        np.multiply(values, weights[k][..., None], out=scratch)
-        total += scratch
-    return total

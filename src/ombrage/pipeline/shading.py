@@ -16,7 +16,7 @@ from .parallel import parallel_for
 from .raster import Fragments
 from .vertex import Geometry
 
-__all__ = ["shade", "SHADINGS", "REFLECTIONS"]
+__all__ = ["shade", "light_tables", "surface_arrays", "materials_of", "SHADINGS", "REFLECTIONS"]
 
 SHADINGS = {"flat": k.FLAT, "gouraud": k.GOURAUD, "phong": k.PHONG_SHADING}
 REFLECTIONS = {"lambert": k.LAMBERT, "phong": k.PHONG, "blinn-phong": k.BLINN_PHONG}
@@ -35,6 +35,35 @@ def _light_at(p, n, material_id, geo, lights, reflection, eye, ortho, forward, t
     return out
 
 
+def light_tables(geo: Geometry, lights: LightArrays, mode: int, reflection: int, eye, forward, ortho: bool,
+                 two_sided: bool):
+    """(face_light, vertex_light): what FLAT reads per face (lit at its centre with its
+    geometric normal) and GOURAUD per vertex, (N, 12): p_d*d, p_s*s for the front, then
+    for the back if two-sided; (1, 12) zeros for the mode that does not read it."""
+    face_light = vertex_light = np.zeros((1, 12))
+    if mode == k.FLAT and len(geo.faces):
+        centre, n = np.empty((len(geo.faces), 3)), np.empty((len(geo.faces), 3))
+        k.face_frames(geo.p_world, geo.faces, centre, n)
+        face_light = _light_at(centre, n, geo.face_material, geo, lights, reflection, eye, ortho, forward, two_sided)
+    elif mode == k.GOURAUD and len(geo.p_world):
+        vertex_light = _light_at(geo.p_world, geo.n_world, geo.vertex_material, geo, lights, reflection,
+                                 eye, ortho, forward, two_sided)
+    return face_light, vertex_light
+
+
+def surface_arrays(geo: Geometry) -> tuple:
+    """(maps, uv, vcolor, forms, texels, levels, info): what the kernels read for textures
+    and vertex colours (texels None when the frame has neither: a smaller kernel)."""
+    pack = pack_textures(geo.textures)
+    maps = geo.maps if len(geo.maps) else np.full((1, 5), -1, np.int64)
+    forms = np.zeros((1, 9))
+    if len(geo.faces) and any(t.filter == "trilinear" for t in geo.textures):
+        forms = np.empty((len(geo.faces), 9))
+        parallel_for(k.uv_forms, len(geo.faces), geo.faces, geo.clip, geo.uv, forms)
+    texels = pack.texels if geo.textures or np.any(maps[:, 4] > 0) else None
+    return maps, geo.uv, geo.vcolor, forms, texels, pack.levels, pack.info
+
+
 def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, reflection: str,
           two_sided: bool, eye, forward, ortho: bool, background, want_components: bool = False,
           color: np.ndarray | None = None):
@@ -43,28 +72,17 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
     eye = np.asarray(eye, dtype=np.float64)
     forward = np.asarray(forward, dtype=np.float64)
-    face_light = vertex_light = np.zeros((1, 12))
-    if mode == k.FLAT and len(geo.faces):
-        centre, n = np.empty((len(geo.faces), 3)), np.empty((len(geo.faces), 3))
-        k.face_frames(geo.p_world, geo.faces, centre, n)
-        face_light = _light_at(centre, n, geo.face_material, geo, lights, refl, eye, ortho, forward, two_sided)
-    elif mode == k.GOURAUD and len(geo.p_world):
-        vertex_light = _light_at(geo.p_world, geo.n_world, geo.vertex_material, geo, lights, refl,
-                                 eye, ortho, forward, two_sided)
+    face_light, vertex_light = light_tables(geo, lights, mode, refl, eye, forward, ortho, two_sided)
     if color is None:
         color = np.empty((height, width, 4), np.float32)
-    pack = pack_textures(geo.textures)
-    maps = geo.maps if len(geo.maps) else np.full((1, 5), -1, np.int64)
-    forms = np.zeros((1, 9))
-    if len(geo.faces) and any(t.filter == "trilinear" for t in geo.textures):
-        forms = np.empty((len(geo.faces), 9))
-        parallel_for(k.uv_forms, len(geo.faces), geo.faces, geo.clip, geo.uv, forms)
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
     parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
-                   geo.materials if len(geo.materials) else np.zeros((1, 16)), lights.ambient,
-                   mode, refl, two_sided, eye, ortho, forward, face_light, vertex_light,
-                   lights.table, maps, geo.uv, geo.vcolor, forms,
-                   pack.texels if geo.textures or np.any(maps[:, 4] > 0) else None, pack.levels, pack.info,
-                   np.asarray(background, np.float64), color,
-                   components, want_components)
+                 materials_of(geo), lights.ambient, mode, refl, two_sided, eye, ortho, forward,
+                 face_light, vertex_light, lights.table, *surface_arrays(geo),
+                 np.asarray(background, np.float64), color, components, want_components)
     return color, (components if want_components else None)
+
+
+def materials_of(geo: Geometry) -> np.ndarray:
+    """The packed materials, (1, 16) zeros when there are none (the kernels index them)."""
+    return geo.materials if len(geo.materials) else np.zeros((1, 16))
