@@ -1,5 +1,6 @@
 """Transparency and halos (course 4.6), exact whatever the drawing order."""
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -109,6 +110,33 @@ def test_a_glass_sphere_shows_its_front_and_its_back_lit_with_their_own_normals(
     # camera (two-sided), N.L = 1, weight 0.25
     assert np.allclose(frame.color[20, 20, :3], 0.5 * 0.5 + 0.25 * 0.5, atol=2e-3)
     assert np.allclose(frame.color[20, 20, 3], 0.75, atol=1e-6)
+
+
+def test_lighting_aovs_of_layers_add_up_to_the_composite():
+    # a lit transparent quad over a lit opaque one, and a light halo: every term is
+    # composited with the same weights, the glow counts as emission
+    front = ombrage.Material(ambient=(0.1, 0.05, 0.0), diffuse=(0.3, 0.2, 0.1), specular=(0.2, 0.2, 0.2),
+                             emission=(0.05, 0.0, 0.1), shininess=8.0, opacity=0.4)
+    back = ombrage.Material(ambient=(0.0, 0.1, 0.1), diffuse=(0.1, 0.3, 0.2), specular=(0.1, 0.1, 0.1))
+    lights = [ombrage.AmbientLight(intensity=0.5),
+              ombrage.PointLight(position=(0.3, 0.2, 2.0), intensity=0.6, halo=LightHalo(radius=0.5, intensity=0.3))]
+    scene = ombrage.Scene([quad(0.5, front), quad(0.0, back, size=1.6)], lights, ORTHO,
+                          ombrage.RenderSettings(width=40, height=40))
+    names = ("emission", "ambient", "diffuse", "specular")
+    frame = ombrage.render(scene, aovs=names)
+    total = sum(frame.aovs[n] for n in names)
+    assert frame.color[..., :3].max() < 1.0                          # nothing clamped
+    assert np.allclose(total, frame.color[..., :3], atol=1e-6)
+    # at the centre: the front's diffuse at weight 0.4 over the back's at 0.6
+    lit = lights[:1] + [ombrage.PointLight(position=(0.3, 0.2, 2.0), intensity=0.6)]     # no halo
+
+    def alone(obj):
+        return ombrage.render(ombrage.Scene([obj], lit, ORTHO, ombrage.RenderSettings(width=40, height=40)),
+                              aovs=("diffuse",)).aovs["diffuse"][20, 20]
+
+    alone = [alone(quad(0.5, dataclasses.replace(front, opacity=1.0))), alone(quad(0.0, back, size=1.6))]
+    assert np.allclose(frame.aovs["diffuse"][20, 20], 0.4 * alone[0] + 0.6 * alone[1], atol=1e-6)
+    assert frame.aovs["emission"][20, 20].sum() > 0.4 * 0.15           # the material's and the glow
 
 
 def halo_scene(occluder=False, density=3.0, r=0.5):
