@@ -29,20 +29,27 @@ from .shading import clamp01, shade_fragment
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _sorted_insert(zs, ts, n, a, b, z, t, n_layers):
-    """Fragment (z, t) into pixel (a, b)'s slots, sorted by (z, t); the farthest may fall off."""
+def _sort_key(z_bits, t):
+    """The int64 whose order is that of (z, t): z's float32 bits made signed-sortable
+    (negative floats: all bits but the sign flipped) in the high half, t in the low."""
+    if z_bits < 0:
+        z_bits ^= 0x7FFFFFFF
+    return (np.int64(z_bits) << 32) | np.int64(t)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sorted_insert(keys, n, a, b, key, n_layers):
+    """key into pixel (a, b)'s slots, kept sorted; past n_layers the largest falls off."""
     used = min(n[a, b], n_layers)
     n[a, b] += 1
     pos = used
-    while pos > 0 and (zs[a, b, pos - 1] > z or (zs[a, b, pos - 1] == z and ts[a, b, pos - 1] > t)):
+    while pos > 0 and keys[a, b, pos - 1] > key:
         pos -= 1
     if pos >= n_layers:
         return
     for s in range(min(used, n_layers - 1), pos, -1):
-        zs[a, b, s] = zs[a, b, s - 1]
-        ts[a, b, s] = ts[a, b, s - 1]
-    zs[a, b, pos] = z
-    ts[a, b, pos] = t
+        keys[a, b, s] = keys[a, b, s - 1]
+    keys[a, b, pos] = key
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -83,8 +90,9 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     for k in range(tile0, tile1):
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
-        zs = np.empty((TILE, TILE, n_layers), dtype=np.float32)
-        ts = np.full((TILE, TILE, n_layers), -1, dtype=np.int32)
+        keys = np.empty((TILE, TILE, n_layers), dtype=np.int64)     # sorted (z, triangle) per pixel
+        z32 = np.empty(1, dtype=np.float32)                         # to read a z's bits
+        z_bits = z32.view(np.int32)
         n = np.zeros((TILE, TILE), dtype=np.int32)
         q = np.zeros((TILE, TILE), dtype=np.int64)
         for m in range(start[k], start[k + 1]):
@@ -107,58 +115,59 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                         z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)      # as rasterize_tiles
                         if z < opaque_zndc[i, j]:
                             q[i - ti0, j - tj0] += alpha_q[t]
-                            _sorted_insert(zs, ts, n, i - ti0, j - tj0, z, t, n_layers)
+                            z32[0] = z
+                            _sorted_insert(keys, n, i - ti0, j - tj0, _sort_key(z_bits[0], t), n_layers)
                     w0 += a0 * SUBPIXEL
                     w1 += a1 * SUBPIXEL
                     w2 += a2 * SUBPIXEL
-        # resolve, then shade, every kept fragment of the tile: two tight loops
-        lf = np.empty((TILE, TILE, n_layers), dtype=np.int32)          # face
-        lb = np.empty((TILE, TILE, n_layers, 3), dtype=np.float32)     # barycentrics
-        ld = np.empty((TILE, TILE, n_layers), dtype=np.float32)        # view depth
-        lc = np.empty((TILE, TILE, n_layers, 4), dtype=np.float32)     # colour, opacity
-        lx = np.empty((TILE, TILE, n_layers if want_components else 1, 12), dtype=np.float32)
-        for i in range(ti0, ti1 + 1):
-            for j in range(tj0, tj1 + 1):
-                a, b = i - ti0, j - tj0
-                for s in range(min(n[a, b], n_layers)):
-                    f, l0, l1, l2, d = resolve_fragment(i, j, ts[a, b, s], tris, edges, area2, inv_w, view_depth,
-                                                        n_direct, parent, piece_bary, n_vertices, perspective_correct)
-                    lf[a, b, s] = f
-                    lb[a, b, s, 0], lb[a, b, s, 1], lb[a, b, s, 2] = l0, l1, l2
-                    ld[a, b, s] = d
-        for i in range(ti0, ti1 + 1):
-            for j in range(tj0, tj1 + 1):
-                a, b = i - ti0, j - tj0
-                for s in range(min(n[a, b], n_layers)):
-                    f = lf[a, b, s]
-                    if halo[face_material[f], 3] > 0.0:              # a halo volume's surface: not lit
-                        continue
-                    er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
-                        f, np.float64(lb[a, b, s, 0]), np.float64(lb[a, b, s, 1]), np.float64(lb[a, b, s, 2]),
-                        i, j, width, height, True, faces, p_world, n_world, face_material, materials, ambient,
-                        mode, reflection, eye, ortho, forward, face_light, vertex_light, lights,
-                        maps, uv, vcolor, forms, texels, levels, info)
-                    lc[a, b, s, 0] = clamp01(er + ar + dr + sr)
-                    lc[a, b, s, 1] = clamp01(eg + ag + dg + sg)
-                    lc[a, b, s, 2] = clamp01(eb + ab + db + sb)
-                    lc[a, b, s, 3] = alpha
-                    if want_components:
-                        for c, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
-                            lx[a, b, s, c] = x
-        # composite each pixel front to back
+        # row by row: resolve, then shade, every kept fragment, then composite each pixel
+        lf = np.empty((TILE, n_layers), dtype=np.int32)             # face
+        lb = np.empty((TILE, n_layers, 3), dtype=np.float32)        # barycentrics
+        ld = np.empty((TILE, n_layers), dtype=np.float32)           # view depth
+        lc = np.empty((TILE, n_layers, 4), dtype=np.float32)        # colour, opacity
+        lx = np.empty((TILE, n_layers if want_components else 1, 12), dtype=np.float32)
         inside = np.full(max(n_mat, 1), -1.0)               # depth where the ray entered volume m
         over = 0
         for i in range(ti0, ti1 + 1):
+            a = i - ti0
             for j in range(tj0, tj1 + 1):
-                a, b = i - ti0, j - tj0
+                b = j - tj0
+                for s in range(min(n[a, b], n_layers)):
+                    f, l0, l1, l2, d = resolve_fragment(i, j, keys[a, b, s] & 0xFFFFFFFF, tris, edges, area2, inv_w, view_depth,
+                                                        n_direct, parent, piece_bary, n_vertices, perspective_correct)
+                    lf[b, s] = f
+                    lb[b, s, 0], lb[b, s, 1], lb[b, s, 2] = l0, l1, l2
+                    ld[b, s] = d
+            for j in range(tj0, tj1 + 1):
+                b = j - tj0
+                for s in range(min(n[a, b], n_layers)):
+                    f = lf[b, s]
+                    if halo[face_material[f], 3] > 0.0:              # a halo volume's surface: not lit
+                        continue
+                    er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
+                        f, np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2]),
+                        i, j, width, height, True, faces, p_world, n_world, face_material, materials, ambient,
+                        mode, reflection, eye, ortho, forward, face_light, vertex_light, lights,
+                        maps, uv, vcolor, forms, texels, levels, info)
+                    lc[b, s, 0] = clamp01(er + ar + dr + sr)
+                    lc[b, s, 1] = clamp01(eg + ag + dg + sg)
+                    lc[b, s, 2] = clamp01(eb + ab + db + sb)
+                    lc[b, s, 3] = alpha
+                    if want_components:
+                        for c, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
+                            lx[b, s, c] = x
+            for j in range(tj0, tj1 + 1):                   # front to back
+                b = j - tj0
                 count = n[a, b]
                 used = min(count, n_layers)
                 if used == 0 and light_halo.shape[0] == 0:
                     continue                                # the opaque colour stays as it is
                 if count > n_layers:
                     over += 1
-                ox, oy, oz, dx, dy, dz, stretch = pixel_ray(i, j, width, height, eye, ortho, forward,
-                                                             world_from_view, tan_x, tan_y)
+                ox = oy = oz = dx = dy = dz = stretch = 0.0
+                if any_halo or light_halo.shape[0]:         # only halos need the pixel's ray
+                    ox, oy, oz, dx, dy, dz, stretch = pixel_ray(i, j, width, height, eye, ortho, forward,
+                                                                 world_from_view, tan_x, tan_y)
                 end = opaque_depth[i, j]
                 if any_halo:
                     for m in range(n_mat):
@@ -167,8 +176,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                     for m in range(n_mat):
                         if halo[m, 3] > 0.0:
                             for s in range(used):
-                                if face_material[lf[a, b, s]] == m:
-                                    if not front_facing(lf[a, b, s], faces, p_world, dx, dy, dz):
+                                if face_material[lf[b, s]] == m:
+                                    if not front_facing(lf[b, s], faces, p_world, dx, dy, dz):
                                         inside[m] = 0.0
                                     break
                 tr = 1.0                                    # T: what still passes
@@ -177,13 +186,13 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                 er_ = eg_ = eb_ = ar_ = ag_ = ab_ = dr_ = dg_ = db_ = sr_ = sg_ = sb_ = 0.0   # and components
                 q_exact = np.int64(0)
                 for s in range(used + 1):
-                    d = end if s == used else min(np.float64(ld[a, b, s]), end)
+                    d = end if s == used else min(np.float64(ld[b, s]), end)
                     if any_halo:
                         d_vol = d
                         if s == used and not d < np.inf:
                             # nothing opaque behind: a volume still open here lost its exit to the
                             # layer budget; it ends at the last fragment kept, not at infinity
-                            d_vol = ld[a, b, used - 1] if used > 0 else 0.0
+                            d_vol = ld[b, used - 1] if used > 0 else 0.0
                         for m in range(n_mat):              # the glowing volumes we are inside, up to d
                             if inside[m] >= 0.0 and d_vol > inside[m]:
                                 h = 1.0 - math.exp(-halo[m, 3] * (d_vol - inside[m]) * stretch)
@@ -193,7 +202,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                                 tr *= 1.0 - h
                                 inside[m] = d_vol
                     for h in range(light_halo.shape[0]):    # light glows in this stretch
-                        before = ld[a, b, s - 1] if s > 0 else 0.0
+                        before = ld[b, s - 1] if s > 0 else 0.0
                         if before <= light_halo[h, 7] < d:
                             g = glow(light_halo, h, ox, oy, oz, dx, dy, dz)
                             gr += tr * g * light_halo[h, 4]
@@ -201,26 +210,26 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                             gb += tr * g * light_halo[h, 6]
                     if s == used or tr == 0.0:              # nothing behind can show any more
                         break
-                    f = lf[a, b, s]
+                    f = lf[b, s]
                     m = face_material[f]
                     if halo[m, 3] > 0.0:                    # a halo mesh's surface: enter or leave
-                        inside[m] = ld[a, b, s] if front_facing(f, faces, p_world, dx, dy, dz) else -1.0
+                        inside[m] = ld[b, s] if front_facing(f, faces, p_world, dx, dy, dz) else -1.0
                         continue
                     if s == n_layers - 1 and count > n_layers:
                         # the last slot stands for every fragment past the K - 1 nearest
                         alpha = 1.0 - 2.0 ** (-(q[a, b] - q_exact) / Q_SCALE)
                     else:
-                        alpha = np.float64(lc[a, b, s, 3])
+                        alpha = np.float64(lc[b, s, 3])
                         q_exact += q_face[f]
                     w = tr * alpha
-                    cr += w * lc[a, b, s, 0]
-                    cg += w * lc[a, b, s, 1]
-                    cb += w * lc[a, b, s, 2]
+                    cr += w * lc[b, s, 0]
+                    cg += w * lc[b, s, 1]
+                    cb += w * lc[b, s, 2]
                     if want_components:
-                        er_, eg_, eb_ = er_ + w * lx[a, b, s, 0], eg_ + w * lx[a, b, s, 1], eb_ + w * lx[a, b, s, 2]
-                        ar_, ag_, ab_ = ar_ + w * lx[a, b, s, 3], ag_ + w * lx[a, b, s, 4], ab_ + w * lx[a, b, s, 5]
-                        dr_, dg_, db_ = dr_ + w * lx[a, b, s, 6], dg_ + w * lx[a, b, s, 7], db_ + w * lx[a, b, s, 8]
-                        sr_, sg_, sb_ = sr_ + w * lx[a, b, s, 9], sg_ + w * lx[a, b, s, 10], sb_ + w * lx[a, b, s, 11]
+                        er_, eg_, eb_ = er_ + w * lx[b, s, 0], eg_ + w * lx[b, s, 1], eb_ + w * lx[b, s, 2]
+                        ar_, ag_, ab_ = ar_ + w * lx[b, s, 3], ag_ + w * lx[b, s, 4], ab_ + w * lx[b, s, 5]
+                        dr_, dg_, db_ = dr_ + w * lx[b, s, 6], dg_ + w * lx[b, s, 7], db_ + w * lx[b, s, 8]
+                        sr_, sg_, sb_ = sr_ + w * lx[b, s, 9], sg_ + w * lx[b, s, 10], sb_ + w * lx[b, s, 11]
                     tr *= 1.0 - alpha
                 color[i, j, 0] = clamp01(tr * color[i, j, 0] + cr + gr)
                 color[i, j, 1] = clamp01(tr * color[i, j, 1] + cg + gg)
