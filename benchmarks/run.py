@@ -396,10 +396,12 @@ def uses_layers(cfg: dict) -> bool:
     return cfg["surface"] != "opaque" or cfg["light_halo"]
 
 
-def layers_mib(cfg: dict) -> float:
-    """The Layers arrays of one frame: face int32, bary 3 x float32, depth float32, each (K, H, W)."""
-    w, h = cfg["size"]
-    return cfg["max_layers"] * w * h * (4 + 12 + 4) / 2**20 if uses_layers(cfg) else 0.0
+def slots_kib(cfg: dict) -> float:
+    """The layer memory of one thread in kernels/layers.py: a 32 x 32 tile's sorted int64 keys
+    (K per pixel) and one row's resolved and shaded fragments (face int32, bary 3 x float32,
+    depth float32, colour and opacity 4 x float32)."""
+    k = cfg["max_layers"]
+    return (32 * 32 * k * 8 + 32 * k * (4 + 12 + 4 + 16)) / 2**10 if uses_layers(cfg) else 0.0
 
 
 def overflow_pixels(row) -> int | None:
@@ -454,7 +456,7 @@ def group_derived(group: str, rows, extra) -> dict:
         c = dict(label=r["label"], reference=ref["label"], time_ratio=r["median_ms"] / ref["median_ms"],
                  min_ratio=r["min_ms"] / ref["min_ms"])
         if group == "transparency":
-            c.update(peak_extra_mib=r["peak_rss_mib"] - ref["peak_rss_mib"], layers_mib=layers_mib(r["cfg"]),
+            c.update(peak_extra_mib=r["peak_rss_mib"] - ref["peak_rss_mib"], slots_kib=slots_kib(r["cfg"]),
                      overflow_pixels=overflow_pixels(r))
         r["vs_reference"], r["vs_reference_min"] = c["time_ratio"], c["min_ratio"]
         out["relative"].append(c)
@@ -508,9 +510,9 @@ GROUP_TEXT = {
                     "`+light-halo`: LightHalo(radius=0.3, intensity=0.5) on the point light, which is in view. K (K8 "
                     "in the labels) = max_layers. x ref = median ms / median ms of the opaque row; x ref min: the "
                     "same with min ms (less sensitive to other processes on a shared machine). Peak = ru_maxrss of "
-                    "the whole child; +peak = peak minus the opaque row's peak; Layers = the nominal (K, H, W) arrays"
-                    " of rasterize_transparent (face int32, bary 3 x float32, depth float32: 20 B per layer-pixel; "
-                    "the shaded colour per used layer and the blend weights come on top); over K = pixels with more "
+                    "the whole child; +peak = peak minus the opaque row's peak; slots = the layer memory of one "
+                    "thread (kernels/layers.py composites tile by tile: a 32 x 32 tile's sorted int64 keys, K per "
+                    "pixel, and one row's resolved and shaded fragments; no frame-sized array per layer); over K = pixels with more "
                     "than max_layers layers in the first frame (ombrage's warning: the farthest are merged into the "
                     "last). Coverage: pixels with alpha > 0. " + FAULTS_TEXT,
 }
@@ -530,7 +532,7 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
               "| fresh->1st s | peak MiB | faults/frame | coverage % | other load % |", "|" + "---|" * 15]
     else:
         L += ["| scene | faces | size | surfaces | light halo | K | median ms | min ms | x ref | x ref min "
-              "| first frame ms | fresh->1st s | peak MiB | +peak MiB | Layers MiB | over K px | faults/frame "
+              "| first frame ms | fresh->1st s | peak MiB | +peak MiB | slots KiB/thread | over K px | faults/frame "
               "| coverage % | other load % |", "|" + "---|" * 19]
     refs = {c["label"]: c for c in d["relative"]}
     for r in rows:
@@ -547,7 +549,7 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
                        f"{fmt(r['first_frame_ms'])} | {fmt(r['to_first_frame_s'], 2)} | {fmt(r['peak_rss_mib'], 0)} |")
         if group == "transparency":
             rel = refs.get(r["label"], {})
-            line += (f" {fmt(rel.get('peak_extra_mib'), 0)} | {fmt(layers_mib(c), 0)} | "
+            line += (f" {fmt(rel.get('peak_extra_mib'), 0)} | {fmt(slots_kib(c), 0)} | "
                      f"{fmt(overflow_pixels(r))} |")
         L.append(line + f" {fmt(r.get('minflt_per_frame'), 0)} | {fmt(100 * r['coverage'], 1)} | "
                  f"{fmt(other_load(r), 0)} |")

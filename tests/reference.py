@@ -222,3 +222,45 @@ def sample_texture(levels, u, v, rho, filter, wrap):
     if f > 0:
         out = (1 - f) * out + f * sample_level(levels[lo + 1], u, v, True, wrap)
     return out
+
+
+# --- transparency -------------------------------------------------------------------
+
+def composite_layers(clip, tris, width, height, alpha, color, max_layers, behind, opaque_z):
+    """Every fragment in front of opaque_z (H, W), sorted by (z, triangle), composited front
+    to back over behind (H, W, 4): I = t I(P) + (1 - t) I(behind). Triangle t has opacity
+    alpha[t] and colour color[t] (3,). Past max_layers, the last layer has the colour of the
+    nearest of the farther fragments and the opacity of all of them, 1 - prod(1 - t_i).
+    -> (H, W, 4) colour (alpha = 1 - T (1 - behind alpha))."""
+    out = np.array(behind, dtype=np.float64)
+    frags = [[[] for _ in range(width)] for _ in range(height)]
+    for t, corners in enumerate(tris):
+        xy = [snap(clip[v], width, height) for v in corners]
+        area = edge(xy[0], xy[1], xy[2])
+        if area == 0:
+            continue
+        z = [clip[v][2] / clip[v][3] for v in corners]
+        for i in range(height):
+            for j in range(width):
+                p = (j * SUBPIXEL + HALF, i * SUBPIXEL + HALF)
+                if covers(xy, p):
+                    lam = [edge(xy[(k + 1) % 3], xy[(k + 2) % 3], p) / area for k in range(3)]
+                    zp = np.float32(sum(lk * zk for lk, zk in zip(lam, z)))
+                    if zp < opaque_z[i, j]:
+                        frags[i][j].append((zp, t))
+    for i in range(height):
+        for j in range(width):
+            layers = [t for _, t in sorted(frags[i][j])]
+            if not layers:
+                continue
+            kept = [(color[t], alpha[t]) for t in layers[:max_layers - 1]]
+            if len(layers) >= max_layers:
+                tail = layers[max_layers - 1:]
+                kept.append((color[tail[0]], 1.0 - np.prod([1.0 - alpha[t] for t in tail])))
+            transmit, rgb = 1.0, np.zeros(3)
+            for c, a in kept:
+                rgb += transmit * a * np.asarray(c)
+                transmit *= 1.0 - a
+            out[i, j, :3] = transmit * out[i, j, :3] + rgb
+            out[i, j, 3] = 1.0 - transmit * (1.0 - out[i, j, 3])
+    return out

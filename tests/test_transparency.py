@@ -112,6 +112,34 @@ def test_a_glass_sphere_shows_its_front_and_its_back_lit_with_their_own_normals(
     assert np.allclose(frame.color[20, 20, 3], 0.75, atol=1e-6)
 
 
+@pytest.mark.parametrize("max_layers", [3, 16])
+def test_layers_kernel_equals_its_pure_python_twin(max_layers):
+    import reference
+    from ombrage.pipeline.clipping import clip_faces, clip_planes
+    from ombrage.pipeline.vertex import gather
+    rng = np.random.default_rng(11)
+    objects, alpha, color = [], [], []
+    for _ in range(14):                          # random glass triangles, crossing each other
+        corners = np.column_stack([rng.uniform(-1, 1, (3, 2)), rng.uniform(-0.5, 0.5, 3)])
+        alpha.append(rng.uniform(0.1, 0.9))
+        color.append(rng.uniform(0, 1, 3))
+        objects.append(ombrage.SceneObject(ombrage.Mesh(corners, [[0, 1, 2]]), glass(tuple(color[-1]), alpha[-1])))
+    w, h = 30, 24
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        frame = render(objects, w, h, max_layers=max_layers)
+    assert any("max_layers" in str(c.message) for c in caught) == (max_layers == 3)     # merged or not
+    cam = ORTHO
+    geo = gather(objects, cam.clip_from_view(w / h) @ cam.view_from_world(), np.asarray(cam.position), cam.forward())
+    ri = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(w, h))
+    assert len(ri.tris) == len(objects)           # nothing clipped: triangle t is object t
+    behind = np.zeros((h, w, 4))
+    behind[..., :3] = (0.1, 0.2, 0.3)
+    want = reference.composite_layers(ri.clip, ri.tris, w, h, alpha, color, max_layers, behind,
+                                      np.full((h, w), np.inf))
+    assert np.abs(frame.color - want).max() < 1e-5
+
+
 def test_lighting_aovs_of_layers_add_up_to_the_composite():
     # a lit transparent quad over a lit opaque one, and a light halo: every term is
     # composited with the same weights, the glow counts as emission

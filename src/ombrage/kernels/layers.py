@@ -142,7 +142,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                 b = j - tj0
                 for s in range(min(n[a, b], n_layers)):
                     f = lf[b, s]
-                    if halo[face_material[f], 3] > 0.0:              # a halo volume's surface: not lit
+                    if any_halo and halo[face_material[f], 3] > 0.0:     # a halo volume's surface: not lit
                         continue
                     er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
                         f, np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2]),
@@ -211,8 +211,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                     if s == used or tr == 0.0:              # nothing behind can show any more
                         break
                     f = lf[b, s]
-                    m = face_material[f]
-                    if halo[m, 3] > 0.0:                    # a halo mesh's surface: enter or leave
+                    if any_halo and halo[face_material[f], 3] > 0.0:     # a halo mesh's surface:
+                        m = face_material[f]                              # enter or leave
                         inside[m] = ld[b, s] if front_facing(f, faces, p_world, dx, dy, dz) else -1.0
                         continue
                     if s == n_layers - 1 and count > n_layers:

@@ -58,7 +58,8 @@ def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection, lights
             d = math.sqrt(lx * lx + ly * ly + lz * lz)
             if d == 0.0:                                    # light on the surface
                 continue
-            lx, ly, lz = lx / d, ly / d, lz / d
+            inv_d = 1.0 / d
+            lx, ly, lz = lx * inv_d, ly * inv_d, lz * inv_d
             f = 1.0 / max(lights[k, 10] + (lights[k, 11] + lights[k, 12] * d) * d, 1e-30)
             if ax != 0.0 or ay != 0.0 or az != 0.0:
                 cos_a = -(lx * ax + ly * ay + lz * az)
@@ -101,7 +102,8 @@ def _unit(x, y, z):
     n = math.sqrt(x * x + y * y + z * z)
     if n == 0.0:
         return 0.0, 0.0, 0.0
-    return x / n, y / n, z / n
+    inv = 1.0 / n                       # one division, not three
+    return x * inv, y * inv, z * inv
 
 
 @njit(cache=True, error_model="numpy", inline="always")
