@@ -38,18 +38,18 @@ def _sort_key(z_bits, t):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _sorted_insert(keys, n, a, b, key, n_layers):
-    """key into pixel (a, b)'s slots, kept sorted; past n_layers the largest falls off."""
-    used = min(n[a, b], n_layers)
-    n[a, b] += 1
+def _sorted_insert(keys, n, p, key, n_layers):
+    """key into pixel p's slots keys[p], kept sorted; past n_layers the largest falls off."""
+    used = min(n[p], n_layers)
+    n[p] += 1
     pos = used
-    while pos > 0 and keys[a, b, pos - 1] > key:
+    while pos > 0 and keys[p, pos - 1] > key:
         pos -= 1
     if pos >= n_layers:
         return
     for s in range(min(used, n_layers - 1), pos, -1):
-        keys[a, b, s] = keys[a, b, s - 1]
-    keys[a, b, pos] = key
+        keys[p, s] = keys[p, s - 1]
+    keys[p, pos] = key
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -90,11 +90,11 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     for k in range(tile0, tile1):
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
-        keys = np.empty((TILE, TILE, n_layers), dtype=np.int64)     # sorted (z, triangle) per pixel
+        keys = np.empty((TILE * TILE, n_layers), dtype=np.int64)    # sorted (z, triangle) per pixel
         z32 = np.empty(1, dtype=np.float32)                         # to read a z's bits
         z_bits = z32.view(np.int32)
-        n = np.zeros((TILE, TILE), dtype=np.int32)
-        q = np.zeros((TILE, TILE), dtype=np.int64)
+        n = np.zeros(TILE * TILE, dtype=np.int32)                   # fragments, pixel (a, b) at a * TILE + b
+        q = np.zeros(TILE * TILE, dtype=np.int64)                   # and the sum of their alpha_q
         for m in range(start[k], start[k + 1]):
             t = items[m]
             i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
@@ -110,13 +110,14 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                 w1 = a1 * px0 + b1 * py + edges[t, 1, 2] + bias[t, 1]
                 w2 = a2 * px0 + b2 * py + edges[t, 2, 2] + bias[t, 2]
                 zrow = zb * py + zc
+                row = (i - ti0) * TILE - tj0
                 for j in range(j0, j1 + 1):
                     if (w0 | w1 | w2) >= 0:
                         z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)      # as rasterize_tiles
                         if z < opaque_zndc[i, j]:
-                            q[i - ti0, j - tj0] += alpha_q[t]
+                            q[row + j] += alpha_q[t]
                             z32[0] = z
-                            _sorted_insert(keys, n, i - ti0, j - tj0, _sort_key(z_bits[0], t), n_layers)
+                            _sorted_insert(keys, n, row + j, _sort_key(z_bits[0], t), n_layers)
                     w0 += a0 * SUBPIXEL
                     w1 += a1 * SUBPIXEL
                     w2 += a2 * SUBPIXEL
@@ -132,15 +133,15 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
             a = i - ti0
             for j in range(tj0, tj1 + 1):
                 b = j - tj0
-                for s in range(min(n[a, b], n_layers)):
-                    f, l0, l1, l2, d = resolve_fragment(i, j, keys[a, b, s] & 0xFFFFFFFF, tris, edges, area2, inv_w, view_depth,
+                for s in range(min(n[a * TILE + b], n_layers)):
+                    f, l0, l1, l2, d = resolve_fragment(i, j, keys[a * TILE + b, s] & 0xFFFFFFFF, tris, edges, area2, inv_w, view_depth,
                                                         n_direct, parent, piece_bary, n_vertices, perspective_correct)
                     lf[b, s] = f
                     lb[b, s, 0], lb[b, s, 1], lb[b, s, 2] = l0, l1, l2
                     ld[b, s] = d
             for j in range(tj0, tj1 + 1):
                 b = j - tj0
-                for s in range(min(n[a, b], n_layers)):
+                for s in range(min(n[a * TILE + b], n_layers)):
                     f = lf[b, s]
                     if any_halo and halo[face_material[f], 3] > 0.0:     # a halo volume's surface: not lit
                         continue
@@ -158,7 +159,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                             lx[b, s, c] = x
             for j in range(tj0, tj1 + 1):                   # front to back
                 b = j - tj0
-                count = n[a, b]
+                count = n[a * TILE + b]
                 used = min(count, n_layers)
                 if used == 0 and light_halo.shape[0] == 0:
                     continue                                # the opaque colour stays as it is
@@ -217,7 +218,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                         continue
                     if s == n_layers - 1 and count > n_layers:
                         # the last slot stands for every fragment past the K - 1 nearest
-                        alpha = 1.0 - 2.0 ** (-(q[a, b] - q_exact) / Q_SCALE)
+                        alpha = 1.0 - 2.0 ** (-(q[a * TILE + b] - q_exact) / Q_SCALE)
                     else:
                         alpha = np.float64(lc[b, s, 3])
                         q_exact += q_face[f]
