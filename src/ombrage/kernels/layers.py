@@ -25,7 +25,7 @@ from numba import njit
 
 from .blending import Q_SCALE, front_facing, glow, pixel_ray
 from .raster import HALF, SUBPIXEL, TILE, resolve_fragment
-from .shading import clamp01, shade_fragment
+from .shading import NO_FACTORS, clamp01, shade_fragment, surface_at
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -145,11 +145,14 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                     f = lf[b, s]
                     if any_halo and halo[face_material[f], 3] > 0.0:     # a halo volume's surface: not lit
                         continue
+                    w0, w1, w2 = np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2])
+                    factors = NO_FACTORS
+                    if texels is not None:   # numba compiles the kernel without this when None
+                        factors = surface_at(f, faces[f, 0], faces[f, 1], faces[f, 2], w0, w1, w2, i, j, width,
+                                             height, face_material[f], maps, uv, vcolor, forms, texels, levels, info)
                     er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
-                        f, np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2]),
-                        i, j, width, height, True, faces, p_world, n_world, face_material, materials, ambient,
-                        mode, reflection, eye, ortho, forward, face_light, vertex_light, lights,
-                        maps, uv, vcolor, forms, texels, levels, info)
+                        f, w0, w1, w2, True, faces, p_world, n_world, face_material, materials, ambient,
+                        mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors)
                     lc[b, s, 0] = clamp01(er + ar + dr + sr)
                     lc[b, s, 1] = clamp01(eg + ag + dg + sg)
                     lc[b, s, 2] = clamp01(eb + ab + db + sb)

@@ -20,6 +20,7 @@ from .texture import TRILINEAR, sample
 LAMBERT, PHONG, BLINN_PHONG = 0, 1, 2
 FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2
 MAT_SHININESS = 12
+NO_FACTORS = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)   # surface_at without maps
 
 
 @njit(cache=True, error_model="numpy")
@@ -204,18 +205,6 @@ def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _map_at(texels, levels, info, tex, u, v, dux, dvx, duy, dvy):
-    """RGBA of map ``tex`` at (u, v) (1, 1, 1, 1 if tex < 0, no map)."""
-    if tex < 0:
-        return 1.0, 1.0, 1.0, 1.0
-    rho2 = 0.0
-    if info[tex, 2] == TRILINEAR:
-        lev = info[tex, 0]
-        rho2 = footprint2(dux, dvx, duy, dvy, levels[lev, 2], levels[lev, 1])
-    return sample(texels, levels, info, tex, u, v, rho2)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, forms,
                texels, levels, info):
     """The texture and vertex-colour factors at one pixel of face f, a 10-tuple:
@@ -233,23 +222,37 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
             or (t2 >= 0 and info[t2, 2] == TRILINEAR) or (t3 >= 0 and info[t3, 2] == TRILINEAR)):
         x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
         dux, dvx, duy, dvy = uv_derivatives(forms, f, x_ndc, y_ndc, width, height)
-    dr, dg, db, da = _map_at(texels, levels, info, t0, u, v, dux, dvx, duy, dvy)
-    sr, sg, sb, _ = _map_at(texels, levels, info, t1, u, v, dux, dvx, duy, dvy)
-    er, eg, eb, _ = _map_at(texels, levels, info, t2, u, v, dux, dvx, duy, dvy)
-    opacity, _, _, _ = _map_at(texels, levels, info, t3, u, v, dux, dvx, duy, dvy)  # its first channel
-    return kr * dr, kg * dg, kb * db, sr, sg, sb, er, eg, eb, da * opacity      # the texture's alpha too
+    ar = ag = ab = sr = sg = sb = er = eg = eb = opacity = 1.0
+    for slot in range(4):                                        # one sampling call site: a smaller kernel
+        tex = maps[m, slot]
+        if tex < 0:
+            continue
+        rho2 = 0.0
+        if info[tex, 2] == TRILINEAR:
+            lev = info[tex, 0]
+            rho2 = footprint2(dux, dvx, duy, dvy, levels[lev, 2], levels[lev, 1])
+        r, g, b_, a_ = sample(texels, levels, info, tex, u, v, rho2)
+        if slot == 0:
+            ar, ag, ab, opacity = r, g, b_, opacity * a_           # the texture's alpha is opacity
+        elif slot == 1:
+            sr, sg, sb = r, g, b_
+        elif slot == 2:
+            er, eg, eb = r, g, b_
+        else:
+            opacity *= r                                         # an opacity map: its first channel
+    return kr * ar, kg * ag, kb * ab, sr, sg, sb, er, eg, eb, opacity
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def shade_fragment(f, w0, w1, w2, i, j, width, height, two_sided, faces, p_world, n_world, face_material,
-                   materials, ambient, mode, reflection, eye, ortho, forward, face_light, vertex_light,
-                   lights, maps, uv, vcolor, forms, texels, levels, info):
-    """The lighting equation at one fragment: face f, barycentrics (w0, w1, w2) in it, at
-    pixel (i, j) of a width x height image. Returns the 13-tuple emission (3), ambient (3),
-    diffuse (3), specular (3) (unclamped: they add up to the colour) and the opacity
-    (clamped, after the material's alpha mode). See ``shade_pixels`` for the arrays.
-    (At most 30 arguments: numba cannot inline a call with more; nor pass arrays in
-    tuples here, which costs a reference count per pixel.)"""
+def shade_fragment(f, w0, w1, w2, two_sided, faces, p_world, n_world, face_material, materials, ambient,
+                   mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors):
+    """The lighting equation at one fragment: face f, barycentrics (w0, w1, w2) in it, with
+    ``factors`` the 10 texture and vertex-colour factors of ``surface_at`` there (all 1
+    without either). Returns the 13-tuple emission (3), ambient (3), diffuse (3),
+    specular (3) (unclamped: they add up to the colour) and the opacity (clamped, after
+    the material's alpha mode). See ``shade_pixels`` for the arrays. (The kernels call
+    surface_at themselves, under their own ``texels is None`` test, which numba then
+    removes with all the texture code when a frame has no texture.)"""
     a, b, c3 = faces[f, 0], faces[f, 1], faces[f, 2]
     m = face_material[f]
     back = 0
@@ -279,11 +282,7 @@ def shade_fragment(f, w0, w1, w2, i, j, width, height, two_sided, faces, p_world
         o = 6 * back
         dr, dg, db = face_light[f, o], face_light[f, o + 1], face_light[f, o + 2]
         sr, sg, sb = face_light[f, o + 3], face_light[f, o + 4], face_light[f, o + 5]
-    if texels is None:                   # no texture nor vertex colour in the frame: numba
-        k0 = k1 = k2 = k3 = k4 = k5 = k6 = k7 = k8 = k9 = 1.0   # compiles the kernel without them
-    else:
-        k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = surface_at(
-            f, a, b, c3, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor, forms, texels, levels, info)
+    k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = factors
     dr, dg, db, sr, sg, sb = dr * k0, dg * k1, db * k2, sr * k3, sg * k4, sb * k5
     ar, ag, ab = materials[m, 0] * ambient[0] * k0, materials[m, 1] * ambient[1] * k1, materials[m, 2] * ambient[2] * k2
     er, eg, eb = materials[m, 9] * k6, materials[m, 10] * k7, materials[m, 11] * k8
@@ -325,11 +324,14 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
                     for c in range(4):
                         components[c, i, j, 0] = components[c, i, j, 1] = components[c, i, j, 2] = 0.0
                 continue
+            w0, w1, w2 = np.float64(bary[i, j, 0]), np.float64(bary[i, j, 1]), np.float64(bary[i, j, 2])
+            factors = NO_FACTORS
+            if texels is not None:           # numba compiles the kernel without this when None
+                factors = surface_at(f, faces[f, 0], faces[f, 1], faces[f, 2], w0, w1, w2, i, j, width, height,
+                                     face_material[f], maps, uv, vcolor, forms, texels, levels, info)
             er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
-                f, np.float64(bary[i, j, 0]), np.float64(bary[i, j, 1]), np.float64(bary[i, j, 2]), i, j,
-                width, height, two_sided, faces, p_world, n_world, face_material, materials, ambient,
-                mode, reflection, eye, ortho, forward, face_light, vertex_light,
-                lights, maps, uv, vcolor, forms, texels, levels, info)
+                f, w0, w1, w2, two_sided, faces, p_world, n_world, face_material, materials, ambient,
+                mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors)
             color[i, j, 0] = clamp01(er + ar + dr + sr)
             color[i, j, 1] = clamp01(eg + ag + dg + sg)
             color[i, j, 2] = clamp01(eb + ab + db + sb)
