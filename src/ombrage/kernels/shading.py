@@ -177,9 +177,10 @@ def uv_derivatives(forms, f, x_ndc, y_ndc, width, height):
     s = forms[f, 0] * x_ndc + forms[f, 1] * y_ndc + forms[f, 2]
     if s == 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    u = (forms[f, 3] * x_ndc + forms[f, 4] * y_ndc + forms[f, 5]) / s
-    v = (forms[f, 6] * x_ndc + forms[f, 7] * y_ndc + forms[f, 8]) / s
-    kx, ky = 2.0 / (width * s), 2.0 / (height * s)
+    inv_s = 1.0 / s                                     # one division, not four
+    u = (forms[f, 3] * x_ndc + forms[f, 4] * y_ndc + forms[f, 5]) * inv_s
+    v = (forms[f, 6] * x_ndc + forms[f, 7] * y_ndc + forms[f, 8]) * inv_s
+    kx, ky = (2.0 / width) * inv_s, (2.0 / height) * inv_s
     return ((forms[f, 3] - u * forms[f, 0]) * kx, (forms[f, 6] - v * forms[f, 0]) * kx,
             (forms[f, 4] - u * forms[f, 1]) * ky, (forms[f, 7] - v * forms[f, 1]) * ky)
 

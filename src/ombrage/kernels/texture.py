@@ -13,7 +13,7 @@ from numba import njit
 
 NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 REPEAT, CLAMP, MIRROR = 0, 1, 2
-_1, _2, _3 = np.uint64(1), np.uint64(2), np.uint64(3)
+_1, _2, _3, _4 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
 
 
 @njit(cache=True, error_model="numpy")
@@ -44,10 +44,16 @@ def level_sample(texels, levels, level, u, v, bilinear, wrap):
     x, y = x - 0.5, y - 0.5
     j0, i0 = math.floor(x), math.floor(y)
     fx, fy = x - j0, y - i0
-    ja, jb = wrap_index(np.int64(j0), w, wrap), wrap_index(np.int64(j0) + 1, w, wrap)
-    ia, ib = wrap_index(np.int64(i0), h, wrap), wrap_index(np.int64(i0) + 1, h, wrap)
-    p00, p01 = np.uint64(offset + (ia * w + ja) * 4), np.uint64(offset + (ia * w + jb) * 4)
-    p10, p11 = np.uint64(offset + (ib * w + ja) * 4), np.uint64(offset + (ib * w + jb) * 4)
+    ja, ia = np.int64(j0), np.int64(i0)
+    if 0 <= ja < w - 1 and 0 <= ia < h - 1:             # all four inside: no wrapping
+        p00 = np.uint64(offset + (ia * w + ja) * 4)
+        p01, p10 = p00 + _4, p00 + np.uint64(4 * w)
+        p11 = p10 + _4
+    else:
+        ja, jb = wrap_index(ja, w, wrap), wrap_index(ja + 1, w, wrap)
+        ia, ib = wrap_index(ia, h, wrap), wrap_index(ia + 1, h, wrap)
+        p00, p01 = np.uint64(offset + (ia * w + ja) * 4), np.uint64(offset + (ia * w + jb) * 4)
+        p10, p11 = np.uint64(offset + (ib * w + ja) * 4), np.uint64(offset + (ib * w + jb) * 4)
     w00, w01, w10, w11 = (1 - fy) * (1 - fx), (1 - fy) * fx, fy * (1 - fx), fy * fx
     return (w00 * texels[p00] + w01 * texels[p01] + w10 * texels[p10] + w11 * texels[p11],
             w00 * texels[p00 + _1] + w01 * texels[p01 + _1] + w10 * texels[p10 + _1] + w11 * texels[p11 + _1],
