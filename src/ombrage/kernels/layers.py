@@ -61,10 +61,10 @@ def _over(components, c, i, j, tr, r, g, b):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
-def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_area, zplane, bbox, inv_w,
+def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w,
                     view_depth, n_direct, parent, piece_bary, n_vertices, perspective_correct,
                     opaque_zndc, opaque_depth, alpha_q, n_layers,
-                    faces, p_world, n_world, face_normal, face_material, materials, ambient, mode, reflection,
+                    faces, p_world, n_world, face_material, materials, ambient, mode, reflection,
                     eye, ortho, forward, face_light, vertex_light, lights,
                     maps, uv, vcolor, forms, texels, levels, info,
                     q_face, halo, any_halo, world_from_view, tan_x, tan_y, light_halo,
@@ -134,7 +134,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
             for j in range(tj0, tj1 + 1):
                 b = j - tj0
                 for s in range(min(n[a * TILE + b], n_layers)):
-                    f, l0, l1, l2, d = resolve_fragment(i, j, keys[a * TILE + b, s] & 0xFFFFFFFF, tris, edges, inv_area, inv_w, view_depth,
+                    f, l0, l1, l2, d = resolve_fragment(i, j, keys[a * TILE + b, s] & 0xFFFFFFFF, tris, edges, area2, inv_w, view_depth,
                                                         n_direct, parent, piece_bary, n_vertices, perspective_correct)
                     lf[b, s] = f
                     lb[b, s, 0], lb[b, s, 1], lb[b, s, 2] = l0, l1, l2
@@ -151,8 +151,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                         factors = surface_at(f, faces[f, 0], faces[f, 1], faces[f, 2], w0, w1, w2, i, j, width,
                                              height, face_material[f], maps, uv, vcolor, forms, texels, levels, info)
                     er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
-                        f, w0, w1, w2, True, faces, p_world, n_world, face_normal, face_material, materials,
-                        ambient, mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors)
+                        f, w0, w1, w2, True, faces, p_world, n_world, face_material, materials, ambient,
+                        mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors)
                     lc[b, s, 0] = clamp01(er + ar + dr + sr)
                     lc[b, s, 1] = clamp01(eg + ag + dg + sg)
                     lc[b, s, 2] = clamp01(eb + ab + db + sb)

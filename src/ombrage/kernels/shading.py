@@ -245,8 +245,8 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def shade_fragment(f, w0, w1, w2, two_sided, faces, p_world, n_world, face_normal, face_material, materials,
-                   ambient, mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors):
+def shade_fragment(f, w0, w1, w2, two_sided, faces, p_world, n_world, face_material, materials, ambient,
+                   mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors):
     """The lighting equation at one fragment: face f, barycentrics (w0, w1, w2) in it, with
     ``factors`` the 10 texture and vertex-colour factors of ``surface_at`` there (all 1
     without either). Returns the 13-tuple emission (3), ambient (3), diffuse (3),
@@ -261,8 +261,12 @@ def shade_fragment(f, w0, w1, w2, two_sided, faces, p_world, n_world, face_norma
     if two_sided or mode == PHONG_SHADING:
         px, py, pz = _interp3(p_world, a, b, c3, w0, w1, w2)
         vx, vy, vz = view_vector(px, py, pz, eye, ortho, forward)
-        if two_sided and face_normal[f, 0] * vx + face_normal[f, 1] * vy + face_normal[f, 2] * vz < 0.0:
-            back = 1                                         # we see its back
+        if two_sided:
+            e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
+            e2x, e2y, e2z = p_world[c3, 0] - p_world[a, 0], p_world[c3, 1] - p_world[a, 1], p_world[c3, 2] - p_world[a, 2]
+            gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+            if gx * vx + gy * vy + gz * vz < 0.0:
+                back = 1
     if mode == PHONG_SHADING:
         nx, ny, nz = _interp3(n_world, a, b, c3, w0, w1, w2)
         nx, ny, nz = _unit(nx, ny, nz)
@@ -292,15 +296,14 @@ def shade_fragment(f, w0, w1, w2, two_sided, faces, p_world, n_world, face_norma
 
 
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
-def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_normal, face_material, materials, ambient,
+def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material, materials, ambient,
                  mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light, lights,
                  maps, uv, vcolor, forms, texels, levels, info,
                  background, color, components, want_components):
     """Deferred shading: each covered pixel once, whatever the overdraw.
 
     face (H, W) int32, bary (H, W, 3) float32: the Fragments. faces (F, 3) int32;
-    p_world, n_world (V, 3) float64; face_normal (F, 3) float64 the faces' unit geometric
-    normals (read if two_sided); face_material (F,) int32; materials (M, 16);
+    p_world, n_world (V, 3) float64; face_material (F,) int32; materials (M, 16);
     ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (p_d*d, p_s*s for the
     front, then the back), GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights
     (LightArrays.table). maps (M, 5) int64: texture ids (diffuse, specular, emission, opacity; -1 none) and
@@ -328,8 +331,8 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_normal, f
                 factors = surface_at(f, faces[f, 0], faces[f, 1], faces[f, 2], w0, w1, w2, i, j, width, height,
                                      face_material[f], maps, uv, vcolor, forms, texels, levels, info)
             er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
-                f, w0, w1, w2, two_sided, faces, p_world, n_world, face_normal, face_material, materials,
-                ambient, mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors)
+                f, w0, w1, w2, two_sided, faces, p_world, n_world, face_material, materials, ambient,
+                mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors)
             color[i, j, 0] = clamp01(er + ar + dr + sr)
             color[i, j, 1] = clamp01(eg + ag + dg + sg)
             color[i, j, 2] = clamp01(eb + ab + db + sb)

@@ -13,7 +13,7 @@ from ..lights import LightArrays
 from .clipping import RasterInput
 from .parallel import parallel_for
 from .raster import Fragments, prepare
-from .shading import REFLECTIONS, SHADINGS, face_normals, light_tables, materials_of, surface_arrays
+from .shading import REFLECTIONS, SHADINGS, light_tables, materials_of, surface_arrays
 from .vertex import Geometry
 
 __all__ = ["light_halos", "composite"]
@@ -57,7 +57,7 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
     overflow = np.zeros(len(args[0]) - 1, np.int64)
     parallel_for(composite_tiles, len(args[0]) - 1, *args, perspective_correct,
                  opaque.zndc, opaque.depth, alpha_q, n_layers,
-                 np.zeros((1, 3), np.int32) if empty else geo.faces, geo.p_world, geo.n_world, face_normals(geo),
+                 np.zeros((1, 3), np.int32) if empty else geo.faces, geo.p_world, geo.n_world,
                  np.zeros(1, np.int32) if empty else geo.face_material, materials_of(geo), lights.ambient,
                  mode, refl, eye, ortho, forward, face_light, vertex_light, lights.table, *surface_arrays(geo),
                  np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material], halo, bool((halo[:, 3] > 0).any()),

@@ -16,7 +16,7 @@ from .parallel import parallel_for
 from .raster import Fragments
 from .vertex import Geometry
 
-__all__ = ["shade", "light_tables", "surface_arrays", "face_normals", "materials_of", "SHADINGS", "REFLECTIONS"]
+__all__ = ["shade", "light_tables", "surface_arrays", "materials_of", "SHADINGS", "REFLECTIONS"]
 
 SHADINGS = {"flat": k.FLAT, "gouraud": k.GOURAUD, "phong": k.PHONG_SHADING}
 REFLECTIONS = {"lambert": k.LAMBERT, "phong": k.PHONG, "blinn-phong": k.BLINN_PHONG}
@@ -76,23 +76,11 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     if color is None:
         color = np.empty((height, width, 4), np.float32)
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
-    normals = face_normals(geo) if two_sided else np.zeros((1, 3))
-    parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, normals,
-                 geo.face_material,
+    parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
                  materials_of(geo), lights.ambient, mode, refl, two_sided, eye, ortho, forward,
                  face_light, vertex_light, lights.table, *surface_arrays(geo),
                  np.asarray(background, np.float64), color, components, want_components)
     return color, (components if want_components else None)
-
-
-def face_normals(geo: Geometry) -> np.ndarray:
-    """(F, 3) float64 the faces' unit geometric normals (counter-clockwise; 0 if degenerate),
-    which two-sided shading reads to know which side a fragment shows."""
-    if not len(geo.faces):
-        return np.zeros((1, 3))
-    centre, normal = np.empty((len(geo.faces), 3)), np.empty((len(geo.faces), 3))
-    k.face_frames(geo.p_world, geo.faces, centre, normal)
-    return normal
 
 
 def materials_of(geo: Geometry) -> np.ndarray:
