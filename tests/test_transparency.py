@@ -221,6 +221,23 @@ def test_light_halo_glows_around_the_light_unless_an_opaque_surface_hides_it():
     assert np.allclose(shown.color[20, 20, :3], [0.8, 0.4, 0.0], atol=1e-3)
 
 
+@pytest.mark.parametrize("position", [(0.9, 0.5, -1.0), (-1.6, -0.7, -2.5), (0.0, 0.0, 2.8), (5.0, 0.0, 0.0)])
+def test_light_halo_glow_equals_its_formula_at_every_pixel(position):
+    # perspective, the light near a border, far away, close to the camera, off screen: the
+    # tiles skipped as out of the glow's reach must be exactly those where it is 0
+    camera = ombrage.Camera(position=(0, 0, 3), target=(0, 0, 0), fov_y=50)
+    radius, w, h = 0.6, 150, 100
+    light = ombrage.PointLight(position=position, color=(1, 0.6, 0.2), halo=LightHalo(radius=radius, intensity=0.7))
+    frame = ombrage.render(ombrage.Scene([], [light], camera), width=w, height=h)
+    origin, direction = camera_rays(camera, w, h)
+    to_light = np.asarray(position) - origin
+    along = np.einsum("hwc,hwc->hw", to_light, direction)
+    r = np.linalg.norm(to_light - along[..., None] * direction, axis=-1) / radius
+    glow = np.where((r < 1) & (along > 0), (1 - r) ** 2, 0.0)[..., None] * 0.7 * np.array([1, 0.6, 0.2])
+    assert np.abs(frame.color[..., :3] - glow).max() < 1e-5
+    assert (glow.max() > 0) == (position != (5.0, 0.0, 0.0))
+
+
 def test_overflowing_the_layer_budget_warns_and_stays_order_independent():
     quads = [quad(0.1 * k, glass((k / 10, 0.5, 1 - k / 10), 0.3)) for k in range(10)]
     with pytest.warns(UserWarning, match="more than max_layers = 4"):

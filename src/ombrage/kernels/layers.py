@@ -67,7 +67,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                     faces, p_world, n_world, face_material, materials, ambient, mode, reflection,
                     eye, ortho, forward, face_light, vertex_light, lights,
                     maps, uv, vcolor, forms, texels, levels, info,
-                    q_face, halo, any_halo, world_from_view, tan_x, tan_y, light_halo,
+                    q_face, halo, any_halo, world_from_view, tan_x, tan_y, light_halo, glow_tile,
                     color, components, want_components, overflow):
     """Composites the binned layered triangles of tiles tile0..tile1-1 over color.
 
@@ -79,7 +79,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     face's alpha_q; halo (M, 4) per material r, g, b, density (0: not a halo volume),
     any_halo whether one is; world_from_view (4, 4), tan_x, tan_y: the pixel rays;
     light_halo (L, 8) rows: position (3), radius, glow colour * intensity (3), the light's
-    view depth.
+    view depth; glow_tile (tiles,) bool: the tiles a light's glow may reach (elsewhere a
+    pixel without layers is left as it is).
     color (H, W, 4) float32 holds the opaque colour and receives the composite (alpha =
     1 - T (1 - opaque alpha)); components (4, H, W, 3) likewise if want_components (the
     glow counts as emission). overflow (tiles,) int64: per tile, the pixels that had
@@ -164,7 +165,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                 b = j - tj0
                 count = n[a * TILE + b]
                 used = min(count, n_layers)
-                if used == 0 and light_halo.shape[0] == 0:
+                if used == 0 and not glow_tile[k]:
                     continue                                # the opaque colour stays as it is
                 if count > n_layers:
                     over += 1

@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 
 from ..kernels.layers import composite_tiles
+from ..kernels.raster import TILE
 from ..lights import LightArrays
 from .clipping import RasterInput
 from .parallel import parallel_for
@@ -29,6 +30,33 @@ def light_halos(lights, view_from_world: np.ndarray) -> np.ndarray:
             depth = -(view_from_world[2, :3] @ p + view_from_world[2, 3])
             rows.append([*p, halo.radius, *(light.radiance() * halo.intensity), depth])
     return np.array(rows, dtype=np.float64).reshape(-1, 8)
+
+
+def glow_tiles(halos: np.ndarray, camera, width: int, height: int, tiles_x: int, n_tiles: int) -> np.ndarray:
+    """(tiles,) bool: the TILE x TILE tiles that the glow of a light halo may reach.
+
+    A glow is 0 wherever the pixel's ray passes farther than its radius from the light, so
+    outside the projection of that sphere; the projection of the cube around the sphere
+    contains it (every tile, if a corner of the cube is not in front of the camera)."""
+    reach = np.zeros(n_tiles, bool)
+    if not len(halos):
+        return reach
+    grid = reach.reshape(n_tiles // tiles_x, tiles_x)
+    clip_from_world = camera.clip_from_view(width / height) @ camera.view_from_world()
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], np.float64)
+    for row in halos:
+        corners = row[:3] + row[3] * signs                                  # (8, 3) world
+        clip = np.c_[corners, np.ones(8)] @ clip_from_world.T
+        if np.any(clip[:, 3] <= 1e-9):
+            return np.ones(n_tiles, bool)
+        x = (clip[:, 0] / clip[:, 3] + 1.0) * 0.5 * width                  # pixels, y down
+        y = (1.0 - clip[:, 1] / clip[:, 3]) * 0.5 * height
+        if x.max() < 0 or y.max() < 0 or x.min() > width or y.min() > height:
+            continue                                                         # off screen
+        j0, j1 = int(max(np.floor(x.min()) - 1, 0)) // TILE, int(min(np.ceil(x.max()) + 1, width - 1)) // TILE
+        i0, i1 = int(max(np.floor(y.min()) - 1, 0)) // TILE, int(min(np.ceil(y.max()) + 1, height - 1)) // TILE
+        grid[i0:i1 + 1, j0:j1 + 1] = True
+    return reach
 
 
 def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geometry, lights: LightArrays,
@@ -61,7 +89,8 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
                  np.zeros(1, np.int32) if empty else geo.face_material, materials_of(geo), lights.ambient,
                  mode, refl, eye, ortho, forward, face_light, vertex_light, lights.table, *surface_arrays(geo),
                  np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material], halo, bool((halo[:, 3] > 0).any()),
-                 world_from_view, tan_x, tan_y, halos, color,
+                 world_from_view, tan_x, tan_y, halos, glow_tiles(halos, camera, width, height, args[2], len(overflow)),
+                 color,
                  components if want else np.zeros((4, 1, 1, 3), np.float32), want, overflow)
     if overflow.sum():
         warnings.warn(f"{int(overflow.sum())} pixels had more than max_layers = {n_layers} transparent layers: "
