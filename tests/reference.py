@@ -89,10 +89,8 @@ def covers(xy, p):
     return True
 
 
-def rasterize(clip, tris, skip, width, height, cull_back=False):
-    """-> (tri (H, W) int32, depth (H, W) float32): the nearest triangle of every pixel."""
-    tri_buf = np.full((height, width), -1, np.int32)
-    depth = np.full((height, width), np.inf, np.float32)
+def fragments(clip, tris, skip, width, height, cull_back=False):
+    """Every (i, j, t, z) with triangle t covering pixel (i, j), z its float32 z_ndc there."""
     for t, corners in enumerate(tris):
         if skip[t]:
             continue
@@ -106,9 +104,16 @@ def rasterize(clip, tris, skip, width, height, cull_back=False):
                 p = (j * SUBPIXEL + HALF, i * SUBPIXEL + HALF)
                 if covers(xy, p):
                     lam = [edge(xy[(k + 1) % 3], xy[(k + 2) % 3], p) / area for k in range(3)]
-                    zp = np.float32(sum(lk * zk for lk, zk in zip(lam, z)))
-                    if zp < depth[i, j]:
-                        depth[i, j], tri_buf[i, j] = zp, t
+                    yield i, j, t, np.float32(sum(lk * zk for lk, zk in zip(lam, z)))
+
+
+def rasterize(clip, tris, skip, width, height, cull_back=False):
+    """-> (tri (H, W) int32, depth (H, W) float32): the nearest triangle of every pixel."""
+    tri_buf = np.full((height, width), -1, np.int32)
+    depth = np.full((height, width), np.inf, np.float32)
+    for i, j, t, zp in fragments(clip, tris, skip, width, height, cull_back):
+        if zp < depth[i, j]:
+            depth[i, j], tri_buf[i, j] = zp, t
     return tri_buf, depth
 
 
@@ -234,20 +239,9 @@ def composite_layers(clip, tris, width, height, alpha, color, max_layers, behind
     -> (H, W, 4) colour (alpha = 1 - T (1 - behind alpha))."""
     out = np.array(behind, dtype=np.float64)
     frags = [[[] for _ in range(width)] for _ in range(height)]
-    for t, corners in enumerate(tris):
-        xy = [snap(clip[v], width, height) for v in corners]
-        area = edge(xy[0], xy[1], xy[2])
-        if area == 0:
-            continue
-        z = [clip[v][2] / clip[v][3] for v in corners]
-        for i in range(height):
-            for j in range(width):
-                p = (j * SUBPIXEL + HALF, i * SUBPIXEL + HALF)
-                if covers(xy, p):
-                    lam = [edge(xy[(k + 1) % 3], xy[(k + 2) % 3], p) / area for k in range(3)]
-                    zp = np.float32(sum(lk * zk for lk, zk in zip(lam, z)))
-                    if zp < opaque_z[i, j]:
-                        frags[i][j].append((zp, t))
+    for i, j, t, zp in fragments(clip, tris, np.zeros(len(tris), bool), width, height):
+        if zp < opaque_z[i, j]:
+            frags[i][j].append((zp, t))
     for i in range(height):
         for j in range(width):
             layers = [t for _, t in sorted(frags[i][j])]
