@@ -330,18 +330,8 @@ def markdown(meta, rows, d, tgts) -> str:
                  f"{fmt(r.get('ratio'), 2)} | {fmt(r.get('psnr_db'), 1)} | {fmt(other_load(r), 0)} |")
         if "gl_error" in r:
             notes.append(f"- {r['label']}: GL failed: {r['gl_error']}")
-        if r.get("jit_compiled"):
-            notes.append(f"- {r['label']}: first frame includes numba compiling {', '.join(r['jit_compiled'])} "
-                         "(cache not warm: was the source edited during the run?)")
     gl_skips = sorted({r["gl_skipped"] for r in rows if "gl_skipped" in r})
-    versions = list(dict.fromkeys(r["source"] for r in rows))
-    if len(versions) > 1:
-        notes.append(f"- src/ombrage changed during the run: rows measured {len(versions)} versions "
-                     f"({', '.join(versions)}; see `source` in results.json)")
-    busy = [r["label"] for r in rows if (other_load(r) or 0) > meta["max_load"]]
-    if busy:
-        notes.append(f"- {len(busy)} rows ran while other processes used more than {meta['max_load']:.0f}% of the "
-                     f"machine (column 'other load'), even after {meta['retries']} reruns: their times are noisy")
+    notes += run_notes(rows, meta)
     L += [""] + [f"- GL column empty where: {s}" for s in gl_skips] + notes
     L += ["", "## Derived checks", "", "| check | value |", "|---|---|"]
     for c in d["triangle_scaling"] + d["pixel_scaling"]:
@@ -518,6 +508,22 @@ GROUP_TEXT = {
 }
 
 
+def run_notes(rows, meta) -> list[str]:
+    """The notes every table gets: rows whose first frame compiled kernels, sources that changed
+    during the run, rows measured while other processes were busy."""
+    notes = [f"- {r['label']}: first frame includes numba compiling {', '.join(r['jit_compiled'])} "
+             "(cache not warm: was the source edited during the run?)" for r in rows if r.get("jit_compiled")]
+    versions = list(dict.fromkeys(r["source"] for r in rows if "source" in r))
+    if len(versions) > 1:
+        notes.append(f"- src/ombrage changed during the run: rows measured {len(versions)} versions "
+                     f"({', '.join(versions)}; see `source` in the JSON)")
+    busy = [r["label"] for r in rows if (other_load(r) or 0) > meta["max_load"]]
+    if busy:
+        notes.append(f"- {len(busy)} rows ran while other processes used more than {meta['max_load']:.0f}% of the "
+                     f"machine (column 'other load'), even after {meta['retries']} reruns: their times are noisy")
+    return notes
+
+
 def group_markdown(group: str, meta, rows, d, tgts) -> str:
     L = [f"# ombrage benchmarks: {group} ({meta['mode']})", "",
          f"{meta['date']} | {meta['cpu']} ({meta['cpus']} CPUs) | Python {meta['python']} | numba {meta['numba']} "
@@ -553,22 +559,8 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
                      f"{fmt(overflow_pixels(r))} |")
         L.append(line + f" {fmt(r.get('minflt_per_frame'), 0)} | {fmt(100 * r['coverage'], 1)} | "
                  f"{fmt(other_load(r), 0)} |")
-    notes = []
-    for r in rows:
-        if r.get("jit_compiled"):
-            notes.append(f"- {r['label']}: first frame includes numba compiling {', '.join(r['jit_compiled'])} "
-                         "(cache not warm: was the source edited during the run?)")
-        for w in r.get("warnings", []):
-            notes.append(f"- {r['label']}: ombrage warned: {w}")
-    versions = list(dict.fromkeys(r["source"] for r in rows if "source" in r))
-    if len(versions) > 1:
-        notes.append(f"- src/ombrage changed during the run: rows measured {len(versions)} versions "
-                     f"({', '.join(versions)}; see `source` in the JSON)")
-    busy = [r["label"] for r in rows if (other_load(r) or 0) > meta["max_load"]]
-    if busy:
-        notes.append(f"- {len(busy)} rows ran while other processes used more than {meta['max_load']:.0f}% of the "
-                     f"machine (column 'other load'), even after {meta['retries']} reruns: their times are noisy")
-    L += [""] + notes
+    notes = [f"- {r['label']}: ombrage warned: {w}" for r in rows for w in r.get("warnings", [])]
+    L += [""] + notes + run_notes(rows, meta)
     if d.get("paired"):
         L += ["", "## Paired: reference and variants in turn, in one process", "",
               f"Each set ({d['paired'][0].get('rounds', '?')} rounds) renders its reference and its variants one after "

@@ -66,8 +66,9 @@ def surface_arrays(geo: Geometry) -> tuple:
 
 def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, reflection: str,
           two_sided: bool, eye, forward, ortho: bool, background, want_components: bool = False,
-          color: np.ndarray | None = None):
-    """Returns (color (H, W, 4) float32, components (4, H, W, 3) float32 or None)."""
+          color: np.ndarray | None = None, surface: tuple | None = None):
+    """Returns (color (H, W, 4) float32, components (4, H, W, 3) float32 or None).
+    surface: ``surface_arrays(geo)`` if the caller has it (the blending stage reads it too)."""
     height, width = frags.face.shape
     mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
     eye = np.asarray(eye, dtype=np.float64)
@@ -78,7 +79,7 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
     parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
                  materials_of(geo), lights.ambient, mode, refl, two_sided, eye, ortho, forward,
-                 face_light, vertex_light, lights.table, *surface_arrays(geo),
+                 face_light, vertex_light, lights.table, *(surface or surface_arrays(geo)),
                  np.asarray(background, np.float64), color, components, want_components)
     return color, (components if want_components else None)
 
