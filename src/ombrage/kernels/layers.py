@@ -39,17 +39,20 @@ def _sort_key(z_bits, t):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _sorted_insert(keys, n, p, key, n_layers):
-    """key into pixel p's slots keys[p], kept sorted; past n_layers the largest falls off."""
+    """key into pixel p's slots keys[p], kept sorted; past n_layers the largest falls off.
+
+    The key passes through the slots in order, each keeping the smaller of itself and the
+    key and passing the larger on: a min and a max per slot, no branch that depends on
+    the keys (a search that stops where the key belongs mispredicts about twice a
+    fragment: that cost half as much again as this whole loop)."""
     used = min(n[p], n_layers)
     n[p] += 1
-    pos = used
-    while pos > 0 and keys[p, pos - 1] > key:
-        pos -= 1
-    if pos >= n_layers:
-        return
-    for s in range(min(used, n_layers - 1), pos, -1):
-        keys[p, s] = keys[p, s - 1]
-    keys[p, pos] = key
+    for s in range(used):
+        held = keys[p, s]
+        keys[p, s] = min(held, key)
+        key = max(held, key)
+    if used < n_layers:
+        keys[p, used] = key
 
 
 @njit(cache=True, error_model="numpy", inline="always")
