@@ -167,6 +167,43 @@ def test_lighting_aovs_of_layers_add_up_to_the_composite():
     assert frame.aovs["emission"][20, 20].sum() > 0.4 * 0.15           # the material's and the glow
 
 
+def test_an_all_transparent_frame_skips_the_opaque_pass_and_gives_the_same_image(monkeypatch):
+    # nothing opaque: rasterization returns blank Fragments without drawing, shading fills
+    # the background; the frame, its depth and every AOV equal those of the full passes
+    from ombrage.pipeline import raster
+    lights = [ombrage.AmbientLight(intensity=0.3), ombrage.PointLight(position=(0.5, 0.5, 2.0),
+                                                                    halo=LightHalo(radius=0.4, intensity=0.5))]
+    shiny = ombrage.Material(diffuse=(0.6, 0.3, 0.2), specular=(0.3, 0.3, 0.3), opacity=0.5)
+    objects = [ombrage.SceneObject(primitives.sphere(0.6, 24, 13), shiny),
+               quad(0.3, glass((0.0, 0.4, 0.8), 0.3), offset=(0.3, 0.1)),
+               ombrage.SceneObject(primitives.sphere(0.3, 16, 9), ombrage.Material(halo=Halo(density=2.0)),
+                                   translate=(-0.4, 0.3, 0.5))]
+    scene = ombrage.Scene(objects, lights, ORTHO, ombrage.RenderSettings(width=40, height=36, background=(0.1, 0.2, 0.3)))
+    aovs = ("depth", "normal", "emission", "ambient", "diffuse", "specular")
+    calls = []
+    blank = raster.Fragments.none
+
+    def counted(width, height):
+        calls.append((width, height))
+        return blank(width, height)
+
+    monkeypatch.setattr(raster.Fragments, "none", staticmethod(counted))
+    fast = ombrage.render(scene, aovs=aovs)
+    assert calls == [(40, 36)]                                      # the shortcut was taken
+
+    def drawn(width, height):                                       # the full passes, drawing nothing
+        frags = raster.Fragments.empty(width, height)
+        frags.face[:], frags.bary[:], frags.depth[:], frags.zndc[:] = -1, 0.0, np.inf, np.inf
+        return frags
+
+    monkeypatch.setattr(raster.Fragments, "none", staticmethod(drawn))
+    full = ombrage.render(scene, aovs=aovs)
+    assert np.array_equal(fast.color, full.color) and np.array_equal(fast.depth, full.depth)
+    for name in aovs[1:]:
+        assert np.array_equal(fast.aovs[name], full.aovs[name]), name
+    assert fast.color[..., 3].min() == 0.0 and fast.color[..., 3].max() > 0.5
+
+
 def halo_scene(occluder=False, density=3.0, r=0.5):
     material = ombrage.Material(halo=Halo(color=(1.0, 1.0, 1.0), density=density))
     objs = [ombrage.SceneObject(primitives.sphere(r, 128, 64), material)]

@@ -28,11 +28,21 @@ class Fragments:
     bary: np.ndarray
     depth: np.ndarray
     zndc: np.ndarray | None = None
+    blank: bool = False         # no pixel covered (face and bary are then read-only views)
 
     @classmethod
     def empty(cls, width: int, height: int) -> "Fragments":
         return cls(np.empty((height, width), np.int32), np.empty((height, width, 3), np.float32),
                    np.empty((height, width), np.float32), np.empty((height, width), np.float32))
+
+    @classmethod
+    def none(cls, width: int, height: int) -> "Fragments":
+        """No fragment anywhere, without rasterizing: constant read-only views for face and
+        bary (no memory to fill); depth and zndc, both +inf, one array (the kernels read
+        zndc; depth goes into the Frame)."""
+        depth = np.full((height, width), np.inf, np.float32)
+        return cls(np.broadcast_to(np.int32(-1), (height, width)), np.broadcast_to(np.float32(0), (height, width, 3)),
+                   depth, depth, blank=True)
 
 
 def prepare(ri: RasterInput, width, height, cull_backfaces, select):
@@ -57,6 +67,8 @@ def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
               perspective_correct: bool, select: np.ndarray | None = None) -> Fragments:
     """Z-buffered, tile-parallel rasterization with the top-left fill rule.
     select (T,) bool: the triangles to draw (default: all)."""
+    if select is not None and not select.any():         # all transparent: no opaque pass
+        return Fragments.none(width, height)
     out = Fragments.empty(width, height)
     args = prepare(ri, width, height, cull_backfaces, select)
     parallel_for(rasterize_tiles, len(args[0]) - 1, *args, perspective_correct,

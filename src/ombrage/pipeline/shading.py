@@ -59,7 +59,7 @@ def surface_arrays(geo: Geometry) -> tuple:
     forms = np.zeros((1, 9))
     if len(geo.faces) and any(t.filter == "trilinear" for t in geo.textures):
         forms = np.empty((len(geo.faces), 9))
-        parallel_for(k.uv_forms, len(geo.faces), geo.faces, geo.clip, geo.uv, forms)
+        parallel_for(k.uv_forms, len(geo.faces), geo.faces, geo.clip, geo.uv, forms, grain=50_000)
     texels = pack.texels if geo.textures or np.any(maps[:, 4] > 0) else None
     return maps, geo.uv, geo.vcolor, forms, texels, pack.levels, pack.info
 
@@ -73,9 +73,13 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
     eye = np.asarray(eye, dtype=np.float64)
     forward = np.asarray(forward, dtype=np.float64)
-    face_light, vertex_light = light_tables(geo, lights, mode, refl, eye, forward, ortho, two_sided)
     if color is None:
         color = np.empty((height, width, 4), np.float32)
+    if frags.blank:                                     # nothing to shade: the background, alpha 0
+        color[0] = np.array([*np.asarray(background, np.float32)[:3], 0.0], np.float32)
+        color[1:] = color[0]                            # whole rows at a time: a fast copy
+        return color, (np.zeros((4, height, width, 3), np.float32) if want_components else None)
+    face_light, vertex_light = light_tables(geo, lights, mode, refl, eye, forward, ortho, two_sided)
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
     parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
                  materials_of(geo), lights.ambient, mode, refl, two_sided, eye, ortho, forward,
