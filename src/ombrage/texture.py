@@ -123,8 +123,9 @@ class TexturePack:
     """Every texture of a frame, flattened for the kernels.
 
     texels (N,) float32 all levels of all textures, RGBA interleaved; levels (L, 3) int64
-    rows (offset, height, width); info (T, 4) int64 rows (first level, level count,
-    filter index, wrap index).
+    rows (offset, height, width); info (T, 5) int64 rows (first level, level count,
+    filter index, wrap index, 1 if the alpha channel is not 1 everywhere else 0: the
+    kernels then neither read nor filter it).
     """
 
     texels: np.ndarray
@@ -138,7 +139,7 @@ def pack_textures(textures: list) -> TexturePack:
     for tex in textures:
         mipmapped = tex.filter == "trilinear"
         pyramid = tex.levels() if mipmapped else tex.levels()[:1]
-        info.append((len(levels), len(pyramid), FILTERS.index(tex.filter), WRAPS.index(tex.wrap)))
+        info.append((len(levels), len(pyramid), FILTERS.index(tex.filter), WRAPS.index(tex.wrap), int(not tex.opaque)))
         for a in pyramid:
             levels.append((offset, a.shape[0], a.shape[1]))
             offset += a.size
@@ -147,4 +148,4 @@ def pack_textures(textures: list) -> TexturePack:
         texels = np.zeros(4, np.float32)
     else:
         texels = chunks[0] if len(chunks) == 1 else np.concatenate(chunks)
-    return TexturePack(texels, np.array(levels, np.int64).reshape(-1, 3), np.array(info, np.int64).reshape(-1, 4))
+    return TexturePack(texels, np.array(levels, np.int64).reshape(-1, 3), np.array(info, np.int64).reshape(-1, 5))

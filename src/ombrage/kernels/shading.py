@@ -224,7 +224,8 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
         x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
         dux, dvx, duy, dvy = uv_derivatives(forms, f, x_ndc, y_ndc, width, height)
     ar = ag = ab = sr = sg = sb = er = eg = eb = opacity = 1.0
-    for slot in range(4):                                        # one sampling call site: a smaller kernel
+    slots = 4 if t1 >= 0 or t2 >= 0 or t3 >= 0 else 1           # the usual case: a diffuse map alone
+    for slot in range(slots):                                    # one sampling call site: a smaller kernel
         tex = maps[m, slot]
         if tex < 0:
             continue

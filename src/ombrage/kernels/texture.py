@@ -30,8 +30,9 @@ def wrap_index(i, n, mode):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def level_sample(texels, levels, level, u, v, bilinear, wrap):
-    """The RGBA sample (a 4-tuple) of one mipmap level at (u, v)."""
+def level_sample(texels, levels, level, u, v, bilinear, wrap, alpha):
+    """The RGBA sample (a 4-tuple) of one mipmap level at (u, v); alpha False: the texture's
+    alpha is 1 everywhere, so it is neither read nor filtered (a quarter of the work)."""
     offset, h, w = levels[level, 0], levels[level, 1], levels[level, 2]
     x, y = u * w, (1.0 - v) * h                         # y grows downwards through the rows
     # texel offsets as unsigned integers: numba then indexes without its negative-index test
@@ -40,7 +41,7 @@ def level_sample(texels, levels, level, u, v, bilinear, wrap):
         j = wrap_index(np.int64(math.floor(x)), w, wrap)
         base = np.uint64(offset + (i * w + j) * 4)
         return (np.float64(texels[base]), np.float64(texels[base + _1]),
-                np.float64(texels[base + _2]), np.float64(texels[base + _3]))
+                np.float64(texels[base + _2]), np.float64(texels[base + _3]) if alpha else 1.0)
     x, y = x - 0.5, y - 0.5
     j0, i0 = math.floor(x), math.floor(y)
     fx, fy = x - j0, y - i0
@@ -58,7 +59,8 @@ def level_sample(texels, levels, level, u, v, bilinear, wrap):
     return (w00 * texels[p00] + w01 * texels[p01] + w10 * texels[p10] + w11 * texels[p11],
             w00 * texels[p00 + _1] + w01 * texels[p01 + _1] + w10 * texels[p10 + _1] + w11 * texels[p11 + _1],
             w00 * texels[p00 + _2] + w01 * texels[p01 + _2] + w10 * texels[p10 + _2] + w11 * texels[p11 + _2],
-            w00 * texels[p00 + _3] + w01 * texels[p01 + _3] + w10 * texels[p10 + _3] + w11 * texels[p11 + _3])
+            w00 * texels[p00 + _3] + w01 * texels[p01 + _3] + w10 * texels[p10 + _3] + w11 * texels[p11 + _3]
+            if alpha else 1.0)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -71,17 +73,17 @@ def sample(texels, levels, info, tex, u, v, rho2):
     by comparing rho2 with powers of 4, not from the logarithm: the texel address then
     does not wait for a log2 (a long dependency chain per pixel that cost 70 % more time).
     """
-    first, count, filt, wrap = info[tex, 0], info[tex, 1], info[tex, 2], info[tex, 3]
+    first, count, filt, wrap, alpha = info[tex, 0], info[tex, 1], info[tex, 2], info[tex, 3], info[tex, 4] != 0
     if filt != TRILINEAR or count == 1:
-        return level_sample(texels, levels, first, u, v, filt != NEAREST, wrap)
+        return level_sample(texels, levels, first, u, v, filt != NEAREST, wrap, alpha)
     lo = 0
     while rho2 >= 4.0 and lo < count - 1:               # rho2 / 4^lo in [1, 4) below the top level
         rho2 *= 0.25
         lo += 1
-    r, g, b, a = level_sample(texels, levels, first + lo, u, v, True, wrap)
+    r, g, b, a = level_sample(texels, levels, first + lo, u, v, True, wrap, alpha)
     if rho2 > 1.0 and lo < count - 1:
         f = 0.5 * math.log2(rho2)                       # the fraction of lambda, in (0, 1)
-        r1, g1, b1, a1 = level_sample(texels, levels, first + lo + 1, u, v, True, wrap)
+        r1, g1, b1, a1 = level_sample(texels, levels, first + lo + 1, u, v, True, wrap, alpha)
         r, g, b, a = r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b), a + f * (a1 - a)
     return r, g, b, a
 

@@ -19,13 +19,15 @@ __all__ = ["parallel_for"]
 CHUNKS_PER_THREAD = 8          # small enough chunks that uneven rows still balance
 
 
-def parallel_for(kernel, n: int, *args) -> None:
-    """Calls ``kernel(lo, hi, *args)`` over chunks [lo, hi) covering range(n)."""
+def parallel_for(kernel, n: int, *args, grain: int = 1) -> None:
+    """Calls ``kernel(lo, hi, *args)`` over chunks [lo, hi) covering range(n), of at least
+    ``grain`` items each (a light kernel runs on the calling thread when n < 2 grain:
+    starting the threads would cost more, about a millisecond)."""
     threads = numba.get_num_threads()
-    if threads <= 1 or n < 2:
+    chunks = min(n // max(grain, 1), threads * CHUNKS_PER_THREAD)
+    if threads <= 1 or chunks < 2:
         kernel(0, n, *args)
         return
-    chunks = min(n, threads * CHUNKS_PER_THREAD)
     bounds = [n * c // chunks for c in range(chunks + 1)]
     with ThreadPoolExecutor(threads) as pool:
         for future in [pool.submit(kernel, bounds[c], bounds[c + 1], *args) for c in range(chunks)]:
