@@ -44,11 +44,38 @@ def _pow(x, n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _pow_whole(x, k):
+    """x**k for a whole k >= 0 by repeated squaring (0**0 = 1)."""
+    result = 1.0
+    while k > 0:
+        if k & 1:
+            result *= x
+        x *= x
+        k >>= 1
+    return result
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _specular_power(c2, n, whole):
+    """cos**n from c2 = cos**2 (cos in [0, 1]): for a whole n (whole: n is one, up to
+    1024), (c2)**(n // 2), times cos if n is odd; else exp(n/2 log c2). From the square,
+    Blinn-Phong's cos = N.H / |H| needs no square root."""
+    if whole:
+        k = int(n)
+        r = _pow_whole(c2, k >> 1)
+        return r * math.sqrt(c2) if k & 1 else r
+    if c2 <= 0.0:
+        return 1.0 if n == 0.0 else 0.0
+    return math.exp(0.5 * n * math.log(c2))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection, lights):
     """Sums over the lights at one point: (dr, dg, db, sr, sg, sb) with
     d = sum F S I max(0, N.L) and s = sum F S I spec. All vectors unit, pointing away.
     lights: LightArrays.table (L, 15)."""
     dr = dg = db = sr = sg = sb = 0.0
+    whole = shininess <= 1024.0 and shininess == math.floor(shininess)      # once, not per light
     for k in range(lights.shape[0]):
         ax, ay, az = lights[k, 4], lights[k, 5], lights[k, 6]            # the axis
         if lights[k, 0] == 1.0:                             # directional
@@ -61,7 +88,8 @@ def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection, lights
                 continue
             inv_d = 1.0 / d
             lx, ly, lz = lx * inv_d, ly * inv_d, lz * inv_d
-            f = 1.0 / max(lights[k, 10] + (lights[k, 11] + lights[k, 12] * d) * d, 1e-30)
+            att = lights[k, 10] + (lights[k, 11] + lights[k, 12] * d) * d
+            f = 1.0 if att == 1.0 else 1.0 / max(att, 1e-30)           # no division without attenuation
             if ax != 0.0 or ay != 0.0 or az != 0.0:
                 cos_a = -(lx * ax + ly * ay + lz * az)
                 if cos_a < lights[k, 13]:                   # outside the cone
@@ -76,14 +104,15 @@ def light_sums(px, py, pz, nx, ny, nz, vx, vy, vz, shininess, reflection, lights
         db += f * rb * ndotl
         if reflection == PHONG:
             rx, ry, rz = 2.0 * ndotl * nx - lx, 2.0 * ndotl * ny - ly, 2.0 * ndotl * nz - lz
-            c = rx * vx + ry * vy + rz * vz
+            c = max(rx * vx + ry * vy + rz * vz, 0.0)
+            s = f * (_pow_whole(c, int(shininess)) if whole else _pow(c, shininess))
         elif reflection == BLINN_PHONG:
             hx, hy, hz = lx + vx, ly + vy, lz + vz
-            hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-            c = (nx * hx + ny * hy + nz * hz) / hn if hn > 0.0 else 0.0
+            nh, hh = nx * hx + ny * hy + nz * hz, hx * hx + hy * hy + hz * hz
+            c2 = nh * nh / hh if nh > 0.0 and hh > 0.0 else 0.0        # (N.H / |H|)**2
+            s = f * _specular_power(c2, shininess, whole)
         else:
             continue
-        s = f * _pow(max(c, 0.0), shininess)
         sr += s * rr
         sg += s * rg
         sb += s * rb
