@@ -91,14 +91,24 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     """
     height, width = opaque_zndc.shape
     n_mat = halo.shape[0]
+    keys = np.empty((TILE * TILE, n_layers), dtype=np.int64)        # sorted (z, triangle) per pixel
+    z32 = np.empty(1, dtype=np.float32)                             # to read a z's bits
+    z_bits = z32.view(np.int32)
+    n = np.empty(TILE * TILE, dtype=np.int32)                       # fragments, pixel (a, b) at a * TILE + b
+    q = np.empty(TILE * TILE, dtype=np.int64)                       # and the sum of their alpha_q
+    lf = np.empty((TILE, n_layers), dtype=np.int32)                 # a row's kept fragments: face
+    lb = np.empty((TILE, n_layers, 3), dtype=np.float32)            # barycentrics
+    ld = np.empty((TILE, n_layers), dtype=np.float32)               # view depth
+    lc = np.empty((TILE, n_layers, 4), dtype=np.float32)            # colour, opacity
+    lx = np.empty((TILE, n_layers if want_components else 1, 12), dtype=np.float32)
+    inside = np.empty(max(n_mat, 1))                                # depth where the ray entered volume m
     for k in range(tile0, tile1):
+        if start[k] == start[k + 1] and not glow_tile[k]:
+            continue                                                # nothing to composite here
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
-        keys = np.empty((TILE * TILE, n_layers), dtype=np.int64)    # sorted (z, triangle) per pixel
-        z32 = np.empty(1, dtype=np.float32)                         # to read a z's bits
-        z_bits = z32.view(np.int32)
-        n = np.zeros(TILE * TILE, dtype=np.int32)                   # fragments, pixel (a, b) at a * TILE + b
-        q = np.zeros(TILE * TILE, dtype=np.int64)                   # and the sum of their alpha_q
+        n[:] = 0
+        q[:] = 0
         for m in range(start[k], start[k + 1]):
             t = items[m]
             i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
@@ -126,12 +136,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                     w1 += a1 * SUBPIXEL
                     w2 += a2 * SUBPIXEL
         # row by row: resolve, then shade, every kept fragment, then composite each pixel
-        lf = np.empty((TILE, n_layers), dtype=np.int32)             # face
-        lb = np.empty((TILE, n_layers, 3), dtype=np.float32)        # barycentrics
-        ld = np.empty((TILE, n_layers), dtype=np.float32)           # view depth
-        lc = np.empty((TILE, n_layers, 4), dtype=np.float32)        # colour, opacity
-        lx = np.empty((TILE, n_layers if want_components else 1, 12), dtype=np.float32)
-        inside = np.full(max(n_mat, 1), -1.0)               # depth where the ray entered volume m
+        inside[:] = -1.0
         over = 0
         for i in range(ti0, ti1 + 1):
             a = i - ti0
