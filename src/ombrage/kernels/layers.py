@@ -90,7 +90,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     more than K fragments.
     """
     height, width = opaque_zndc.shape
-    n_mat = halo.shape[0]
+    n_mat, n_glow = halo.shape[0], light_halo.shape[0]
     keys = np.empty((TILE * TILE, n_layers), dtype=np.int64)        # sorted (z, triangle) per pixel
     z32 = np.empty(1, dtype=np.float32)                             # to read a z's bits
     z_bits = z32.view(np.int32)
@@ -178,7 +178,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                 if count > n_layers:
                     over += 1
                 ox = oy = oz = dx = dy = dz = stretch = 0.0
-                if any_halo or light_halo.shape[0]:         # only halos need the pixel's ray
+                if any_halo or n_glow:                      # only halos need the pixel's ray
                     ox, oy, oz, dx, dy, dz, stretch = pixel_ray(i, j, width, height, eye, ortho, forward,
                                                                  world_from_view, tan_x, tan_y)
                 end = opaque_depth[i, j]
@@ -199,7 +199,9 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                 er_ = eg_ = eb_ = ar_ = ag_ = ab_ = dr_ = dg_ = db_ = sr_ = sg_ = sb_ = 0.0   # and components
                 q_exact = np.int64(0)
                 for s in range(used + 1):
-                    d = end if s == used else min(np.float64(ld[b, s]), end)
+                    d = end
+                    if s < used and (any_halo or n_glow):
+                        d = min(np.float64(ld[b, s]), end)
                     if any_halo:
                         d_vol = d
                         if s == used and not d < np.inf:
@@ -214,7 +216,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                                 gb += tr * h * halo[m, 2]
                                 tr *= 1.0 - h
                                 inside[m] = d_vol
-                    for h in range(light_halo.shape[0]):    # light glows in this stretch
+                    for h in range(n_glow):                 # light glows in this stretch
                         before = ld[b, s - 1] if s > 0 else 0.0
                         if before <= light_halo[h, 7] < d:
                             g = glow(light_halo, h, ox, oy, oz, dx, dy, dz)
@@ -233,7 +235,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                         alpha = 1.0 - 2.0 ** (-(q[a * TILE + b] - q_exact) / Q_SCALE)
                     else:
                         alpha = np.float64(lc[b, s, 3])
-                        q_exact += q_face[f]
+                        if count > n_layers:                # only a merged last slot needs it
+                            q_exact += q_face[f]
                     w = tr * alpha
                     cr += w * lc[b, s, 0]
                     cg += w * lc[b, s, 1]
