@@ -180,6 +180,28 @@ def test_two_sided_lights_back_faces_with_the_flipped_normal():
     assert np.all(culled.color[..., 3] == 0)
 
 
+@pytest.mark.parametrize("ortho", [False, True])
+def test_the_side_a_face_shows_is_the_side_every_point_of_it_shows(ortho):
+    # face_sides decides once per face; the sign of G.(eye - P) is the same at every point P
+    # of the face's plane, so it equals the per-point test at random points of each face
+    from ombrage.kernels.shading import face_sides
+    rng = np.random.default_rng(3)
+    p = rng.uniform(-1, 1, (300, 3))
+    faces = rng.integers(0, 300, (400, 3)).astype(np.int32)
+    eye, forward = np.array([0.3, -0.2, 4.0]), np.array([0.1, 0.2, -1.0]) / np.linalg.norm([0.1, 0.2, -1.0])
+    out = np.empty(400, np.uint8)
+    face_sides(0, 400, faces, p, eye, ortho, forward, out)
+    a, b, c = p[faces[:, 0]], p[faces[:, 1]], p[faces[:, 2]]
+    g = np.cross(b - a, c - a)
+    w = rng.dirichlet((1, 1, 1), 400)
+    point = w[:, :1] * a + w[:, 1:2] * b + w[:, 2:] * c
+    v = np.broadcast_to(-forward, point.shape) if ortho else eye - point
+    dot = np.einsum("fk,fk->f", g, v)
+    clear = np.abs(dot) > 1e-9 * np.linalg.norm(g, axis=1) * np.linalg.norm(v, axis=1)
+    assert clear.sum() > 390 and 100 < out.sum() < 300
+    assert np.array_equal(out[clear], (dot[clear] < 0).astype(np.uint8))
+
+
 def test_emission_and_ambient_aovs_sum_to_the_colour():
     material = ombrage.Material(emission=(0.05, 0.0, 0.1), specular=(0.5, 0.5, 0.5))
     lights = [ombrage.AmbientLight(intensity=0.2), ombrage.PointLight(position=(1, 1, 2))]

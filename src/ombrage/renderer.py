@@ -15,7 +15,7 @@ from .lights import pack_lights
 from .pipeline.clipping import clip_faces, clip_planes
 from .pipeline.blending import composite, light_halos
 from .pipeline.raster import rasterize
-from .pipeline.shading import shade, surface_arrays
+from .pipeline.shading import face_sides, shade, surface_arrays
 from .pipeline.vertex import gather
 from .scene import Scene
 
@@ -97,12 +97,15 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     lights = pack_lights(scene.lights)
     want = any(a in COMPONENTS for a in aovs)
     surface = surface_arrays(geo)                   # textures, read by shading and blending
-    color, components = shade(frags, geo, lights, s.shading, s.reflection, s.two_sided, eye, forward,
-                              cam.is_orthographic, s.background, want, surface=surface)
     halos = light_halos(scene.lights, cam.view_from_world())
-    if layered.any() or len(halos):
+    blend = layered.any() or len(halos)
+    # which faces show their back: two-sided lighting and the layers (both faces lit) read it
+    back_of = face_sides(geo, eye, forward, cam.is_orthographic) if s.two_sided or blend else None
+    color, components = shade(frags, geo, lights, s.shading, s.reflection, s.two_sided, eye, forward,
+                              cam.is_orthographic, s.background, want, surface=surface, back_of=back_of)
+    if blend:
         composite(raster_input, layered_tri, frags, geo, lights, s.shading, s.reflection, cam, s.width, s.height,
-                  s.perspective_correct, s.max_layers, halos, color, components, surface)
+                  s.perspective_correct, s.max_layers, halos, color, components, surface, back_of)
     out = {}
     if want:
         for index, name in enumerate(COMPONENTS):

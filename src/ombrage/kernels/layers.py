@@ -67,7 +67,7 @@ def _over(components, c, i, j, tr, r, g, b):
 def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w,
                     view_depth, n_direct, parent, piece_bary, n_vertices, perspective_correct,
                     opaque_zndc, opaque_depth, alpha_q, n_layers,
-                    faces, p_world, n_world, face_material, materials, ambient, mode, reflection,
+                    faces, back_of, p_world, n_world, face_material, materials, ambient, mode, reflection,
                     eye, ortho, forward, face_light, vertex_light, lights,
                     maps, uv, vcolor, forms, texels, levels, info,
                     q_face, halo, any_halo, world_from_view, tan_x, tan_y, light_halo, glow_tile,
@@ -160,7 +160,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                         factors = surface_at(f, faces[f, 0], faces[f, 1], faces[f, 2], w0, w1, w2, i, j, width,
                                              height, face_material[f], maps, uv, vcolor, forms, texels, levels, info)
                     er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
-                        f, w0, w1, w2, True, faces, p_world, n_world, face_material, materials, ambient,
+                        f, w0, w1, w2, True, back_of, faces, p_world, n_world, face_material, materials, ambient,
                         mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors)
                     lc[b, s, 0] = clamp01(er + ar + dr + sr)
                     lc[b, s, 1] = clamp01(eg + ag + dg + sg)

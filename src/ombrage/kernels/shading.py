@@ -275,29 +275,22 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def shade_fragment(f, w0, w1, w2, two_sided, faces, p_world, n_world, face_material, materials, ambient,
+def shade_fragment(f, w0, w1, w2, two_sided, back_of, faces, p_world, n_world, face_material, materials, ambient,
                    mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors):
     """The lighting equation at one fragment: face f, barycentrics (w0, w1, w2) in it, with
     ``factors`` the 10 texture and vertex-colour factors of ``surface_at`` there (all 1
     without either). Returns the 13-tuple emission (3), ambient (3), diffuse (3),
     specular (3) (unclamped: they add up to the colour) and the opacity (clamped, after
-    the material's alpha mode). See ``shade_pixels`` for the arrays. (The kernels call
+    the material's alpha mode). two_sided: the back faces lit on their side, back_of (F,)
+    uint8 (``face_sides``) says which faces show it. See ``shade_pixels`` for the arrays. (The kernels call
     surface_at themselves, under their own ``texels is None`` test, which numba then
     removes with all the texture code when a frame has no texture.)"""
     a, b, c3 = faces[f, 0], faces[f, 1], faces[f, 2]
     m = face_material[f]
-    back = 0
-    px = py = pz = vx = vy = vz = 0.0
-    if two_sided or mode == PHONG_SHADING:
+    back = back_of[f] if two_sided else 0              # the side the camera sees: one per face
+    if mode == PHONG_SHADING:
         px, py, pz = _interp3(p_world, a, b, c3, w0, w1, w2)
         vx, vy, vz = view_vector(px, py, pz, eye, ortho, forward)
-        if two_sided:
-            e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
-            e2x, e2y, e2z = p_world[c3, 0] - p_world[a, 0], p_world[c3, 1] - p_world[a, 1], p_world[c3, 2] - p_world[a, 2]
-            gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-            if gx * vx + gy * vy + gz * vz < 0.0:
-                back = 1
-    if mode == PHONG_SHADING:
         nx, ny, nz = _interp3(n_world, a, b, c3, w0, w1, w2)
         nx, ny, nz = _unit(nx, ny, nz)
         if back:
@@ -327,7 +320,7 @@ def shade_fragment(f, w0, w1, w2, two_sided, faces, p_world, n_world, face_mater
 
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material, materials, ambient,
-                 mode, reflection, two_sided, eye, ortho, forward, face_light, vertex_light, lights,
+                 mode, reflection, two_sided, back_of, eye, ortho, forward, face_light, vertex_light, lights,
                  maps, uv, vcolor, forms, texels, levels, info,
                  background, color, components, want_components):
     """Deferred shading: each covered pixel once, whatever the overdraw.
@@ -361,7 +354,7 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
                 factors = surface_at(f, faces[f, 0], faces[f, 1], faces[f, 2], w0, w1, w2, i, j, width, height,
                                      face_material[f], maps, uv, vcolor, forms, texels, levels, info)
             er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(
-                f, w0, w1, w2, two_sided, faces, p_world, n_world, face_material, materials, ambient,
+                f, w0, w1, w2, two_sided, back_of, faces, p_world, n_world, face_material, materials, ambient,
                 mode, reflection, eye, ortho, forward, face_light, vertex_light, lights, factors)
             color[i, j, 0] = clamp01(er + ar + dr + sr)
             color[i, j, 1] = clamp01(eg + ag + dg + sg)
@@ -372,6 +365,24 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
                 components[1, i, j, 0], components[1, i, j, 1], components[1, i, j, 2] = ar, ag, ab
                 components[2, i, j, 0], components[2, i, j, 1], components[2, i, j, 2] = dr, dg, db
                 components[3, i, j, 0], components[3, i, j, 1], components[3, i, j, 2] = sr, sg, sb
+
+
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+def face_sides(lo, hi, faces, p_world, eye, ortho, forward, out):
+    """out[f] = 1 if face f shows its back to the camera (its counter-clockwise normal G
+    points away from the eye: G.(eye - P) < 0, the same at every point P of its plane; for
+    an orthographic camera G.forward > 0), else 0; faces lo..hi-1. A degenerate face
+    (G = 0) shows its front."""
+    for f in range(lo, hi):
+        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+        e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
+        e2x, e2y, e2z = p_world[c, 0] - p_world[a, 0], p_world[c, 1] - p_world[a, 1], p_world[c, 2] - p_world[a, 2]
+        gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+        if ortho:
+            vx, vy, vz = -forward[0], -forward[1], -forward[2]
+        else:
+            vx, vy, vz = eye[0] - p_world[a, 0], eye[1] - p_world[a, 1], eye[2] - p_world[a, 2]
+        out[f] = 1 if gx * vx + gy * vy + gz * vz < 0.0 else 0
 
 
 @njit(cache=True, error_model="numpy", parallel=True)

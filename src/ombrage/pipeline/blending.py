@@ -14,7 +14,7 @@ from ..lights import LightArrays
 from .clipping import RasterInput
 from .parallel import parallel_for
 from .raster import Fragments, prepare
-from .shading import REFLECTIONS, SHADINGS, light_tables, materials_of
+from .shading import REFLECTIONS, SHADINGS, face_sides, light_tables, materials_of
 from .vertex import Geometry
 
 __all__ = ["light_halos", "composite"]
@@ -62,11 +62,12 @@ def glow_tiles(halos: np.ndarray, camera, width: int, height: int, tiles_x: int,
 def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geometry, lights: LightArrays,
               shading: str, reflection: str, camera, width: int, height: int, perspective_correct: bool,
               max_layers: int, halos: np.ndarray, color: np.ndarray, components: np.ndarray | None,
-              surface: tuple) -> None:
+              surface: tuple, back_of: np.ndarray | None = None) -> None:
     """Composites, in place over color (H, W, 4) (and components (4, H, W, 3) if given),
     the triangles flagged ``layered`` (T,) (transparent or halo), both faces, lit on the
     side they show, and the light halos (L, 8) rows of ``light_halos``; surface: the
-    frame's ``shading.surface_arrays``.
+    frame's ``shading.surface_arrays``; back_of: its ``shading.face_sides`` (computed here
+    if None).
 
     Up to ``max_layers`` fragments per pixel are kept; past them, the farthest are merged
     into the last, with a warning that counts the pixels."""
@@ -78,6 +79,8 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
     forward = np.asarray(camera.forward(), np.float64)
     ortho = camera.is_orthographic
     face_light, vertex_light = light_tables(geo, lights, mode, refl, eye, forward, ortho, True)
+    if back_of is None:
+        back_of = face_sides(geo, eye, forward, ortho)
     world_from_view = np.linalg.inv(camera.view_from_world())
     tan_y = camera.height / 2 if ortho else np.tan(np.radians(camera.fov_y) / 2)
     tan_x = tan_y * width / height
@@ -87,7 +90,7 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
     overflow = np.zeros(len(args[0]) - 1, np.int64)
     parallel_for(composite_tiles, len(args[0]) - 1, *args, perspective_correct,
                  opaque.zndc, opaque.depth, alpha_q, n_layers,
-                 np.zeros((1, 3), np.int32) if empty else geo.faces, geo.p_world, geo.n_world,
+                 np.zeros((1, 3), np.int32) if empty else geo.faces, back_of, geo.p_world, geo.n_world,
                  np.zeros(1, np.int32) if empty else geo.face_material, materials_of(geo), lights.ambient,
                  mode, refl, eye, ortho, forward, face_light, vertex_light, lights.table, *surface,
                  np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material], halo, bool((halo[:, 3] > 0).any()),

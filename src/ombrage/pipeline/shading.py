@@ -16,7 +16,7 @@ from .parallel import parallel_for
 from .raster import Fragments
 from .vertex import Geometry
 
-__all__ = ["shade", "light_tables", "surface_arrays", "materials_of", "SHADINGS", "REFLECTIONS"]
+__all__ = ["shade", "face_sides", "light_tables", "surface_arrays", "materials_of", "SHADINGS", "REFLECTIONS"]
 
 SHADINGS = {"flat": k.FLAT, "gouraud": k.GOURAUD, "phong": k.PHONG_SHADING}
 REFLECTIONS = {"lambert": k.LAMBERT, "phong": k.PHONG, "blinn-phong": k.BLINN_PHONG}
@@ -64,11 +64,22 @@ def surface_arrays(geo: Geometry) -> tuple:
     return maps, geo.uv, geo.vcolor, forms, texels, pack.levels, pack.info
 
 
+def face_sides(geo: Geometry, eye, forward, ortho: bool) -> np.ndarray:
+    """(F,) uint8: 1 for the faces that show their back to the camera (two-sided lighting
+    flips their normals), once per face and frame."""
+    out = np.zeros(max(len(geo.faces), 1), np.uint8)
+    if len(geo.faces):
+        parallel_for(k.face_sides, len(geo.faces), geo.faces, geo.p_world, np.asarray(eye, np.float64), ortho,
+                     np.asarray(forward, np.float64), out, grain=50_000)
+    return out
+
+
 def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, reflection: str,
           two_sided: bool, eye, forward, ortho: bool, background, want_components: bool = False,
-          color: np.ndarray | None = None, surface: tuple | None = None):
+          color: np.ndarray | None = None, surface: tuple | None = None, back_of: np.ndarray | None = None):
     """Returns (color (H, W, 4) float32, components (4, H, W, 3) float32 or None).
-    surface: ``surface_arrays(geo)`` if the caller has it (the blending stage reads it too)."""
+    surface: ``surface_arrays(geo)`` if the caller has it (the blending stage reads it too);
+    back_of: ``face_sides`` likewise (read if two_sided)."""
     height, width = frags.face.shape
     mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
     eye = np.asarray(eye, dtype=np.float64)
@@ -81,8 +92,10 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
         return color, (np.zeros((4, height, width, 3), np.float32) if want_components else None)
     face_light, vertex_light = light_tables(geo, lights, mode, refl, eye, forward, ortho, two_sided)
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
+    if back_of is None:
+        back_of = face_sides(geo, eye, forward, ortho) if two_sided else np.zeros(1, np.uint8)
     parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
-                 materials_of(geo), lights.ambient, mode, refl, two_sided, eye, ortho, forward,
+                 materials_of(geo), lights.ambient, mode, refl, two_sided, back_of, eye, ortho, forward,
                  face_light, vertex_light, lights.table, *(surface or surface_arrays(geo)),
                  np.asarray(background, np.float64), color, components, want_components)
     return color, (components if want_components else None)
