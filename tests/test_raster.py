@@ -213,3 +213,26 @@ def test_classify_and_clip_match_the_python_twin():
     assert np.allclose(pieces, ref_pieces, atol=1e-12)
     d = np.einsum("mkc,pc->mkp", pieces[:, :, :4], planes)
     assert np.all(d > -1e-9)                           # every piece inside every plane
+
+
+def test_scratch_fragments_are_kept_per_frame_size_and_plain_ones_are_fresh():
+    # the renderer rasterizes into the thread's kept arrays (no page faults every frame);
+    # a caller of rasterize() gets arrays of its own, and the depth is always fresh
+    clip, tris = screen_triangles([(1, 1), (7, 1), (1, 7)], 8, 8)
+    ri = RasterInput(clip, 1 / clip[:, 3], np.ones(len(clip)), tris, np.zeros(1, bool),
+                     np.empty(0, np.int32), np.empty((0, 3)), 1, len(clip))
+    a, b = rasterize(ri, 8, 8, False, True, scratch=True), rasterize(ri, 8, 8, False, True, scratch=True)
+    assert a.face is b.face and a.bary is b.bary and a.zndc is b.zndc and a.depth is not b.depth
+    c, d = rasterize(ri, 8, 8, False, True), rasterize(ri, 8, 8, False, True)
+    assert c.face is not d.face and c.face is not a.face and np.array_equal(c.face, a.face)
+    assert rasterize(ri, 8, 6, False, True, scratch=True).face.shape == (6, 8)     # another size: new arrays
+    # two frames in turn give the images each gives alone
+    scene = ombrage.Scene([ombrage.SceneObject(ombrage.primitives.sphere(0.5, 16, 8))],
+                          lights=[ombrage.PointLight(position=(1.0, 1.0, 2.0))],
+                          render=ombrage.RenderSettings(width=24, height=20))
+    scene.frame_objects()
+    first = ombrage.render(scene, aovs=("normal",))
+    other = ombrage.render(scene, width=24, height=20, shading="flat")
+    again = ombrage.render(scene, aovs=("normal",))
+    assert np.array_equal(first.color, again.color) and np.array_equal(first.depth, again.depth)
+    assert np.array_equal(first.aovs["normal"], again.aovs["normal"]) and not np.array_equal(first.color, other.color)

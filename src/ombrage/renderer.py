@@ -93,7 +93,7 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     layered = geo.layered[geo.face_material] if len(geo.faces) else np.zeros(0, bool)
     layered_tri = layered[raster_input.face_of_triangles()]
     frags = rasterize(raster_input, s.width, s.height, s.cull_backfaces, s.perspective_correct,
-                      select=~layered_tri if layered.any() else None)
+                      select=~layered_tri if layered.any() else None, scratch=True)   # frags stay in here
     lights = pack_lights(scene.lights)
     want = any(a in COMPONENTS for a in aovs)
     surface = surface_arrays(geo)                   # textures, read by shading and blending

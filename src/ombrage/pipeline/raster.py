@@ -6,6 +6,7 @@ surfaces are rasterized tile by tile by the blending stage (pipeline/blending.py
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,13 +64,34 @@ def prepare(ri: RasterInput, width, height, cull_backfaces, select):
             ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices)
 
 
+_scratch = threading.local()        # per thread: the last frame's face, bary and zndc arrays
+
+
+def _scratch_buffers(width: int, height: int):
+    """face, bary, zndc for a (height, width) frame, the same arrays as the calling thread's
+    previous frame of that size: fresh ones would be page-faulted in every frame (about
+    7000 faults, 15 % of a 1920x1080 frame, as glibc hands large blocks back to the kernel)."""
+    kept = getattr(_scratch, "frame", None)
+    if kept is None or kept[0] != (height, width):
+        kept = ((height, width), np.empty((height, width), np.int32), np.empty((height, width, 3), np.float32),
+                np.empty((height, width), np.float32))
+        _scratch.frame = kept
+    return kept[1:]
+
+
 def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
-              perspective_correct: bool, select: np.ndarray | None = None) -> Fragments:
+              perspective_correct: bool, select: np.ndarray | None = None, scratch: bool = False) -> Fragments:
     """Z-buffered, tile-parallel rasterization with the top-left fill rule.
-    select (T,) bool: the triangles to draw (default: all)."""
+    select (T,) bool: the triangles to draw (default: all). scratch: face, bary and zndc
+    are the calling thread's kept arrays, overwritten by its next scratch call (for the
+    renderer, whose Fragments never leave the frame; depth is always fresh)."""
     if select is not None and not select.any():         # all transparent: no opaque pass
         return Fragments.none(width, height)
-    out = Fragments.empty(width, height)
+    if scratch:
+        face, bary, zndc = _scratch_buffers(width, height)
+        out = Fragments(face, bary, np.empty((height, width), np.float32), zndc)
+    else:
+        out = Fragments.empty(width, height)
     args = prepare(ri, width, height, cull_backfaces, select)
     parallel_for(rasterize_tiles, len(args[0]) - 1, *args, perspective_correct,
                  out.face, out.bary, out.depth, out.zndc)
