@@ -69,7 +69,7 @@ def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.nd
         m = obj.world_from_object()
         normal_matrix = np.ascontiguousarray(np.linalg.inv(m[:3, :3]).T)
         parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), m, normal_matrix,
-                           clip_from_world, eye_forward, v0, p_world, n_world, clip, view_depth)
+                           clip_from_world, eye_forward, v0, p_world, n_world, clip, view_depth, grain=20_000)
         faces[f0:f0 + nf] = mesh.faces + v0
         face_material[f0:f0 + nf] = index
         vertex_material[v0:v0 + nv] = index
