@@ -23,29 +23,10 @@ MAT_SHININESS = 12
 NO_FACTORS = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)   # surface_at without maps
 
 
-@njit(cache=True, error_model="numpy")
-def _pow(x, n):
-    """x**n for x in [0, 1], n >= 0, with 0**0 = 1 as C's pow. A whole n up to 1024 (the
-    usual shininess) by repeated squaring: a few products instead of an exp and a log."""
-    if n == 0.0:
-        return 1.0
-    if x <= 0.0:
-        return 0.0
-    if n <= 1024.0 and n == math.floor(n):
-        k = int(n)
-        result = 1.0
-        while k > 0:
-            if k & 1:
-                result *= x
-            x *= x
-            k >>= 1
-        return result
-    return math.exp(n * math.log(x))
-
-
 @njit(cache=True, error_model="numpy", inline="always")
 def _pow_whole(x, k):
-    """x**k for a whole k >= 0 by repeated squaring (0**0 = 1)."""
+    """x**k for a whole k >= 0 by repeated squaring (0**0 = 1): a few products instead of
+    an exp and a log."""
     result = 1.0
     while k > 0:
         if k & 1:
@@ -53,6 +34,17 @@ def _pow_whole(x, k):
         x *= x
         k >>= 1
     return result
+
+
+@njit(cache=True, error_model="numpy")
+def _pow(x, n):
+    """x**n for x in [0, 1], n >= 0, with 0**0 = 1 as C's pow; a whole n up to 1024 (the
+    usual exponents) by repeated squaring."""
+    if n <= 1024.0 and n == math.floor(n):
+        return _pow_whole(x, int(n))
+    if x <= 0.0:
+        return 0.0
+    return math.exp(n * math.log(x))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
