@@ -243,3 +243,23 @@ def test_exr_output_keeps_the_floats(tmp_path):
     write_image(tmp_path / "f.exr", pixels)
     with openexr.File(str(tmp_path / "f.exr")) as f:
         assert np.array_equal(f.channels()["RGB"].pixels, pixels)
+
+
+@pytest.mark.parametrize("filter", ["nearest", "bilinear", "trilinear"])
+def test_a_diffuse_map_alone_and_with_neutral_maps_beside_it_give_the_same_image(filter):
+    # a diffuse map alone takes a straight path through the kernels; white specular and
+    # emission maps and an opaque opacity map beside it take the general one: same bits
+    tex = checker(8, colors=((0.9, 0.5, 0.2), (0.1, 0.3, 0.8)), texels_per_square=8, filter=filter)
+    white = checker(2, colors=((1, 1, 1), (1, 1, 1)), texels_per_square=2, filter=filter)
+    lights = [ombrage.AmbientLight(intensity=0.2), ombrage.PointLight(position=(0.5, 1.0, 2.0))]
+    cam = ombrage.Camera(position=(0, 0.8, 2.2), target=(0, 0, 0))
+
+    def image(**maps):
+        material = ombrage.Material(emission=(0.0, 0.0, 0.0), specular=(0.4, 0.4, 0.4), texture=tex, **maps)
+        scene = ombrage.Scene([ombrage.SceneObject(ombrage.primitives.sphere(0.7, 24, 12), material)], lights, cam)
+        return ombrage.render(scene, width=48, height=40)
+
+    alone = image()
+    beside = image(specular_map=white, emission_map=white, opacity_map=white)
+    assert alone.color[..., 3].sum() > 300
+    assert np.array_equal(alone.color, beside.color)

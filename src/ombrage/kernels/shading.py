@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .texture import TRILINEAR, sample
+from .texture import TRILINEAR, sample, sample_called
 
 LAMBERT, PHONG, BLINN_PHONG = 0, 1, 2
 FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2
@@ -231,22 +231,32 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
                texels, levels, info):
     """The texture and vertex-colour factors at one pixel of face f, a 10-tuple:
     k_ad (3) multiplies p_a and p_d, k_s (3) p_s, k_e (3) the emission, then opacity."""
+    t0, t1, t2, t3 = maps[m, 0], maps[m, 1], maps[m, 2], maps[m, 3]
+    u = w0 * uv[a, 0] + w1 * uv[b, 0] + w2 * uv[c, 0]
+    v = w0 * uv[a, 1] + w1 * uv[b, 1] + w2 * uv[c, 1]
+    if t0 >= 0 and t1 < 0 and t2 < 0 and t3 < 0 and not maps[m, 4]:
+        # the usual case, a diffuse map alone, straight through: the general loop below
+        # cost it 12 ns a pixel, a fifth of a trilinear sample
+        rho2 = 0.0
+        if info[t0, 2] == TRILINEAR:
+            x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
+            dux, dvx, duy, dvy = uv_derivatives(forms, f, x_ndc, y_ndc, width, height)
+            lev = info[t0, 0]
+            rho2 = footprint2(dux, dvx, duy, dvy, levels[lev, 2], levels[lev, 1])
+        r, g, b_, a_ = sample(texels, levels, info, t0, u, v, rho2)
+        return r, g, b_, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, a_
     kr = kg = kb = 1.0
     if maps[m, 4]:                                               # vertex colours
         kr, kg, kb = _interp3(vcolor, a, b, c, w0, w1, w2)
-    t0, t1, t2, t3 = maps[m, 0], maps[m, 1], maps[m, 2], maps[m, 3]
     if t0 < 0 and t1 < 0 and t2 < 0 and t3 < 0:
         return kr, kg, kb, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0
-    u = w0 * uv[a, 0] + w1 * uv[b, 0] + w2 * uv[c, 0]
-    v = w0 * uv[a, 1] + w1 * uv[b, 1] + w2 * uv[c, 1]
     dux = dvx = duy = dvy = 0.0
     if ((t0 >= 0 and info[t0, 2] == TRILINEAR) or (t1 >= 0 and info[t1, 2] == TRILINEAR)
             or (t2 >= 0 and info[t2, 2] == TRILINEAR) or (t3 >= 0 and info[t3, 2] == TRILINEAR)):
         x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
         dux, dvx, duy, dvy = uv_derivatives(forms, f, x_ndc, y_ndc, width, height)
     ar = ag = ab = sr = sg = sb = er = eg = eb = opacity = 1.0
-    slots = 4 if t1 >= 0 or t2 >= 0 or t3 >= 0 else 1           # the usual case: a diffuse map alone
-    for slot in range(slots):                                    # one sampling call site: a smaller kernel
+    for slot in range(4):
         tex = maps[m, slot]
         if tex < 0:
             continue
@@ -254,7 +264,7 @@ def surface_at(f, a, b, c, w0, w1, w2, i, j, width, height, m, maps, uv, vcolor,
         if info[tex, 2] == TRILINEAR:
             lev = info[tex, 0]
             rho2 = footprint2(dux, dvx, duy, dvy, levels[lev, 2], levels[lev, 1])
-        r, g, b_, a_ = sample(texels, levels, info, tex, u, v, rho2)
+        r, g, b_, a_ = sample_called(texels, levels, info, tex, u, v, rho2)   # not inlined: a smaller kernel
         if slot == 0:
             ar, ag, ab, opacity = r, g, b_, opacity * a_           # the texture's alpha is opacity
         elif slot == 1:

@@ -88,6 +88,13 @@ def sample(texels, levels, info, tex, u, v, rho2):
     return r, g, b, a
 
 
+@njit(cache=True, error_model="numpy")
+def sample_called(texels, levels, info, tex, u, v, rho2):
+    """``sample`` compiled once as a function of its own, for the callers' rare paths: each
+    inlined copy of ``sample`` adds seconds to the first compilation of every kernel."""
+    return sample(texels, levels, info, tex, u, v, rho2)
+
+
 @njit(cache=True, error_model="numpy", parallel=False)
 def sample_many(texels, levels, info, tex, uv, rho, out):
     """Samples N points: uv (N, 2), rho (N,) the footprints in level-0 texels -> out (N, 4).
