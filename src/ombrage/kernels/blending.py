@@ -1,6 +1,7 @@
 """Per-pixel pieces of compositing (course 4.6), used by kernels/layers.py: the pixel's
-ray, which side of a face it sees, the glow of a light halo, and the quantisation of
-opacities that makes merging past the layer budget order-independent."""
+ray, the glow of a light halo, and the quantisation of opacities that makes merging past
+the layer budget order-independent. (Which side of a face a ray sees is
+shading.face_sides, once per face.)"""
 
 from __future__ import annotations
 
@@ -28,16 +29,6 @@ def pixel_ray(i, j, width, height, eye, ortho, forward, world_from_view, tan_x, 
     dy = (vx * world_from_view[1, 0] + vy * world_from_view[1, 1] - world_from_view[1, 2]) / stretch
     dz = (vx * world_from_view[2, 0] + vy * world_from_view[2, 1] - world_from_view[2, 2]) / stretch
     return eye[0], eye[1], eye[2], dx, dy, dz, stretch
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def front_facing(f, faces, p_world, dx, dy, dz):
-    """Does face f face the ray (its counter-clockwise normal against the ray direction)?"""
-    a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
-    e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
-    e2x, e2y, e2z = p_world[c, 0] - p_world[a, 0], p_world[c, 1] - p_world[a, 1], p_world[c, 2] - p_world[a, 2]
-    gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-    return gx * dx + gy * dy + gz * dz < 0.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .blending import Q_SCALE, front_facing, glow, pixel_ray
+from .blending import Q_SCALE, glow, pixel_ray
 from .raster import HALF, SUBPIXEL, TILE, resolve_fragment
 from .shading import NO_FACTORS, clamp01, shade_fragment, surface_at
 
@@ -78,7 +78,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     the opaque surface's z-buffer value and view depth (+inf: none); alpha_q (T,) int64
     each triangle's opacity as round(-log2(1 - alpha) * Q_SCALE); n_layers = K.
     The shading arguments are shade_pixels' (both faces are lit, on the side they show;
-    FLAT and GOURAUD read the two-sided face_light / vertex_light). q_face (F,) int64 each
+    FLAT and GOURAUD read the two-sided face_light / vertex_light; back_of also tells a
+    halo volume's entries, its front faces, from its exits). q_face (F,) int64 each
     face's alpha_q; halo (M, 4) per material r, g, b, density (0: not a halo volume),
     any_halo whether one is; world_from_view (4, 4), tan_x, tan_y: the pixel rays;
     light_halo (L, 8) rows: position (3), radius, glow colour * intensity (3), the light's
@@ -190,7 +191,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                         if halo[m, 3] > 0.0:
                             for s in range(used):
                                 if face_material[lf[b, s]] == m:
-                                    if not front_facing(lf[b, s], faces, p_world, dx, dy, dz):
+                                    if back_of[lf[b, s]]:
                                         inside[m] = 0.0
                                     break
                 tr = 1.0                                    # T: what still passes
@@ -228,7 +229,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                     f = lf[b, s]
                     if any_halo and halo[face_material[f], 3] > 0.0:     # a halo mesh's surface:
                         m = face_material[f]                              # enter or leave
-                        inside[m] = ld[b, s] if front_facing(f, faces, p_world, dx, dy, dz) else -1.0
+                        inside[m] = -1.0 if back_of[f] else ld[b, s]       # the back: an exit
                         continue
                     if s == n_layers - 1 and count > n_layers:
                         # the last slot stands for every fragment past the K - 1 nearest

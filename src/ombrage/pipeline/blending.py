@@ -72,7 +72,9 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
     Up to ``max_layers`` fragments per pixel are kept; past them, the farthest are merged
     into the last, with a warning that counts the pixels."""
     n_layers = max_layers if layered.any() else 1
-    alpha_q = geo.alpha_q[geo.face_material][ri.face_of_triangles()] if len(geo.faces) else np.zeros(0, np.int64)
+    empty = len(geo.faces) == 0                     # the kernel wants arrays it can index
+    q_face = np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material]
+    alpha_q = np.zeros(0, np.int64) if empty else q_face[ri.face_of_triangles()]
     args = prepare(ri, width, height, False, layered)
     mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
     eye = np.asarray(camera.position, np.float64)
@@ -84,7 +86,6 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
     world_from_view = np.linalg.inv(camera.view_from_world())
     tan_y = camera.height / 2 if ortho else np.tan(np.radians(camera.fov_y) / 2)
     tan_x = tan_y * width / height
-    empty = len(geo.faces) == 0                     # the kernel wants arrays it can index
     halo = np.zeros((1, 4)) if empty else geo.halo
     want = components is not None
     overflow = np.zeros(len(args[0]) - 1, np.int64)
@@ -93,7 +94,7 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
                  np.zeros((1, 3), np.int32) if empty else geo.faces, back_of, geo.p_world, geo.n_world,
                  np.zeros(1, np.int32) if empty else geo.face_material, materials_of(geo), lights.ambient,
                  mode, refl, eye, ortho, forward, face_light, vertex_light, lights.table, *surface,
-                 np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material], halo, bool((halo[:, 3] > 0).any()),
+                 q_face, halo, bool((halo[:, 3] > 0).any()),
                  world_from_view, tan_x, tan_y, halos, glow_tiles(halos, camera, width, height, args[2], len(overflow)),
                  color,
                  components if want else np.zeros((4, 1, 1, 3), np.float32), want, overflow)
