@@ -5,6 +5,8 @@ Each kernel has a slow pure-Python twin in ``tests/reference.py`` and a parity t
 
 import warnings as _warnings
 
+from . import _cache  # noqa: F401  (before any kernel: every kernel keyed on all kernel sources)
+
 from numba.core.errors import NumbaPerformanceWarning as _NumbaPerformanceWarning
 
 # Our big kernels keep parallel=True without a prange on purpose (pipeline/parallel.py):
