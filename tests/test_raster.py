@@ -225,7 +225,13 @@ def test_scratch_fragments_are_kept_per_frame_size_and_plain_ones_are_fresh():
     assert a.face is b.face and a.bary is b.bary and a.zndc is b.zndc and a.depth is not b.depth
     c, d = rasterize(ri, 8, 8, False, True), rasterize(ri, 8, 8, False, True)
     assert c.face is not d.face and c.face is not a.face and np.array_equal(c.face, a.face)
-    assert rasterize(ri, 8, 6, False, True, scratch=True).face.shape == (6, 8)     # another size: new arrays
+    e = rasterize(ri, 8, 6, False, True, scratch=True)                 # another size: new arrays
+    assert e.face.shape == (6, 8) and e.face is not a.face
+    assert rasterize(ri, 8, 8, False, True, scratch=True).face is a.face  # the last two sizes keep theirs
+    assert rasterize(ri, 8, 6, False, True, scratch=True).face is e.face
+    rasterize(ri, 5, 5, False, True, scratch=True)                      # a third: the oldest (8 x 8) goes
+    assert rasterize(ri, 8, 6, False, True, scratch=True).face is e.face
+    assert rasterize(ri, 8, 8, False, True, scratch=True).face is not a.face
     # two frames in turn give the images each gives alone
     scene = ombrage.Scene([ombrage.SceneObject(ombrage.primitives.sphere(0.5, 16, 8))],
                           lights=[ombrage.PointLight(position=(1.0, 1.0, 2.0))],

@@ -64,19 +64,28 @@ def prepare(ri: RasterInput, width, height, cull_backfaces, select):
             ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices)
 
 
-_scratch = threading.local()        # per thread: the last frame's face, bary and zndc arrays
+_scratch = threading.local()        # per thread: face, bary and zndc arrays of the last frame sizes
+KEPT_SIZES = 2                      # how many frame sizes keep their arrays (e.g. samples = 1 and 4)
 
 
 def _scratch_buffers(width: int, height: int):
     """face, bary, zndc for a (height, width) frame, the same arrays as the calling thread's
-    previous frame of that size: fresh ones would be page-faulted in every frame (about
-    7000 faults, 15 % of a 1920x1080 frame, as glibc hands large blocks back to the kernel)."""
-    kept = getattr(_scratch, "frame", None)
-    if kept is None or kept[0] != (height, width):
-        kept = ((height, width), np.empty((height, width), np.int32), np.empty((height, width, 3), np.float32),
-                np.empty((height, width), np.float32))
-        _scratch.frame = kept
-    return kept[1:]
+    previous frame of that size if it is one of its last KEPT_SIZES sizes: fresh ones would
+    be page-faulted in every frame (about 7000 faults, 15 % of a 1920x1080 frame, as glibc
+    hands large blocks back to the kernel). Two sizes, so that frames alternating between
+    two sizes (a supersampled frame and a plain one, a thumbnail and a full view) keep theirs."""
+    kept = getattr(_scratch, "frames", None)
+    if kept is None:
+        kept = _scratch.frames = []
+    for k, entry in enumerate(kept):
+        if entry[0] == (height, width):
+            kept.insert(0, kept.pop(k))             # the most recent first
+            return entry[1:]
+    entry = ((height, width), np.empty((height, width), np.int32), np.empty((height, width, 3), np.float32),
+             np.empty((height, width), np.float32))
+    kept.insert(0, entry)
+    del kept[KEPT_SIZES:]
+    return entry[1:]
 
 
 def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
