@@ -21,11 +21,21 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 from .blending import Q_SCALE, glow, pixel_ray
 from .raster import HALF, SUBPIXEL, TILE, resolve_fragment
 from .shading import NO_FACTORS, clamp01, shade_fragment, surface_at
+
+
+@intrinsic
+def _float32_bits(typingctx, z):
+    """The bits of the float32 z as an int32, in a register (not stored and read back)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(32))
+    return types.int32(types.float32), codegen
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -93,8 +103,6 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
     height, width = opaque_zndc.shape
     n_mat, n_glow = halo.shape[0], light_halo.shape[0]
     keys = np.empty((TILE * TILE, n_layers), dtype=np.int64)        # sorted (z, triangle) per pixel
-    z32 = np.empty(1, dtype=np.float32)                             # to read a z's bits
-    z_bits = z32.view(np.int32)
     n = np.empty(TILE * TILE, dtype=np.int32)                       # fragments, pixel (a, b) at a * TILE + b
     q = np.empty(TILE * TILE, dtype=np.int64)                       # and the sum of their alpha_q
     lf = np.empty((TILE, n_layers), dtype=np.int32)                 # a row's kept fragments: face
@@ -126,16 +134,17 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                 w2 = a2 * px0 + b2 * py + edges[t, 2, 2] + bias[t, 2]
                 zrow = zb * py + zc
                 row = (i - ti0) * TILE - tj0
+                x = np.float64(px0)                 # j * SUBPIXEL + HALF, exactly, as a float
                 for j in range(j0, j1 + 1):
                     if (w0 | w1 | w2) >= 0:
-                        z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)      # as rasterize_tiles
+                        z = np.float32(za * x + zrow)                   # as rasterize_tiles
                         if z < opaque_zndc[i, j]:
                             q[row + j] += alpha_q[t]
-                            z32[0] = z
-                            _sorted_insert(keys, n, row + j, _sort_key(z_bits[0], t), n_layers)
+                            _sorted_insert(keys, n, row + j, _sort_key(_float32_bits(z), t), n_layers)
                     w0 += a0 * SUBPIXEL
                     w1 += a1 * SUBPIXEL
                     w2 += a2 * SUBPIXEL
+                    x += SUBPIXEL
         # row by row: resolve, then shade, every kept fragment, then composite each pixel
         inside[:] = -1.0
         over = 0
@@ -233,7 +242,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                         continue
                     if s == n_layers - 1 and count > n_layers:
                         # the last slot stands for every fragment past the K - 1 nearest
-                        alpha = 1.0 - 2.0 ** (-(q[a * TILE + b] - q_exact) / Q_SCALE)
+                        alpha = 1.0 - np.exp2(-(q[a * TILE + b] - q_exact) / Q_SCALE)
                     else:
                         alpha = np.float64(lc[b, s, 3])
                         if count > n_layers:                # only a merged last slot needs it
