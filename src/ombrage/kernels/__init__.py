@@ -5,7 +5,9 @@ Each kernel has a slow pure-Python twin in ``tests/reference.py`` and a parity t
 
 import warnings as _warnings
 
-from . import _cache  # noqa: F401  (before any kernel: every kernel keyed on all kernel sources)
+from ._cache import install as _install_cache
+
+_install_cache()            # before any kernel: every kernel's cache keyed on all kernel sources
 
 from numba.core.errors import NumbaPerformanceWarning as _NumbaPerformanceWarning
 

@@ -28,7 +28,11 @@ def sources_digest(folder: Path = FOLDER) -> str:
     return digest.hexdigest()
 
 
-def _install() -> bool:
+def install() -> bool:
+    """Puts the kernel locators first in numba's list (once); whether they are in use."""
+    global INSTALLED
+    if INSTALLED:
+        return True
     try:
         from numba.core import caching
         bases = (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator, caching.UserWideCacheLocator)
@@ -53,9 +57,9 @@ def _install() -> bool:
         return KernelLocator
 
     ours = [kernel_locator(base) for base in bases]
-    impl._locator_classes = ours + [c for c in impl._locator_classes if c.__name__ not in
-                                    {k.__name__ for k in ours}]
+    impl._locator_classes = ours + list(impl._locator_classes)
+    INSTALLED = True
     return True
 
 
-INSTALLED = _install()
+INSTALLED = False
