@@ -57,6 +57,8 @@ def _sorted_insert(keys, n, p, key, n_layers):
     fragment: that cost half as much again as this whole loop)."""
     used = min(n[p], n_layers)
     n[p] += 1
+    if used == n_layers and key > keys[p, used - 1]:
+        return                                      # behind the K nearest: only counted
     for s in range(used):
         held = keys[p, s]
         keys[p, s] = min(held, key)
