@@ -54,7 +54,8 @@ def _sorted_insert(keys, n, p, key, n_layers):
     The key passes through the slots in order, each keeping the smaller of itself and the
     key and passing the larger on: a min and a max per slot, no branch that depends on
     the keys (a search that stops where the key belongs mispredicts about twice a
-    fragment: that cost half as much again as this whole loop)."""
+    fragment: that cost half as much again as this whole loop). A key behind all K of a
+    full pixel's is only counted: one test instead of K steps (the ten-sphere frame -2 %)."""
     used = min(n[p], n_layers)
     n[p] += 1
     if used == n_layers and key > keys[p, used - 1]:
