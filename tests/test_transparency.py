@@ -167,6 +167,28 @@ def test_lighting_aovs_of_layers_add_up_to_the_composite():
     assert frame.aovs["emission"][20, 20].sum() > 0.4 * 0.15           # the material's and the glow
 
 
+@pytest.mark.parametrize("max_layers", [3, 8])
+def test_surfaces_only_compositing_equals_the_general_loop(max_layers):
+    # without halos, glows or components the compositor takes a shorter loop: the same
+    # image, bit for bit, as the general one (taken when the lighting components are asked)
+    rng = np.random.default_rng(5)
+    lights = [ombrage.AmbientLight(intensity=0.3), ombrage.PointLight(position=(0.5, 0.8, 3.0))]
+    objects = [ombrage.SceneObject(primitives.sphere(0.45, 24, 12),
+                                   ombrage.Material(diffuse=tuple(rng.uniform(0.2, 0.9, 3)), opacity=o),
+                                   translate=(x, y, z))
+               for x, y, z, o in zip(rng.uniform(-0.4, 0.4, 6), rng.uniform(-0.4, 0.4, 6),
+                                     rng.uniform(-0.3, 0.3, 6), (0.3, 0.5, 0.7, 0.2, 1.0, 0.6))]
+    scene = ombrage.Scene(objects, lights, ombrage.Camera(position=(0, 0, 3)),
+                          ombrage.RenderSettings(width=48, height=40, max_layers=max_layers))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        plain = ombrage.render(scene)
+        general = ombrage.render(scene, aovs=("diffuse",))
+    assert (plain.color[..., 3] > 0).mean() > 0.2
+    assert any("max_layers" in str(c.message) for c in caught) == (max_layers == 3)     # a merged slot or not
+    np.testing.assert_array_equal(plain.color, general.color)
+
+
 def test_an_all_transparent_frame_skips_the_opaque_pass_and_gives_the_same_image(monkeypatch):
     # nothing opaque: rasterization returns blank Fragments without drawing, shading fills
     # the background; the frame, its depth and every AOV equal those of the full passes

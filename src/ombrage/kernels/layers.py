@@ -190,6 +190,31 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
                     continue                                # the opaque colour stays as it is
                 if count > n_layers:
                     over += 1
+                if not (any_halo or n_glow or want_components):
+                    # surfaces only (the usual frame): the loop below without its halo, glow and
+                    # component work, the same operations in the same order
+                    tr = 1.0
+                    cr = cg = cb = 0.0
+                    q_exact = np.int64(0)
+                    for s in range(used):
+                        if tr == 0.0:
+                            break
+                        if s == n_layers - 1 and count > n_layers:
+                            alpha = 1.0 - np.exp2(-(q[a * TILE + b] - q_exact) / Q_SCALE)
+                        else:
+                            alpha = np.float64(lc[b, s, 3])
+                            if count > n_layers:
+                                q_exact += q_face[lf[b, s]]
+                        w = tr * alpha
+                        cr += w * lc[b, s, 0]
+                        cg += w * lc[b, s, 1]
+                        cb += w * lc[b, s, 2]
+                        tr *= 1.0 - alpha
+                    color[i, j, 0] = clamp01(tr * color[i, j, 0] + cr)
+                    color[i, j, 1] = clamp01(tr * color[i, j, 1] + cg)
+                    color[i, j, 2] = clamp01(tr * color[i, j, 2] + cb)
+                    color[i, j, 3] = 1.0 - tr * (1.0 - color[i, j, 3])
+                    continue
                 ox = oy = oz = dx = dy = dz = stretch = 0.0
                 if any_halo or n_glow:                      # only halos need the pixel's ray
                     ox, oy, oz, dx, dy, dz, stretch = pixel_ray(i, j, width, height, eye, ortho, forward,
