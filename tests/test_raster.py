@@ -147,14 +147,14 @@ def kernel_raster(ri: RasterInput, width, height, cull=False, perspective_correc
     """The kernels one by one: setup, binning, tile rasterization -> Fragments arrays."""
     t = len(ri.tris)
     edges, bias = np.empty((t, 3, 3), np.int64), np.empty((t, 3), np.int64)
-    area2, zplane, bbox = np.empty(t, np.int64), np.empty((t, 3)), np.empty((t, 4), np.int32)
-    kr.setup_triangles(0, t, ri.clip, ri.tris, ri.skip, width, height, cull, edges, bias, area2, zplane, bbox)
+    inv_area2, zplane, bbox = np.empty(t, np.float64), np.empty((t, 3)), np.empty((t, 4), np.int32)
+    kr.setup_triangles(0, t, ri.clip, ri.tris, ri.skip, width, height, cull, edges, bias, inv_area2, zplane, bbox)
     tiles_x, tiles_y = -(-width // kr.TILE), -(-height // kr.TILE)
     start, items = kr.bin_triangles(bbox, tiles_x, tiles_y)
     face = np.empty((height, width), np.int32)
     bary = np.empty((height, width, 3), np.float32)
     depth = np.empty((height, width), np.float32)
-    kr.rasterize_tiles(0, len(start) - 1, start, items, tiles_x, ri.tris, edges, bias, area2, zplane, bbox, ri.inv_w, ri.view_depth,
+    kr.rasterize_tiles(0, len(start) - 1, start, items, tiles_x, ri.tris, edges, bias, inv_area2, zplane, bbox, ri.inv_w, ri.view_depth,
                        ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices, perspective_correct, face, bary, depth,
                        np.empty((height, width), np.float32))
     return face, bary, depth

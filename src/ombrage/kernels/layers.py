@@ -77,7 +77,7 @@ def _over(components, c, i, j, tr, r, g, b):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
-def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w,
+def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_area2, zplane, bbox, inv_w,
                     view_depth, n_direct, parent, piece_bary, n_vertices, perspective_correct,
                     opaque_zndc, opaque_depth, alpha_q, n_layers,
                     faces, back_of, p_world, n_world, face_material, materials, ambient, mode, reflection,
@@ -156,7 +156,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
             for j in range(tj0, tj1 + 1):
                 b = j - tj0
                 for s in range(min(n[a * TILE + b], n_layers)):
-                    f, l0, l1, l2, d = resolve_fragment(i, j, keys[a * TILE + b, s] & 0xFFFFFFFF, tris, edges, area2, inv_w, view_depth,
+                    f, l0, l1, l2, d = resolve_fragment(i, j, keys[a * TILE + b, s] & 0xFFFFFFFF, tris, edges, inv_area2, inv_w, view_depth,
                                                         n_direct, parent, piece_bary, n_vertices, perspective_correct)
                     lf[b, s] = f
                     lb[b, s, 0], lb[b, s, 1], lb[b, s, 2] = l0, l1, l2

@@ -43,20 +43,21 @@ def _edge(edges, bias, t, k, ax, ay, bx, by, sign):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
-def setup_triangles(t0, t1, clip, tris, skip, width, height, cull_back, edges, bias, area2, zplane, bbox):
+def setup_triangles(t0, t1, clip, tris, skip, width, height, cull_back, edges, bias, inv_area2, zplane, bbox):
     """Perspective divide, viewport, fixed-point snap and edge equations, per triangle.
 
     clip: (V, 4) float64 clip coordinates of the vertices (w > 0 for every vertex of a
     triangle not skipped); tris: (T, 3) int32 vertex indices; skip: (T,) bool.
     Writes edges (T, 3, 3) int64 rows (a, b, c): edge k (opposite vertex k) is
     a*X + b*Y + c, > 0 inside, X, Y in fixed point; bias (T, 3) int64 (0 on a top-left
-    edge, else -1); area2 (T,) int64 twice the area (0: skipped, culled or degenerate);
+    edge, else -1); inv_area2 (T,) float64 1 / (twice the area) (0: skipped, culled or
+    degenerate), which every fragment's barycentrics multiply;
     zplane (T, 3) float64: z_ndc = z0*X + z1*Y + z2; bbox (T, 4) int32 the pixel rows
     i0..i1 and columns j0..j1 to visit (empty when i1 < i0).
     """
     for t in range(t0, t1):
         bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = 0, -1, 0, -1
-        area2[t] = 0
+        inv_area2[t] = 0.0
         if skip[t]:
             continue
         x0, y0 = _snap(clip, tris[t, 0], width, height)
@@ -70,8 +71,8 @@ def setup_triangles(t0, t1, clip, tris, skip, width, height, cull_back, edges, b
         _edge(edges, bias, t, 0, x1, y1, x2, y2, sign)
         _edge(edges, bias, t, 1, x2, y2, x0, y0, sign)
         _edge(edges, bias, t, 2, x0, y0, x1, y1, sign)
-        area2[t] = area * sign
-        inv_area = 1.0 / area2[t]
+        inv_area = 1.0 / (area * sign)
+        inv_area2[t] = inv_area
         za, zb, zc = 0.0, 0.0, 0.0
         for k in range(3):
             v = tris[t, k]
@@ -116,7 +117,7 @@ def bin_triangles(bbox, tiles_x, tiles_y):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
-def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area2, zplane, bbox, inv_w, view_depth,
+def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_area2, zplane, bbox, inv_w, view_depth,
                     n_direct, parent, piece_bary, n_vertices, perspective_correct, face, bary, depth, zndc):
     """Z-buffer rasterization into Fragments, one tile per task (no shared pixels, no races).
 
@@ -159,12 +160,12 @@ def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, area
         for i in range(ti0, ti1 + 1):
             for j in range(tj0, tj1 + 1):
                 zndc[i, j] = zbuf[i - ti0, j - tj0]
-                resolve_pixel(i, j, tbuf[i - ti0, j - tj0], tris, edges, area2, inv_w, view_depth, n_direct,
+                resolve_pixel(i, j, tbuf[i - ti0, j - tj0], tris, edges, inv_area2, inv_w, view_depth, n_direct,
                               parent, piece_bary, n_vertices, perspective_correct, face, bary, depth)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def resolve_fragment(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
+def resolve_fragment(i, j, t, tris, edges, inv_area2, inv_w, view_depth, n_direct, parent, piece_bary,
                      n_vertices, perspective_correct):
     """Pixel (i, j)'s fragment of triangle t (t >= 0): (face, b0, b1, b2, depth), the face
     the triangle comes from, the barycentrics in that face (perspective-correct unless
@@ -177,7 +178,7 @@ def resolve_fragment(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, p
     """
     px, py = j * SUBPIXEL + HALF, i * SUBPIXEL + HALF
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
-    inv_area = 1.0 / area2[t]
+    inv_area = inv_area2[t]
     l0 = (edges[t, 0, 0] * px + edges[t, 0, 1] * py + edges[t, 0, 2]) * inv_area
     l1 = (edges[t, 1, 0] * px + edges[t, 1, 1] * py + edges[t, 1, 2]) * inv_area
     l2 = 1.0 - l0 - l1
@@ -194,7 +195,7 @@ def resolve_fragment(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, p
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary,
+def resolve_pixel(i, j, t, tris, edges, inv_area2, inv_w, view_depth, n_direct, parent, piece_bary,
                   n_vertices, perspective_correct, face, bary, depth):
     """Writes pixel (i, j)'s Fragment, ``resolve_fragment`` of triangle t (face -1, bary 0,
     depth +inf if t < 0), into face (H, W), bary (H, W, 3) float32, depth (H, W) float32."""
@@ -204,5 +205,5 @@ def resolve_pixel(i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, pare
         depth[i, j] = np.inf
         return
     face[i, j], bary[i, j, 0], bary[i, j, 1], bary[i, j, 2], depth[i, j] = resolve_fragment(
-        i, j, t, tris, edges, area2, inv_w, view_depth, n_direct, parent, piece_bary, n_vertices,
+        i, j, t, tris, edges, inv_area2, inv_w, view_depth, n_direct, parent, piece_bary, n_vertices,
         perspective_correct)

@@ -52,15 +52,15 @@ def prepare(ri: RasterInput, width, height, cull_backfaces, select):
     n_t = len(ri.tris)
     edges = np.empty((n_t, 3, 3), np.int64)
     bias = np.empty((n_t, 3), np.int64)
-    area2 = np.empty(n_t, np.int64)
+    inv_area2 = np.empty(n_t, np.float64)
     zplane = np.empty((n_t, 3), np.float64)
     bbox = np.empty((n_t, 4), np.int32)
     skip = ri.skip if select is None else ri.skip | ~select
     parallel_for(setup_triangles, n_t, ri.clip, ri.tris, skip, width, height, cull_backfaces,
-                 edges, bias, area2, zplane, bbox)
+                 edges, bias, inv_area2, zplane, bbox)
     tiles_x, tiles_y = -(-width // TILE), -(-height // TILE)
     start, items = bin_triangles(bbox, tiles_x, tiles_y)
-    return (start, items, tiles_x, ri.tris, edges, bias, area2, zplane, bbox, ri.inv_w, ri.view_depth,
+    return (start, items, tiles_x, ri.tris, edges, bias, inv_area2, zplane, bbox, ri.inv_w, ri.view_depth,
             ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices)
 
 
