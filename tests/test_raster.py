@@ -215,6 +215,25 @@ def test_classify_and_clip_match_the_python_twin():
     assert np.all(d > -1e-9)                           # every piece inside every plane
 
 
+def test_prepare_reuses_a_named_thread_buffer_and_gives_the_same_setup():
+    from ombrage.pipeline.raster import prepare
+    clip, tris = screen_triangles([(1, 1), (7, 1), (1, 7), (6, 6), (2, 7), (7, 3)], 8, 8)
+    ri = RasterInput(clip, 1 / clip[:, 3], np.ones(len(clip)), tris, np.zeros(len(tris), bool),
+                     np.empty(0, np.int32), np.empty((0, 3)), len(tris), len(clip))
+    fresh = prepare(ri, 8, 8, False, None)
+    a = prepare(ri, 8, 8, False, None, kept="t")
+    for x, y in zip(fresh, a):
+        np.testing.assert_array_equal(x, y)
+    b = prepare(ri, 8, 8, False, None, kept="t")
+    assert np.shares_memory(a[4], b[4]) and not np.shares_memory(fresh[4], b[4])     # edges
+    c = prepare(ri, 8, 8, False, None, kept="other")
+    assert not np.shares_memory(c[4], b[4])
+    one = RasterInput(ri.clip, ri.inv_w, ri.view_depth, tris[:1], np.zeros(1, bool), ri.parent, ri.piece_bary, 1,
+                      len(clip))
+    d = prepare(one, 8, 8, False, None, kept="t")           # fewer triangles: a view of the same memory
+    assert d[4].shape == (1, 3, 3) and np.shares_memory(d[4], b[4])
+
+
 def test_scratch_fragments_are_kept_per_frame_size_and_plain_ones_are_fresh():
     # the renderer rasterizes into the thread's kept arrays (no page faults every frame);
     # a caller of rasterize() gets arrays of its own, and the depth is always fresh

@@ -75,7 +75,7 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
     empty = len(geo.faces) == 0                     # the kernel wants arrays it can index
     q_face = np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material]
     alpha_q = np.zeros(0, np.int64) if empty else q_face[ri.face_of_triangles()]
-    args = prepare(ri, width, height, False, layered)
+    args = prepare(ri, width, height, False, layered, kept="layers")            # used here only
     mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
     eye = np.asarray(camera.position, np.float64)
     forward = np.asarray(camera.forward(), np.float64)

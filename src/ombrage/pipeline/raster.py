@@ -46,15 +46,38 @@ class Fragments:
                    depth, depth, blank=True)
 
 
-def prepare(ri: RasterInput, width, height, cull_backfaces, select):
+KEPT_BYTES = 32 << 20               # a per-frame triangle array up to this size is kept per thread
+
+
+def _buffer(name: str | None, shape: tuple, dtype) -> np.ndarray:
+    """An array for this frame's use only: a view of the calling thread's array of that name
+    (grown when too small), so that a frame does not page-fault fresh memory for it (glibc
+    hands large blocks back to the kernel between frames: 2500 faults, 4 ms, for the
+    ten-sphere frame's setup); fresh if name is None or the array is over KEPT_BYTES."""
+    dtype = np.dtype(dtype)
+    size = int(np.prod(shape))
+    if name is None or size * dtype.itemsize > KEPT_BYTES:
+        return np.empty(shape, dtype)
+    store = getattr(_scratch, "buffers", None)
+    if store is None:
+        store = _scratch.buffers = {}
+    buf = store.get(name)
+    if buf is None or buf.size < size or buf.dtype != dtype:
+        buf = store[name] = np.empty(size, dtype)
+    return buf[:size].reshape(shape)
+
+
+def prepare(ri: RasterInput, width, height, cull_backfaces, select, kept: str | None = None):
     """Triangle setup and tile binning: the arguments rasterize_tiles (and
-    layers.composite_tiles) take first. select (T,) bool or None: the triangles to draw."""
+    layers.composite_tiles) take first. select (T,) bool or None: the triangles to draw.
+    kept: a name under which the calling thread's arrays of the last call are reused (the
+    caller then uses the result before its next call with that name); None: fresh."""
     n_t = len(ri.tris)
-    edges = np.empty((n_t, 3, 3), np.int64)
-    bias = np.empty((n_t, 3), np.int64)
-    inv_area2 = np.empty(n_t, np.float64)
-    zplane = np.empty((n_t, 3), np.float64)
-    bbox = np.empty((n_t, 4), np.int32)
+    edges = _buffer(kept and f"{kept}.edges", (n_t, 3, 3), np.int64)
+    bias = _buffer(kept and f"{kept}.bias", (n_t, 3), np.int64)
+    inv_area2 = _buffer(kept and f"{kept}.inv_area2", (n_t,), np.float64)
+    zplane = _buffer(kept and f"{kept}.zplane", (n_t, 3), np.float64)
+    bbox = _buffer(kept and f"{kept}.bbox", (n_t, 4), np.int32)
     skip = ri.skip if select is None else ri.skip | ~select
     parallel_for(setup_triangles, n_t, ri.clip, ri.tris, skip, width, height, cull_backfaces,
                  edges, bias, inv_area2, zplane, bbox)
@@ -101,7 +124,7 @@ def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
         out = Fragments(face, bary, np.empty((height, width), np.float32), zndc)
     else:
         out = Fragments.empty(width, height)
-    args = prepare(ri, width, height, cull_backfaces, select)
+    args = prepare(ri, width, height, cull_backfaces, select, kept="opaque")     # used here only
     parallel_for(rasterize_tiles, len(args[0]) - 1, *args, perspective_correct,
                  out.face, out.bary, out.depth, out.zndc)
     return out
