@@ -69,6 +69,18 @@ def _sorted_insert(keys, n, p, key, n_layers):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _layer_alpha(s, count, n_layers, q_pixel, q_exact, lc, lf, q_face, b):
+    """(opacity of slot s of pixel column b, the alpha_q sum of the slots before it and s):
+    the last slot of a pixel with count > K fragments stands for every fragment past the
+    K - 1 nearest, its opacity from the alpha_q sum of all (q_pixel) less theirs."""
+    if s == n_layers - 1 and count > n_layers:
+        return 1.0 - np.exp2(-(q_pixel - q_exact) / Q_SCALE), q_exact
+    if count > n_layers:                            # only a merged last slot needs the sum
+        q_exact += q_face[lf[b, s]]
+    return np.float64(lc[b, s, 3]), q_exact
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _over(components, c, i, j, tr, r, g, b):
     """Component c of pixel (i, j): tr times what is behind, plus the layers' (r, g, b)."""
     components[c, i, j, 0] = tr * components[c, i, j, 0] + r
@@ -199,12 +211,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                     for s in range(used):
                         if tr == 0.0:
                             break
-                        if s == n_layers - 1 and count > n_layers:
-                            alpha = 1.0 - np.exp2(-(q[a * TILE + b] - q_exact) / Q_SCALE)
-                        else:
-                            alpha = np.float64(lc[b, s, 3])
-                            if count > n_layers:
-                                q_exact += q_face[lf[b, s]]
+                        alpha, q_exact = _layer_alpha(s, count, n_layers, q[a * TILE + b], q_exact, lc, lf, q_face, b)
                         w = tr * alpha
                         cr += w * lc[b, s, 0]
                         cg += w * lc[b, s, 1]
@@ -268,13 +275,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                         m = face_material[f]                              # enter or leave
                         inside[m] = -1.0 if back_of[f] else ld[b, s]       # the back: an exit
                         continue
-                    if s == n_layers - 1 and count > n_layers:
-                        # the last slot stands for every fragment past the K - 1 nearest
-                        alpha = 1.0 - np.exp2(-(q[a * TILE + b] - q_exact) / Q_SCALE)
-                    else:
-                        alpha = np.float64(lc[b, s, 3])
-                        if count > n_layers:                # only a merged last slot needs it
-                            q_exact += q_face[f]
+                    alpha, q_exact = _layer_alpha(s, count, n_layers, q[a * TILE + b], q_exact, lc, lf, q_face, b)
                     w = tr * alpha
                     cr += w * lc[b, s, 0]
                     cg += w * lc[b, s, 1]
