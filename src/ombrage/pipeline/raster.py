@@ -52,8 +52,9 @@ KEPT_BYTES = 32 << 20               # a per-frame triangle array up to this size
 def _buffer(name: str | None, shape: tuple, dtype) -> np.ndarray:
     """An array for this frame's use only: a view of the calling thread's array of that name
     (grown when too small), so that a frame does not page-fault fresh memory for it (glibc
-    hands large blocks back to the kernel between frames: 2500 faults, 4 ms, for the
-    ten-sphere frame's setup); fresh if name is None or the array is over KEPT_BYTES."""
+    hands large blocks back to the kernel between frames: the ten-sphere transparent frame
+    faulted 6000 times a frame, 2500 of them here, and none once these were kept); fresh
+    if name is None or the array is over KEPT_BYTES."""
     dtype = np.dtype(dtype)
     size = int(np.prod(shape))
     if name is None or size * dtype.itemsize > KEPT_BYTES:
