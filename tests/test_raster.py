@@ -234,23 +234,26 @@ def test_prepare_reuses_a_named_thread_buffer_and_gives_the_same_setup():
     assert d[4].shape == (1, 3, 3) and np.shares_memory(d[4], b[4])
 
 
-def test_scratch_fragments_are_kept_per_frame_size_and_plain_ones_are_fresh():
+def test_scratch_fragments_reuse_the_largest_frame_memory_and_plain_ones_are_fresh():
     # the renderer rasterizes into the thread's kept arrays (no page faults every frame);
     # a caller of rasterize() gets arrays of its own, and the depth is always fresh
+    from ombrage.pipeline import raster as pipeline_raster
+    pipeline_raster._kept.__dict__.clear()              # this thread's buffers, as in a fresh process
     clip, tris = screen_triangles([(1, 1), (7, 1), (1, 7)], 8, 8)
     ri = RasterInput(clip, 1 / clip[:, 3], np.ones(len(clip)), tris, np.zeros(1, bool),
                      np.empty(0, np.int32), np.empty((0, 3)), 1, len(clip))
     a, b = rasterize(ri, 8, 8, False, True, scratch=True), rasterize(ri, 8, 8, False, True, scratch=True)
-    assert a.face is b.face and a.bary is b.bary and a.zndc is b.zndc and a.depth is not b.depth
+    assert all(np.shares_memory(x, y) for x, y in ((a.face, b.face), (a.bary, b.bary), (a.zndc, b.zndc)))
+    assert not np.shares_memory(a.depth, b.depth)
     c, d = rasterize(ri, 8, 8, False, True), rasterize(ri, 8, 8, False, True)
-    assert c.face is not d.face and c.face is not a.face and np.array_equal(c.face, a.face)
-    e = rasterize(ri, 8, 6, False, True, scratch=True)                 # another size: new arrays
-    assert e.face.shape == (6, 8) and e.face is not a.face
-    assert rasterize(ri, 8, 8, False, True, scratch=True).face is a.face  # the last two sizes keep theirs
-    assert rasterize(ri, 8, 6, False, True, scratch=True).face is e.face
-    rasterize(ri, 5, 5, False, True, scratch=True)                      # a third: the oldest (8 x 8) goes
-    assert rasterize(ri, 8, 6, False, True, scratch=True).face is e.face
-    assert rasterize(ri, 8, 8, False, True, scratch=True).face is not a.face
+    assert not np.shares_memory(c.face, d.face) and not np.shares_memory(c.face, a.face)
+    assert np.array_equal(c.face, a.face)
+    e = rasterize(ri, 8, 6, False, True, scratch=True)                 # a smaller frame: the same memory
+    assert e.face.shape == (6, 8) and np.shares_memory(e.face, a.face) and np.shares_memory(e.bary, a.bary)
+    np.testing.assert_array_equal(e.face, rasterize(ri, 8, 6, False, True).face)
+    g = rasterize(ri, 10, 10, False, True, scratch=True)               # a larger one: grown, then shared
+    assert not np.shares_memory(g.face, a.face)
+    assert np.shares_memory(rasterize(ri, 8, 8, False, True, scratch=True).face, g.face)
     # two frames in turn give the images each gives alone
     scene = ombrage.Scene([ombrage.SceneObject(ombrage.primitives.sphere(0.5, 16, 8))],
                           lights=[ombrage.PointLight(position=(1.0, 1.0, 2.0))],
@@ -258,6 +261,8 @@ def test_scratch_fragments_are_kept_per_frame_size_and_plain_ones_are_fresh():
     scene.frame_objects()
     first = ombrage.render(scene, aovs=("normal",))
     other = ombrage.render(scene, width=24, height=20, shading="flat")
+    small = ombrage.render(scene, width=12, height=10)              # in the larger frame's memory
     again = ombrage.render(scene, aovs=("normal",))
+    assert np.array_equal(small.color, ombrage.render(scene, width=12, height=10).color)
     assert np.array_equal(first.color, again.color) and np.array_equal(first.depth, again.depth)
     assert np.array_equal(first.aovs["normal"], again.aovs["normal"]) and not np.array_equal(first.color, other.color)

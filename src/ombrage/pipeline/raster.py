@@ -46,22 +46,25 @@ class Fragments:
                    depth, depth, blank=True)
 
 
-KEPT_BYTES = 32 << 20               # a per-frame triangle array up to this size is kept per thread
+_kept = threading.local()           # per thread: name -> the array a frame's buffer of that name views
+KEPT_BYTES = 32 << 20               # a per-frame triangle array up to this size is kept (prepare)
 
 
-def _buffer(name: str | None, shape: tuple, dtype) -> np.ndarray:
-    """An array for this frame's use only: a view of the calling thread's array of that name
-    (grown when too small), so that a frame does not page-fault fresh memory for it (glibc
-    hands large blocks back to the kernel between frames: the ten-sphere transparent frame
-    faulted 6000 times a frame, 2500 of them here, and none once these were kept); fresh
-    if name is None or the array is over KEPT_BYTES."""
+def _buffer(name: str | None, shape: tuple, dtype, limit: int | None = KEPT_BYTES) -> np.ndarray:
+    """An array for this frame's use only: a view of the calling thread's array of that name,
+    grown when too small, so that a frame does not page-fault fresh memory for it (glibc hands
+    large blocks back to the kernel between frames: a 1920x1080 opaque frame faulted about
+    7000 times for its fragments, 15 % of its time; the ten-sphere transparent frame 6000
+    times, 2500 of them for its triangle set-up). Frames of several sizes (samples 1 and 4,
+    a thumbnail and a full view) share the largest one's memory. Fresh if name is None or
+    the array is over ``limit`` bytes (None: no limit)."""
     dtype = np.dtype(dtype)
     size = int(np.prod(shape))
-    if name is None or size * dtype.itemsize > KEPT_BYTES:
+    if name is None or (limit is not None and size * dtype.itemsize > limit):
         return np.empty(shape, dtype)
-    store = getattr(_scratch, "buffers", None)
+    store = getattr(_kept, "arrays", None)
     if store is None:
-        store = _scratch.buffers = {}
+        store = _kept.arrays = {}
     buf = store.get(name)
     if buf is None or buf.size < size or buf.dtype != dtype:
         buf = store[name] = np.empty(size, dtype)
@@ -88,30 +91,6 @@ def prepare(ri: RasterInput, width, height, cull_backfaces, select, kept: str | 
             ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices)
 
 
-_scratch = threading.local()        # per thread: face, bary and zndc arrays of the last frame sizes
-KEPT_SIZES = 2                      # how many frame sizes keep their arrays (e.g. samples = 1 and 4)
-
-
-def _scratch_buffers(width: int, height: int):
-    """face, bary, zndc for a (height, width) frame, the same arrays as the calling thread's
-    previous frame of that size if it is one of its last KEPT_SIZES sizes: fresh ones would
-    be page-faulted in every frame (about 7000 faults, 15 % of a 1920x1080 frame, as glibc
-    hands large blocks back to the kernel). Two sizes, so that frames alternating between
-    two sizes (a supersampled frame and a plain one, a thumbnail and a full view) keep theirs."""
-    kept = getattr(_scratch, "frames", None)
-    if kept is None:
-        kept = _scratch.frames = []
-    for k, entry in enumerate(kept):
-        if entry[0] == (height, width):
-            kept.insert(0, kept.pop(k))             # the most recent first
-            return entry[1:]
-    entry = ((height, width), np.empty((height, width), np.int32), np.empty((height, width, 3), np.float32),
-             np.empty((height, width), np.float32))
-    kept.insert(0, entry)
-    del kept[KEPT_SIZES:]
-    return entry[1:]
-
-
 def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
               perspective_correct: bool, select: np.ndarray | None = None, scratch: bool = False) -> Fragments:
     """Z-buffered, tile-parallel rasterization with the top-left fill rule.
@@ -121,7 +100,9 @@ def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
     if select is not None and not select.any():         # all transparent: no opaque pass
         return Fragments.none(width, height)
     if scratch:
-        face, bary, zndc = _scratch_buffers(width, height)
+        face = _buffer("frame.face", (height, width), np.int32, limit=None)
+        bary = _buffer("frame.bary", (height, width, 3), np.float32, limit=None)
+        zndc = _buffer("frame.zndc", (height, width), np.float32, limit=None)
         out = Fragments(face, bary, np.empty((height, width), np.float32), zndc)
     else:
         out = Fragments.empty(width, height)
