@@ -81,6 +81,14 @@ def _layer_alpha(s, count, n_layers, q_pixel, q_exact, lc, lf, q_face, b):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _add_layer(tr, alpha, cr, cg, cb, lc, b, s):
+    """Slot s of pixel column b over what is in front of it (course 4.6, front to back):
+    its weight w = T * alpha, then T * (1 - alpha) and the weighted colours (w, T, r, g, b)."""
+    w = tr * alpha
+    return w, tr * (1.0 - alpha), cr + w * lc[b, s, 0], cg + w * lc[b, s, 1], cb + w * lc[b, s, 2]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _over(components, c, i, j, tr, r, g, b):
     """Component c of pixel (i, j): tr times what is behind, plus the layers' (r, g, b)."""
     components[c, i, j, 0] = tr * components[c, i, j, 0] + r
@@ -204,7 +212,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                     over += 1
                 if not (any_halo or n_glow or want_components):
                     # surfaces only (the usual frame): the loop below without its halo, glow and
-                    # component work, the same operations in the same order
+                    # component work (3 % of the ten-sphere frame when folded into it), the same
+                    # operations in the same order
                     tr = 1.0
                     cr = cg = cb = 0.0
                     q_exact = np.int64(0)
@@ -212,11 +221,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                         if tr == 0.0:
                             break
                         alpha, q_exact = _layer_alpha(s, count, n_layers, q[a * TILE + b], q_exact, lc, lf, q_face, b)
-                        w = tr * alpha
-                        cr += w * lc[b, s, 0]
-                        cg += w * lc[b, s, 1]
-                        cb += w * lc[b, s, 2]
-                        tr *= 1.0 - alpha
+                        w, tr, cr, cg, cb = _add_layer(tr, alpha, cr, cg, cb, lc, b, s)
                     color[i, j, 0] = clamp01(tr * color[i, j, 0] + cr)
                     color[i, j, 1] = clamp01(tr * color[i, j, 1] + cg)
                     color[i, j, 2] = clamp01(tr * color[i, j, 2] + cb)
@@ -276,16 +281,12 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                         inside[m] = -1.0 if back_of[f] else ld[b, s]       # the back: an exit
                         continue
                     alpha, q_exact = _layer_alpha(s, count, n_layers, q[a * TILE + b], q_exact, lc, lf, q_face, b)
-                    w = tr * alpha
-                    cr += w * lc[b, s, 0]
-                    cg += w * lc[b, s, 1]
-                    cb += w * lc[b, s, 2]
+                    w, tr, cr, cg, cb = _add_layer(tr, alpha, cr, cg, cb, lc, b, s)
                     if want_components:
                         er_, eg_, eb_ = er_ + w * lx[b, s, 0], eg_ + w * lx[b, s, 1], eb_ + w * lx[b, s, 2]
                         ar_, ag_, ab_ = ar_ + w * lx[b, s, 3], ag_ + w * lx[b, s, 4], ab_ + w * lx[b, s, 5]
                         dr_, dg_, db_ = dr_ + w * lx[b, s, 6], dg_ + w * lx[b, s, 7], db_ + w * lx[b, s, 8]
                         sr_, sg_, sb_ = sr_ + w * lx[b, s, 9], sg_ + w * lx[b, s, 10], sb_ + w * lx[b, s, 11]
-                    tr *= 1.0 - alpha
                 color[i, j, 0] = clamp01(tr * color[i, j, 0] + cr + gr)
                 color[i, j, 1] = clamp01(tr * color[i, j, 1] + cg + gg)
                 color[i, j, 2] = clamp01(tr * color[i, j, 2] + cb + gb)
