@@ -9,6 +9,8 @@ import math
 
 from numba import njit
 
+from .raster import pixel_ndc
+
 Q_SCALE = 2.0 ** 24        # alpha_q = round(-log2(1 - alpha) * Q_SCALE)
 
 
@@ -17,7 +19,7 @@ def pixel_ray(i, j, width, height, eye, ortho, forward, world_from_view, tan_x, 
     """Pixel (i, j)'s ray in world space: (origin (3), unit direction (3), stretch), stretch =
     ray length per unit of view depth. tan_x, tan_y: tan of the half field of view (or the
     half sizes of an orthographic view)."""
-    x_ndc, y_ndc = (j + 0.5) * 2.0 / width - 1.0, 1.0 - (i + 0.5) * 2.0 / height
+    x_ndc, y_ndc = pixel_ndc(i, j, width, height)
     if ortho:
         ox = x_ndc * tan_x * world_from_view[0, 0] + y_ndc * tan_y * world_from_view[0, 1] + world_from_view[0, 3]
         oy = x_ndc * tan_x * world_from_view[1, 0] + y_ndc * tan_y * world_from_view[1, 1] + world_from_view[1, 3]

@@ -165,6 +165,14 @@ def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def pixel_ndc(i, j, width, height):
+    """NDC (x, y) of the centre of pixel (row i, column j): by products with 2 / width and
+    2 / height, which the compiler takes out of the pixel loop (a division per pixel there,
+    on the way to the mip level and the texel address, cost the trilinear spot frame 1 ms)."""
+    return (j + 0.5) * (2.0 / width) - 1.0, 1.0 - (i + 0.5) * (2.0 / height)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def resolve_fragment(i, j, t, tris, edges, inv_area2, inv_w, view_depth, n_direct, parent, piece_bary,
                      n_vertices, perspective_correct):
     """Pixel (i, j)'s fragment of triangle t (t >= 0): (face, b0, b1, b2, depth), the face

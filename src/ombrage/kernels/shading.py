@@ -15,6 +15,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .raster import pixel_ndc
 from .texture import TRILINEAR, sample, sample_called
 
 LAMBERT, PHONG, BLINN_PHONG = 0, 1, 2
@@ -189,14 +190,6 @@ def uv_forms(lo, hi, faces, clip, uv, out):
     so that a pixel's mip level costs a few products (used by trilinear filtering)."""
     for f in range(lo, hi):
         _face_uv_forms(clip, uv, faces[f, 0], faces[f, 1], faces[f, 2], out[f])
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def pixel_ndc(i, j, width, height):
-    """NDC (x, y) of the centre of pixel (row i, column j): by products with 2 / width and
-    2 / height, which the compiler takes out of the pixel loop (a division per pixel there,
-    on the way to the mip level and the texel address, cost the trilinear spot frame 1 ms)."""
-    return (j + 0.5) * (2.0 / width) - 1.0, 1.0 - (i + 0.5) * (2.0 / height)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
