@@ -401,7 +401,9 @@ def overflow_pixels(row) -> int | None:
 
 
 def paired_sets(group: str, rows) -> list[list[dict]]:
-    """[reference, variants...] per reference row, for worker.py paired (not the 20-layer row: seconds a frame)."""
+    """[reference, variant] per variant row, for worker.py paired (not the 20-layer row: seconds a frame).
+    One variant a process: with several, a variant rendered right after a supersampled frame paid
+    its aftermath (about 4 ms at 1920x1080, caches refilled) in half the rounds, the reference never."""
     sets = {}
     for r in rows:
         c = r["cfg"]
@@ -411,8 +413,8 @@ def paired_sets(group: str, rows) -> list[list[dict]]:
     for key, cfgs in sets.items():
         ref = json.loads(key)
         variants = [c for c in cfgs if c != ref]
-        if variants and any(c == ref for c in cfgs):
-            out.append([ref] + variants)
+        if any(c == ref for c in cfgs):
+            out += [[ref, v] for v in variants]
     return out
 
 
@@ -563,8 +565,8 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
     L += [""] + notes + run_notes(rows, meta)
     if d.get("paired"):
         L += ["", "## Paired: reference and variants in turn, in one process", "",
-              f"Each set ({d['paired'][0].get('rounds', '?')} rounds) renders its reference and its variants one after "
-              "the other in the same process, the order reversed every round; ratio = median over the rounds of "
+              f"Each set ({d['paired'][0].get('rounds', '?')} rounds) renders its reference and one variant one after "
+              "the other in a process of its own, the order reversed every round; ratio = median over the rounds of "
               "variant ms / reference ms of that round (min and max beside it), so that both share the load of "
               "the moment.", "",
               "| row | reference | ratio | min | max | median ms (paired) | other load % |", "|" + "---|" * 7]
