@@ -387,11 +387,13 @@ def uses_layers(cfg: dict) -> bool:
 
 
 def slots_kib(cfg: dict) -> float:
-    """The layer memory of one thread in kernels/layers.py: a 32 x 32 tile's sorted int64 keys
-    (K per pixel) and one row's resolved and shaded fragments (face int32, bary 3 x float32,
-    depth float32, colour and opacity 4 x float32)."""
+    """The layer memory of one thread in kernels/layers.py: a TILE x TILE tile's sorted int64
+    keys (K per pixel), fragment counts (int32) and opacity sums (int64), and one row's
+    resolved and shaded fragments (face int32, bary 3 x float32, depth float32, colour and
+    opacity 4 x float32)."""
+    from ombrage.kernels.raster import TILE
     k = cfg["max_layers"]
-    return (32 * 32 * k * 8 + 32 * k * (4 + 12 + 4 + 16)) / 2**10 if uses_layers(cfg) else 0.0
+    return (TILE * TILE * (k * 8 + 4 + 8) + TILE * k * (4 + 12 + 4 + 16)) / 2**10 if uses_layers(cfg) else 0.0
 
 
 def overflow_pixels(row) -> int | None:
@@ -503,8 +505,8 @@ GROUP_TEXT = {
                     "in the labels) = max_layers. x ref = median ms / median ms of the opaque row; x ref min: the "
                     "same with min ms (less sensitive to other processes on a shared machine). Peak = ru_maxrss of "
                     "the whole child; +peak = peak minus the opaque row's peak; slots = the layer memory of one "
-                    "thread (kernels/layers.py composites tile by tile: a 32 x 32 tile's sorted int64 keys, K per "
-                    "pixel, and one row's resolved and shaded fragments; no frame-sized array per layer); over K = pixels with more "
+                    "thread (kernels/layers.py composites tile by tile: a 64 x 64 tile's sorted int64 keys, K per "
+                    "pixel, its fragment counts and opacity sums, and one row's resolved and shaded fragments; no frame-sized array per layer); over K = pixels with more "
                     "than max_layers layers in the first frame (ombrage's warning: the farthest are merged into the "
                     "last). Coverage: pixels with alpha > 0. " + FAULTS_TEXT,
 }

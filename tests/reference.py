@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-SUBPIXEL, HALF, TILE = 256, 128, 32
+SUBPIXEL, HALF = 256, 128
 
 
 # --- vertex stage -------------------------------------------------------------------

@@ -169,7 +169,7 @@ def twin_raster(ri: RasterInput, width, height, cull=False, perspective_correct=
 @pytest.mark.parametrize("cull", [False, True])
 def test_setup_bin_and_rasterize_match_the_python_twin(cull):
     rng = np.random.default_rng(7)
-    width, height = 45, 37                       # not a multiple of the tile size
+    width, height = kr.TILE + 45, kr.TILE // 2 + 37     # 2 x 2 tiles, neither side a multiple of TILE
     clip, tris = random_clip(rng, 40, width, height)
     ri = RasterInput(clip, 1 / clip[:, 3], clip[:, 3].copy(), tris, rng.random(len(tris)) < 0.1,
                      np.empty(0, np.int32), np.empty((0, 3)), len(tris), len(clip))
@@ -183,7 +183,7 @@ def test_setup_bin_and_rasterize_match_the_python_twin(cull):
 
 def test_resolve_matches_the_python_twin_with_clipped_pieces():
     rng = np.random.default_rng(11)
-    width, height = 24, 20
+    width, height = kr.TILE + 24, 20                 # two tiles side by side
     clip, faces = random_clip(rng, 12, width, height)
     clip[0, 3] = -0.5                                # makes face 0 cross the near plane
     ri = clip_faces(clip, clip[:, 3].copy(), faces, clip_planes(width, height))

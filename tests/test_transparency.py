@@ -9,6 +9,7 @@ import pytest
 import ombrage
 from ombrage import primitives
 from ombrage.material import Halo
+from ombrage.kernels.raster import TILE
 from ombrage.lights import LightHalo
 from ombrage.texture import Texture
 from analytic import camera_rays, hit_sphere, interior
@@ -124,7 +125,7 @@ def test_layers_kernel_equals_its_pure_python_twin(max_layers):
         alpha.append(rng.uniform(0.1, 0.9))
         color.append(rng.uniform(0, 1, 3))
         objects.append(ombrage.SceneObject(ombrage.Mesh(corners, [[0, 1, 2]]), glass(tuple(color[-1]), alpha[-1])))
-    w, h = 30, 24
+    w, h = TILE + 30, TILE + 24                       # 2 x 2 tiles (kernels/layers.py works per tile)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         frame = render(objects, w, h, max_layers=max_layers)

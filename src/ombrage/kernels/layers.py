@@ -1,6 +1,6 @@
 """Transparent and halo surfaces, per tile: rasterized, depth-sorted, shaded, composited.
 
-Per 32 x 32 tile, every fragment in front of the nearest opaque surface is kept, sorted
+Per TILE x TILE tile (64 x 64 pixels), every fragment in front of the nearest opaque surface is kept, sorted
 by (z, triangle), in up to K slots per pixel; beyond K, only the K nearest are kept but
 every fragment's opacity is still counted (as an integer sum of quantised
 -log2(1 - alpha)), so the layers merged into the last slot attenuate exactly as they

@@ -15,7 +15,9 @@ from .interpolation import perspective_weights
 
 SUBPIXEL = 256          # fixed-point steps per pixel
 HALF = SUBPIXEL // 2    # a pixel centre's offset
-TILE = 32               # tile side in pixels
+TILE = 64               # tile side in pixels: against 32, the ten-sphere frames -5 % (opaque and
+                        # transparent: fewer triangles straddle tiles), bunny and ogre -1 to -3 %;
+                        # 128 slows the transparent frame (a tile's layer slots outgrow L2)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
