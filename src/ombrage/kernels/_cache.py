@@ -18,6 +18,7 @@ import hashlib
 from pathlib import Path
 
 FOLDER = Path(__file__).resolve().parent
+INSTALLED = False                   # install() has put the kernel locators in place
 
 
 def sources_digest(folder: Path = FOLDER) -> str:
@@ -61,5 +62,3 @@ def install() -> bool:
     INSTALLED = True
     return True
 
-
-INSTALLED = False

@@ -1,11 +1,11 @@
 """Transparent and halo surfaces, per tile: rasterized, depth-sorted, shaded, composited.
 
-Per TILE x TILE tile (64 x 64 pixels), every fragment in front of the nearest opaque surface is kept, sorted
-by (z, triangle), in up to K slots per pixel; beyond K, only the K nearest are kept but
-every fragment's opacity is still counted (as an integer sum of quantised
--log2(1 - alpha)), so the layers merged into the last slot attenuate exactly as they
-would, whatever the order. Then each pixel's layers are resolved, shaded (those that can
-still be seen) and composited front to back over the opaque colour (course 4.6):
+Per TILE x TILE tile (64 x 64 pixels), every fragment in front of the nearest opaque
+surface is kept, sorted by (z, triangle), in up to K slots per pixel; beyond K, only the
+K nearest are kept but every fragment's opacity is still counted (as an integer sum of
+quantised -log2(1 - alpha)), so the layers merged into the last slot attenuate exactly
+as they would, whatever the order. Then each pixel's layers are resolved, shaded (those
+that can still be seen) and composited front to back over the opaque colour (course 4.6):
 
     I_final = t * I(P) + (1 - t) * I(behind P)
 

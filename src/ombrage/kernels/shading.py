@@ -370,6 +370,15 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
                 components[3, i, j, 0], components[3, i, j, 1], components[3, i, j, 2] = sr, sg, sb
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _face_cross(p_world, a, b, c):
+    """G = (B - A) x (C - A): the counter-clockwise normal of the face a, b, c, twice its
+    area long (0 if degenerate)."""
+    e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
+    e2x, e2y, e2z = p_world[c, 0] - p_world[a, 0], p_world[c, 1] - p_world[a, 1], p_world[c, 2] - p_world[a, 2]
+    return e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+
+
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 def face_sides(lo, hi, faces, p_world, eye, ortho, forward, out):
     """out[f] = 1 if face f shows its back to the camera (its counter-clockwise normal G
@@ -377,10 +386,8 @@ def face_sides(lo, hi, faces, p_world, eye, ortho, forward, out):
     an orthographic camera G.forward > 0), else 0; faces lo..hi-1. A degenerate face
     (G = 0) shows its front."""
     for f in range(lo, hi):
-        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
-        e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
-        e2x, e2y, e2z = p_world[c, 0] - p_world[a, 0], p_world[c, 1] - p_world[a, 1], p_world[c, 2] - p_world[a, 2]
-        gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+        a = faces[f, 0]
+        gx, gy, gz = _face_cross(p_world, a, faces[f, 1], faces[f, 2])
         if ortho:
             vx, vy, vz = -forward[0], -forward[1], -forward[2]
         else:
@@ -395,7 +402,4 @@ def face_frames(p_world, faces, centre, normal):
         a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
         for r in range(3):
             centre[f, r] = (p_world[a, r] + p_world[b, r] + p_world[c, r]) / 3.0
-        e1x, e1y, e1z = p_world[b, 0] - p_world[a, 0], p_world[b, 1] - p_world[a, 1], p_world[b, 2] - p_world[a, 2]
-        e2x, e2y, e2z = p_world[c, 0] - p_world[a, 0], p_world[c, 1] - p_world[a, 1], p_world[c, 2] - p_world[a, 2]
-        normal[f, 0], normal[f, 1], normal[f, 2] = _unit(e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z,
-                                                         e1x * e2y - e1y * e2x)
+        normal[f, 0], normal[f, 1], normal[f, 2] = _unit(*_face_cross(p_world, a, b, c))
