@@ -112,7 +112,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
     each triangle's opacity as round(-log2(1 - alpha) * Q_SCALE); n_layers = K.
     The shading arguments are shade_pixels' (both faces are lit, on the side they show;
     FLAT and GOURAUD read the two-sided face_light / vertex_light; back_of also tells a
-    halo volume's entries, its front faces, from its exits). q_face (F,) int64 each
+    halo volume's entries, its front faces, from its exits, and each tile draws its front
+    faces first). q_face (F,) int64 each
     face's alpha_q; halo (M, 4) per material r, g, b, density (0: not a halo volume),
     any_halo whether one is; world_from_view (4, 4), tan_x, tan_y: the pixel rays;
     light_halo (L, 8) rows: position (3), radius, glow colour * intensity (3), the light's
@@ -128,7 +129,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
     keys = np.empty((TILE * TILE, n_layers), dtype=np.int64)        # sorted (z, triangle) per pixel
     n = np.empty(TILE * TILE, dtype=np.int32)                       # fragments, pixel (a, b) at a * TILE + b
     q = np.empty(TILE * TILE, dtype=np.int64)                       # and the sum of their alpha_q
-    lf = np.empty((TILE, n_layers), dtype=np.int32)                 # a row's kept fragments: face
+    lf = np.empty((TILE, n_layers), dtype=np.uint32)                # a row's kept fragments: face
     lb = np.empty((TILE, n_layers, 3), dtype=np.float32)            # barycentrics
     ld = np.empty((TILE, n_layers), dtype=np.float32)               # view depth
     lc = np.empty((TILE, n_layers, 4), dtype=np.float32)            # colour, opacity
@@ -139,37 +140,47 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
             continue                                                # nothing to composite here
         ti0, tj0 = (k // tiles_x) * TILE, (k % tiles_x) * TILE
         ti1, tj1 = min(ti0 + TILE, height) - 1, min(tj0 + TILE, width) - 1
-        n[:] = 0
-        q[:] = 0
-        for m in range(start[k], start[k + 1]):
-            t = items[m]
-            i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
-            j0, j1 = max(bbox[t, 2], tj0), min(bbox[t, 3], tj1)
-            a0, b0 = edges[t, 0, 0], edges[t, 0, 1]
-            a1, b1 = edges[t, 1, 0], edges[t, 1, 1]
-            a2, b2 = edges[t, 2, 0], edges[t, 2, 1]
-            za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
-            px0 = j0 * SUBPIXEL + HALF
-            for i in range(i0, i1 + 1):
-                py = i * SUBPIXEL + HALF
-                w0 = a0 * px0 + b0 * py + edges[t, 0, 2] + bias[t, 0]
-                w1 = a1 * px0 + b1 * py + edges[t, 1, 2] + bias[t, 1]
-                w2 = a2 * px0 + b2 * py + edges[t, 2, 2] + bias[t, 2]
-                zrow = zb * py + zc
-                row = (i - ti0) * TILE - tj0
-                x = np.float64(px0)                 # j * SUBPIXEL + HALF, exactly, as a float
-                for j in range(j0, j1 + 1):
-                    if (w0 | w1 | w2) >= 0:
-                        z = np.float32(za * x + zrow)                   # as rasterize_tiles
-                        if z < opaque_zndc[i, j]:
-                            q[row + j] += alpha_q[t]
-                            _sorted_insert(keys, n, row + j, _sort_key(_float32_bits(z), t), n_layers)
-                    w0 += a0 * SUBPIXEL
-                    w1 += a1 * SUBPIXEL
-                    w2 += a2 * SUBPIXEL
-                    x += SUBPIXEL
+        for p in range(TILE * TILE):                # loops, not n[:] = 0: under parallel=True that is a
+            n[p] = 0                                    # parallel region per tile, from each of our threads
+            q[p] = 0
+        # front faces first, then back faces: at a pixel a closed surface's front is nearer
+        # than its back, so more of the fragments past the K nearest come once the K are
+        # there and are only counted (_sorted_insert's early return; the ten-sphere frame
+        # -3 %); the slots are the same whatever the order
+        for side in range(2):
+            for m in range(start[k], start[k + 1]):
+                t = items[m]
+                if back_of[t if t < n_direct else parent[t - n_direct]] != side:
+                    continue
+                i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
+                j0, j1 = max(bbox[t, 2], tj0), min(bbox[t, 3], tj1)
+                a0, b0 = edges[t, 0, 0], edges[t, 0, 1]
+                a1, b1 = edges[t, 1, 0], edges[t, 1, 1]
+                a2, b2 = edges[t, 2, 0], edges[t, 2, 1]
+                za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
+                aq = alpha_q[t]                         # read once (q's stores could alias it)
+                px0 = j0 * SUBPIXEL + HALF
+                for i in range(i0, i1 + 1):
+                    py = i * SUBPIXEL + HALF
+                    w0 = a0 * px0 + b0 * py + edges[t, 0, 2] + bias[t, 0]
+                    w1 = a1 * px0 + b1 * py + edges[t, 1, 2] + bias[t, 1]
+                    w2 = a2 * px0 + b2 * py + edges[t, 2, 2] + bias[t, 2]
+                    zrow = zb * py + zc
+                    row = (i - ti0) * TILE - tj0
+                    x = np.float64(px0)                 # j * SUBPIXEL + HALF, exactly, as a float
+                    for j in range(j0, j1 + 1):
+                        if (w0 | w1 | w2) >= 0:
+                            z = np.float32(za * x + zrow)                   # as rasterize_tiles
+                            if z < opaque_zndc[i, j]:
+                                q[row + j] += aq
+                                _sorted_insert(keys, n, row + j, _sort_key(_float32_bits(z), t), n_layers)
+                        w0 += a0 * SUBPIXEL
+                        w1 += a1 * SUBPIXEL
+                        w2 += a2 * SUBPIXEL
+                        x += SUBPIXEL
         # row by row: resolve, then shade, every kept fragment, then composite each pixel
-        inside[:] = -1.0
+        for m in range(inside.shape[0]):
+            inside[m] = -1.0
         over = 0
         for i in range(ti0, ti1 + 1):
             a = i - ti0
@@ -180,7 +191,8 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                                                         n_direct, parent, piece_bary, n_vertices, perspective_correct)
                     lf[b, s] = f
                     lb[b, s, 0], lb[b, s, 1], lb[b, s, 2] = l0, l1, l2
-                    ld[b, s] = d
+                    if any_halo or n_glow:                  # only halos read the depth
+                        ld[b, s] = d
             for j in range(tj0, tj1 + 1):
                 b = j - tj0
                 for s in range(min(n[a * TILE + b], n_layers)):

@@ -328,7 +328,7 @@ def shade_pixels(row0, row1, face, bary, faces, p_world, n_world, face_material,
                  background, color, components, want_components):
     """Deferred shading: each covered pixel once, whatever the overdraw.
 
-    face (H, W) int32, bary (H, W, 3) float32: the Fragments. faces (F, 3) int32;
+    face (H, W) int32, bary (H, W, 3) float32: the Fragments. faces (F, 3) uint32;
     p_world, n_world (V, 3) float64; face_material (F,) int32; materials (M, 16);
     ambient (3,) = sum of I_a. mode FLAT reads face_light (F, 12) (p_d*d, p_s*s for the
     front, then the back), GOURAUD reads vertex_light (V, 12), PHONG evaluates the lights

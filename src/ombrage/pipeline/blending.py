@@ -14,7 +14,7 @@ from ..lights import LightArrays
 from .clipping import RasterInput
 from .parallel import parallel_for
 from .raster import Fragments, prepare
-from .shading import REFLECTIONS, SHADINGS, face_sides, light_tables, materials_of
+from .shading import REFLECTIONS, SHADINGS, face_sides, light_tables, materials_of, unsigned
 from .vertex import Geometry
 
 __all__ = ["light_halos", "composite"]
@@ -91,7 +91,7 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
     overflow = np.zeros(len(args[0]) - 1, np.int64)
     parallel_for(composite_tiles, len(args[0]) - 1, *args, perspective_correct,
                  opaque.zndc, opaque.depth, alpha_q, n_layers,
-                 np.zeros((1, 3), np.int32) if empty else geo.faces, back_of, geo.p_world, geo.n_world,
+                 unsigned(np.zeros((1, 3), np.int32) if empty else geo.faces), back_of, geo.p_world, geo.n_world,
                  np.zeros(1, np.int32) if empty else geo.face_material, materials_of(geo), lights.ambient,
                  mode, refl, eye, ortho, forward, face_light, vertex_light, lights.table, *surface,
                  q_face, halo, bool((halo[:, 3] > 0).any()),

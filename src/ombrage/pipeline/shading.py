@@ -16,7 +16,7 @@ from .parallel import parallel_for
 from .raster import Fragments
 from .vertex import Geometry
 
-__all__ = ["shade", "face_sides", "light_tables", "surface_arrays", "materials_of", "SHADINGS", "REFLECTIONS"]
+__all__ = ["shade", "face_sides", "light_tables", "surface_arrays", "materials_of", "unsigned", "SHADINGS", "REFLECTIONS"]
 
 SHADINGS = {"flat": k.FLAT, "gouraud": k.GOURAUD, "phong": k.PHONG_SHADING}
 REFLECTIONS = {"lambert": k.LAMBERT, "phong": k.PHONG, "blinn-phong": k.BLINN_PHONG}
@@ -94,7 +94,7 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
     components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
     if back_of is None:
         back_of = face_sides(geo, eye, forward, ortho) if two_sided else np.zeros(1, np.uint8)
-    parallel_for(k.shade_pixels, height, frags.face, frags.bary, geo.faces, geo.p_world, geo.n_world, geo.face_material,
+    parallel_for(k.shade_pixels, height, frags.face, frags.bary, unsigned(geo.faces), geo.p_world, geo.n_world, geo.face_material,
                  materials_of(geo), lights.ambient, mode, refl, two_sided, back_of, eye, ortho, forward,
                  face_light, vertex_light, lights.table, *(surface or surface_arrays(geo)),
                  np.asarray(background, np.float64), color, components, want_components)
@@ -104,3 +104,11 @@ def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, re
 def materials_of(geo: Geometry) -> np.ndarray:
     """The packed materials, (1, 16) zeros when there are none (the kernels index them)."""
     return geo.materials if len(geo.materials) else np.zeros((1, 16))
+
+
+def unsigned(index: np.ndarray) -> np.ndarray:
+    """int32 indices (never negative) seen as uint32, without a copy, for the shading
+    kernels: numba reads an array at an unsigned index without first testing for a
+    negative (wrap-around) one, a few instructions less per read (the ten-sphere frames'
+    shading about -3 %)."""
+    return index.view(np.uint32)
