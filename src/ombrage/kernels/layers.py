@@ -104,7 +104,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                     eye, ortho, forward, face_light, vertex_light, lights,
                     maps, uv, vcolor, forms, texels, levels, info,
                     q_face, halo, any_halo, world_from_view, tan_x, tan_y, light_halo, glow_tile,
-                    color, components, want_components, overflow):
+                    color, components, want_components, general, overflow):
     """Composites the binned layered triangles of tiles tile0..tile1-1 over color.
 
     The raster arguments are rasterize_tiles'; opaque_zndc, opaque_depth (H, W) float32
@@ -121,8 +121,10 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
     pixel without layers is left as it is).
     color (H, W, 4) float32 holds the opaque colour and receives the composite (alpha =
     1 - T (1 - opaque alpha)); components (4, H, W, 3) likewise if want_components (the
-    glow counts as emission). overflow (tiles,) int64: per tile, the pixels that had
-    more than K fragments.
+    glow counts as emission). general: None where the frame has no halo volume, light
+    glow or components to make (numba then compiles the kernel without their code: the
+    ten-sphere frame -5 %), else True. overflow (tiles,) int64: per tile, the pixels that
+    had more than K fragments.
     """
     height, width = opaque_zndc.shape
     n_mat, n_glow = halo.shape[0], light_halo.shape[0]
@@ -191,14 +193,14 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                                                         n_direct, parent, piece_bary, n_vertices, perspective_correct)
                     lf[b, s] = f
                     lb[b, s, 0], lb[b, s, 1], lb[b, s, 2] = l0, l1, l2
-                    if any_halo or n_glow:                  # only halos read the depth
+                    if general is not None and (any_halo or n_glow):     # only halos read the depth
                         ld[b, s] = d
             for j in range(tj0, tj1 + 1):
                 b = j - tj0
                 for s in range(min(n[a * TILE + b], n_layers)):
                     f = lf[b, s]
-                    if any_halo and halo[face_material[f], 3] > 0.0:     # a halo volume's surface: not lit
-                        continue
+                    if general is not None and any_halo and halo[face_material[f], 3] > 0.0:
+                        continue                            # a halo volume's surface: not lit
                     w0, w1, w2 = np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2])
                     factors = NO_FACTORS
                     if texels is not None:   # numba compiles the kernel without this when None
@@ -211,7 +213,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                     lc[b, s, 1] = clamp01(eg + ag + dg + sg)
                     lc[b, s, 2] = clamp01(eb + ab + db + sb)
                     lc[b, s, 3] = alpha
-                    if want_components:
+                    if general is not None and want_components:
                         for c, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
                             lx[b, s, c] = x
             for j in range(tj0, tj1 + 1):                   # front to back
@@ -222,7 +224,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                     continue                                # the opaque colour stays as it is
                 if count > n_layers:
                     over += 1
-                if not (any_halo or n_glow or want_components):
+                if general is None:
                     # surfaces only (the usual frame): the loop below without its halo, glow and
                     # component work (3 % of the ten-sphere frame when folded into it), the same
                     # operations in the same order

@@ -87,6 +87,7 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
     tan_y = camera.height / 2 if ortho else np.tan(np.radians(camera.fov_y) / 2)
     tan_x = tan_y * width / height
     halo = np.zeros((1, 4)) if empty else geo.halo
+    any_halo = bool((halo[:, 3] > 0).any())
     want = components is not None
     overflow = np.zeros(len(args[0]) - 1, np.int64)
     parallel_for(composite_tiles, len(args[0]) - 1, *args, perspective_correct,
@@ -94,10 +95,11 @@ def composite(ri: RasterInput, layered: np.ndarray, opaque: Fragments, geo: Geom
                  unsigned(np.zeros((1, 3), np.int32) if empty else geo.faces), back_of, geo.p_world, geo.n_world,
                  np.zeros(1, np.int32) if empty else geo.face_material, materials_of(geo), lights.ambient,
                  mode, refl, eye, ortho, forward, face_light, vertex_light, lights.table, *surface,
-                 q_face, halo, bool((halo[:, 3] > 0).any()),
+                 q_face, halo, any_halo,
                  world_from_view, tan_x, tan_y, halos, glow_tiles(halos, camera, width, height, args[2], len(overflow)),
                  color,
-                 components if want else np.zeros((4, 1, 1, 3), np.float32), want, overflow)
+                 components if want else np.zeros((4, 1, 1, 3), np.float32), want,
+                 True if any_halo or len(halos) or want else None, overflow)
     if overflow.sum():
         warnings.warn(f"{int(overflow.sum())} pixels had more than max_layers = {n_layers} transparent layers: "
                       "the farthest were merged into the last (raise [render] max_layers)", UserWarning)
