@@ -170,8 +170,9 @@ def test_lighting_aovs_of_layers_add_up_to_the_composite():
 
 @pytest.mark.parametrize("max_layers", [3, 8])
 def test_surfaces_only_compositing_equals_the_general_loop(max_layers):
-    # without halos, glows or components the compositor takes a shorter loop: the same
-    # image, bit for bit, as the general one (taken when the lighting components are asked)
+    # without halos, glows or components the compositor runs a copy of its kernel compiled
+    # without their code (general=None), with a shorter loop: the same image, bit for bit,
+    # as the general one (taken when the lighting components are asked)
     rng = np.random.default_rng(5)
     lights = [ombrage.AmbientLight(intensity=0.3), ombrage.PointLight(position=(0.5, 0.8, 3.0))]
     objects = [ombrage.SceneObject(primitives.sphere(0.45, 24, 12),

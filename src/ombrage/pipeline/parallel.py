@@ -5,7 +5,9 @@ triple their compile time) and are compiled with ``nogil=True``: Python threads 
 side by side on disjoint rows or tiles, so there is no race and the result does not
 depend on the thread count. (They keep ``parallel=True``, which without a prange makes
 numba warn, but runs them about 8 times faster: it turns their small array
-allocations into plain loops.) The thread count is numba's (``numba.set_num_threads``).
+allocations into plain loops; a whole-array operation such as ``a[:] = 0`` it turns into
+a parallel region of its own, so the kernels write those as loops.) The thread count is
+numba's (``numba.set_num_threads``).
 
 The calling thread and threads - 1 helpers take the chunks in turn from a shared
 counter; the helpers are started once per process and thread count and kept (starting
