@@ -26,7 +26,7 @@ from numba import njit, types
 from numba.extending import intrinsic
 
 from .blending import Q_SCALE, glow, pixel_ray
-from .raster import HALF, SUBPIXEL, TILE, resolve_fragment
+from .raster import HALF, SUBPIXEL, TILE, edge_values, resolve_fragment, tile_span
 from .shading import NO_FACTORS, clamp01, shade_fragment, surface_at
 
 
@@ -154,19 +154,14 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                 t = items[m]
                 if back_of[t if t < n_direct else parent[t - n_direct]] != side:
                     continue
-                i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
-                j0, j1 = max(bbox[t, 2], tj0), min(bbox[t, 3], tj1)
-                a0, b0 = edges[t, 0, 0], edges[t, 0, 1]
-                a1, b1 = edges[t, 1, 0], edges[t, 1, 1]
-                a2, b2 = edges[t, 2, 0], edges[t, 2, 1]
+                i0, i1, j0, j1 = tile_span(bbox, t, ti0, ti1, tj0, tj1)
+                a0, a1, a2 = edges[t, 0, 0], edges[t, 1, 0], edges[t, 2, 0]
                 za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
                 aq = alpha_q[t]                         # read once (q's stores could alias it)
                 px0 = j0 * SUBPIXEL + HALF
                 for i in range(i0, i1 + 1):
                     py = i * SUBPIXEL + HALF
-                    w0 = a0 * px0 + b0 * py + edges[t, 0, 2] + bias[t, 0]
-                    w1 = a1 * px0 + b1 * py + edges[t, 1, 2] + bias[t, 1]
-                    w2 = a2 * px0 + b2 * py + edges[t, 2, 2] + bias[t, 2]
+                    w0, w1, w2 = edge_values(edges, bias, t, px0, py)
                     zrow = zb * py + zc
                     row = (i - ti0) * TILE - tj0
                     x = np.float64(px0)                 # j * SUBPIXEL + HALF, exactly, as a float

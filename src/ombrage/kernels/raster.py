@@ -118,6 +118,22 @@ def bin_triangles(bbox, tiles_x, tiles_y):
     return start, items
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def tile_span(bbox, t, ti0, ti1, tj0, tj1):
+    """Triangle t's bounding box within the tile of rows ti0..ti1, columns tj0..tj1:
+    (i0, i1, j0, j1), inclusive (empty if i0 > i1 or j0 > j1)."""
+    return max(bbox[t, 0], ti0), min(bbox[t, 1], ti1), max(bbox[t, 2], tj0), min(bbox[t, 3], tj1)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def edge_values(edges, bias, t, px, py):
+    """Triangle t's three edge functions at the subpixel point (px, py), with the fill
+    rule's bias: the point is covered where all three are >= 0 (exact integers)."""
+    return (edges[t, 0, 0] * px + edges[t, 0, 1] * py + edges[t, 0, 2] + bias[t, 0],
+            edges[t, 1, 0] * px + edges[t, 1, 1] * py + edges[t, 1, 2] + bias[t, 1],
+            edges[t, 2, 0] * px + edges[t, 2, 1] * py + edges[t, 2, 2] + bias[t, 2])
+
+
 @njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_area2, zplane, bbox, inv_w, view_depth,
                     n_direct, parent, piece_bary, n_vertices, perspective_correct, face, bary, depth, zndc):
@@ -137,18 +153,13 @@ def rasterize_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
         tbuf = np.full((TILE, TILE), -1, dtype=np.int32)
         for n in range(start[k], start[k + 1]):
             t = items[n]
-            i0, i1 = max(bbox[t, 0], ti0), min(bbox[t, 1], ti1)
-            j0, j1 = max(bbox[t, 2], tj0), min(bbox[t, 3], tj1)
-            a0, b0 = edges[t, 0, 0], edges[t, 0, 1]
-            a1, b1 = edges[t, 1, 0], edges[t, 1, 1]
-            a2, b2 = edges[t, 2, 0], edges[t, 2, 1]
+            i0, i1, j0, j1 = tile_span(bbox, t, ti0, ti1, tj0, tj1)
+            a0, a1, a2 = edges[t, 0, 0], edges[t, 1, 0], edges[t, 2, 0]
             za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
             px0 = j0 * SUBPIXEL + HALF
             for i in range(i0, i1 + 1):
                 py = i * SUBPIXEL + HALF
-                w0 = a0 * px0 + b0 * py + edges[t, 0, 2] + bias[t, 0]
-                w1 = a1 * px0 + b1 * py + edges[t, 1, 2] + bias[t, 1]
-                w2 = a2 * px0 + b2 * py + edges[t, 2, 2] + bias[t, 2]
+                w0, w1, w2 = edge_values(edges, bias, t, px0, py)
                 zrow = zb * py + zc
                 for j in range(j0, j1 + 1):
                     if (w0 | w1 | w2) >= 0:
