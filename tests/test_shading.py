@@ -220,3 +220,14 @@ def test_light_on_the_surface_and_zero_normals_give_no_nan():
     lights = [ombrage.PointLight(position=(0, 0, 0), attenuation=(0, 0, 1)), ombrage.AmbientLight()]
     _, frame = one(mesh, ombrage.Material(shininess=0.0), lights, width=32, height=32)
     assert np.all(np.isfinite(frame.color))
+
+
+def test_unsigned_face_indices_are_the_same_numbers_without_a_copy():
+    from ombrage.pipeline.shading import unsigned
+    faces = np.array([[0, 1, 2], [2, 1, 70000]], dtype=np.int32)
+    view = unsigned(faces)
+    assert view.dtype == np.uint32 and np.shares_memory(view, faces)
+    np.testing.assert_array_equal(view, faces)
+    wide = unsigned(faces.astype(np.int64))             # converted, not read as pairs of halves
+    assert wide.shape == (2, 3)
+    np.testing.assert_array_equal(wide, faces)

@@ -110,5 +110,6 @@ def unsigned(index: np.ndarray) -> np.ndarray:
     """int32 indices (never negative) seen as uint32, without a copy, for the shading
     kernels: numba reads an array at an unsigned index without first testing for a
     negative (wrap-around) one, a few instructions less per read (the ten-sphere frames'
-    shading about -3 %)."""
-    return index.view(np.uint32)
+    shading about -3 %). Other integer arrays are converted to int32 first (a view of
+    int64 as uint32 would read each index as two)."""
+    return np.ascontiguousarray(index, dtype=np.int32).view(np.uint32)
