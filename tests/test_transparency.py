@@ -171,8 +171,8 @@ def test_lighting_aovs_of_layers_add_up_to_the_composite():
 @pytest.mark.parametrize("max_layers", [3, 8])
 def test_surfaces_only_compositing_equals_the_general_loop(max_layers):
     # without halos, glows or components the compositor runs a copy of its kernel compiled
-    # without their code (general=None), with a shorter loop: the same image, bit for bit,
-    # as the general one (taken when the lighting components are asked)
+    # without their code (general=None): the same image, bit for bit, as the general copy
+    # (taken when the lighting components are asked), with and without a merged slot
     rng = np.random.default_rng(5)
     lights = [ombrage.AmbientLight(intensity=0.3), ombrage.PointLight(position=(0.5, 0.8, 3.0))]
     objects = [ombrage.SceneObject(primitives.sphere(0.45, 24, 12),

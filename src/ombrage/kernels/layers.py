@@ -69,26 +69,6 @@ def _sorted_insert(keys, n, p, key, n_layers):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _layer_alpha(s, count, n_layers, q_pixel, q_exact, lc, lf, q_face, b):
-    """(opacity of slot s of pixel column b, the alpha_q sum of the slots before it and s):
-    the last slot of a pixel with count > K fragments stands for every fragment past the
-    K - 1 nearest, its opacity from the alpha_q sum of all (q_pixel) less theirs."""
-    if s == n_layers - 1 and count > n_layers:
-        return 1.0 - np.exp2(-(q_pixel - q_exact) / Q_SCALE), q_exact
-    if count > n_layers:                            # only a merged last slot needs the sum
-        q_exact += q_face[lf[b, s]]
-    return np.float64(lc[b, s, 3]), q_exact
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _add_layer(tr, alpha, cr, cg, cb, lc, b, s):
-    """Slot s of pixel column b over what is in front of it (course 4.6, front to back):
-    its weight w = T * alpha, then T * (1 - alpha) and the weighted colours (w, T, r, g, b)."""
-    w = tr * alpha
-    return w, tr * (1.0 - alpha), cr + w * lc[b, s, 0], cg + w * lc[b, s, 1], cb + w * lc[b, s, 2]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def _over(components, c, i, j, tr, r, g, b):
     """Component c of pixel (i, j): tr times what is behind, plus the layers' (r, g, b)."""
     components[c, i, j, 0] = tr * components[c, i, j, 0] + r
@@ -122,12 +102,15 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
     color (H, W, 4) float32 holds the opaque colour and receives the composite (alpha =
     1 - T (1 - opaque alpha)); components (4, H, W, 3) likewise if want_components (the
     glow counts as emission). general: None where the frame has no halo volume, light
-    glow or components to make (numba then compiles the kernel without their code: the
-    ten-sphere frame -5 %), else True. overflow (tiles,) int64: per tile, the pixels that
+    glow or components to make (any_halo, light_halo and want_components are then not
+    read: numba compiles a copy of the kernel without their code, the ten-sphere frame
+    -5 %), else True. overflow (tiles,) int64: per tile, the pixels that
     had more than K fragments.
     """
     height, width = opaque_zndc.shape
     n_mat, n_glow = halo.shape[0], light_halo.shape[0]
+    if general is None:         # compiled apart: the three are constants and their code goes
+        any_halo, n_glow, want_components = False, 0, False
     keys = np.empty((TILE * TILE, n_layers), dtype=np.int64)        # sorted (z, triangle) per pixel
     n = np.empty(TILE * TILE, dtype=np.int32)                       # fragments, pixel (a, b) at a * TILE + b
     q = np.empty(TILE * TILE, dtype=np.int64)                       # and the sum of their alpha_q
@@ -188,14 +171,14 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                                                         n_direct, parent, piece_bary, n_vertices, perspective_correct)
                     lf[b, s] = f
                     lb[b, s, 0], lb[b, s, 1], lb[b, s, 2] = l0, l1, l2
-                    if general is not None and (any_halo or n_glow):     # only halos read the depth
+                    if any_halo or n_glow:                  # only halos read the depth
                         ld[b, s] = d
             for j in range(tj0, tj1 + 1):
                 b = j - tj0
                 for s in range(min(n[a * TILE + b], n_layers)):
                     f = lf[b, s]
-                    if general is not None and any_halo and halo[face_material[f], 3] > 0.0:
-                        continue                            # a halo volume's surface: not lit
+                    if any_halo and halo[face_material[f], 3] > 0.0:     # a halo volume's surface: not lit
+                        continue
                     w0, w1, w2 = np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2])
                     factors = NO_FACTORS
                     if texels is not None:   # numba compiles the kernel without this when None
@@ -208,7 +191,7 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                     lc[b, s, 1] = clamp01(eg + ag + dg + sg)
                     lc[b, s, 2] = clamp01(eb + ab + db + sb)
                     lc[b, s, 3] = alpha
-                    if general is not None and want_components:
+                    if want_components:
                         for c, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
                             lx[b, s, c] = x
             for j in range(tj0, tj1 + 1):                   # front to back
@@ -219,23 +202,6 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                     continue                                # the opaque colour stays as it is
                 if count > n_layers:
                     over += 1
-                if general is None:
-                    # surfaces only (the usual frame): the loop below without its halo, glow and
-                    # component work (3 % of the ten-sphere frame when folded into it), the same
-                    # operations in the same order
-                    tr = 1.0
-                    cr = cg = cb = 0.0
-                    q_exact = np.int64(0)
-                    for s in range(used):
-                        if tr == 0.0:
-                            break
-                        alpha, q_exact = _layer_alpha(s, count, n_layers, q[a * TILE + b], q_exact, lc, lf, q_face, b)
-                        w, tr, cr, cg, cb = _add_layer(tr, alpha, cr, cg, cb, lc, b, s)
-                    color[i, j, 0] = clamp01(tr * color[i, j, 0] + cr)
-                    color[i, j, 1] = clamp01(tr * color[i, j, 1] + cg)
-                    color[i, j, 2] = clamp01(tr * color[i, j, 2] + cb)
-                    color[i, j, 3] = 1.0 - tr * (1.0 - color[i, j, 3])
-                    continue
                 ox = oy = oz = dx = dy = dz = stretch = 0.0
                 if any_halo or n_glow:                      # only halos need the pixel's ray
                     ox, oy, oz, dx, dy, dz, stretch = pixel_ray(i, j, width, height, eye, ortho, forward,
@@ -289,8 +255,19 @@ def composite_tiles(tile0, tile1, start, items, tiles_x, tris, edges, bias, inv_
                         m = face_material[f]                              # enter or leave
                         inside[m] = -1.0 if back_of[f] else ld[b, s]       # the back: an exit
                         continue
-                    alpha, q_exact = _layer_alpha(s, count, n_layers, q[a * TILE + b], q_exact, lc, lf, q_face, b)
-                    w, tr, cr, cg, cb = _add_layer(tr, alpha, cr, cg, cb, lc, b, s)
+                    if s == n_layers - 1 and count > n_layers:
+                        # the last slot stands for every fragment past the K - 1 nearest: its
+                        # opacity from the alpha_q sum of all of them less the K - 1 nearest's
+                        alpha = 1.0 - np.exp2(-(q[a * TILE + b] - q_exact) / Q_SCALE)
+                    else:
+                        alpha = np.float64(lc[b, s, 3])
+                        if count > n_layers:                # only a merged last slot needs the sum
+                            q_exact += q_face[f]
+                    w = tr * alpha                          # course 4.6, front to back
+                    cr += w * lc[b, s, 0]
+                    cg += w * lc[b, s, 1]
+                    cb += w * lc[b, s, 2]
+                    tr *= 1.0 - alpha
                     if want_components:
                         er_, eg_, eb_ = er_ + w * lx[b, s, 0], eg_ + w * lx[b, s, 1], eb_ + w * lx[b, s, 2]
                         ar_, ag_, ab_ = ar_ + w * lx[b, s, 3], ag_ + w * lx[b, s, 4], ab_ + w * lx[b, s, 5]
