@@ -6,8 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 import ombrage
-from ombrage import reflection as refl
-from ombrage.lights import AmbientLight
+from ombrage import lighting as equation
 from ombrage.transforms import normalize
 
 
@@ -53,24 +52,12 @@ def hit_plane(origins, dirs, point, normal):
 
 
 def lighting(p, n, eye, material: ombrage.Material, lights, reflection, ortho_forward=None):
-    """(N, 3) linear colour of the course's equation at points p with normals n, clamped."""
+    """(N, 3) linear colour of the course's equation at points p with normals n, clamped:
+    ombrage.lighting (the readable form the kernels are tested against) at exact points."""
     p, n = p.reshape(-1, 3), n.reshape(-1, 3)
     v = (np.broadcast_to(-np.asarray(ortho_forward), p.shape) if ortho_forward is not None
          else normalize(np.asarray(eye) - p))
-    total = np.asarray(material.emission, dtype=float) + np.zeros_like(p)
-    for light in lights:
-        if isinstance(light, AmbientLight):
-            total = total + np.asarray(material.ambient) * light.radiance()
-            continue
-        emitters = [light] if not isinstance(light, ombrage.AreaLight) else [
-            ombrage.PointLight(position=tuple(q), color=light.color, intensity=light.intensity / light.samples,
-                               attenuation=light.attenuation) for q in light.sample_points()]
-        for e in emitters:
-            l, radiance = e.illuminate(p)
-            total = total + np.asarray(material.diffuse) * radiance * refl.lambert(n, l)[:, None]
-            total = total + np.asarray(material.specular) * radiance * refl.specular(
-                reflection, n, l, v, material.shininess)[:, None]
-    return np.clip(total, 0.0, 1.0)
+    return np.clip(equation.lighting(p, n, v, material, lights, reflection).total, 0.0, 1.0)
 
 
 def interior(mask: np.ndarray, margin: int = 1) -> np.ndarray:

@@ -150,41 +150,7 @@ def resolve(tri_buf, clip, tris, view_depth, n_direct, parent, piece_bary, n_ver
     return face, bary, depth
 
 
-# --- shading ------------------------------------------------------------------------
-def light_sums(p, n, v, shininess, reflection, lights):
-    """Per point (N, 3) arrays -> (N, 3) diffuse sums, (N, 3) specular sums, from the
-    light classes' ``emitters`` and the formulas of reflection.py, one light at a time."""
-    from ombrage import reflection as refl
-    from ombrage.lights import AmbientLight
-
-    diffuse, spec = np.zeros_like(p), np.zeros_like(p)
-    for light in lights:
-        if isinstance(light, AmbientLight):
-            continue
-        for kind, position, axis, radiance, attenuation, cos_cut, exponent in light.emitters():
-            for i in range(len(p)):
-                if kind == 1:
-                    l, f = -np.asarray(axis), 1.0
-                else:
-                    to_light = np.asarray(position) - p[i]
-                    d = float(np.linalg.norm(to_light))
-                    if d == 0:
-                        continue
-                    l = to_light / d
-                    c, lin, q = attenuation
-                    f = 1.0 / max(c + lin * d + q * d * d, 1e-30)
-                    if np.any(axis):
-                        cos_a = -float(np.dot(l, axis))
-                        if cos_a < cos_cut:
-                            continue
-                        f *= max(cos_a, 0.0) ** exponent
-                ndotl = float(np.dot(n[i], l))
-                if ndotl <= 0:
-                    continue
-                diffuse[i] += f * np.asarray(radiance) * ndotl
-                s = refl.specular(reflection, n[i:i + 1], l[None], v[i:i + 1], shininess)[0]
-                spec[i] += f * np.asarray(radiance) * s
-    return diffuse, spec
+# --- shading: the readable form of the lighting equation is ombrage.lighting, the twin of the kernels ---
 
 
 # --- texture sampling ---------------------------------------------------------------

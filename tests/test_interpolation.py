@@ -41,12 +41,11 @@ def test_the_renderer_uses_the_same_perspective_formula():
     # the screen-space barycentrics of the pixel centre
     from ombrage.pipeline.clipping import clip_faces, clip_planes
     from ombrage.pipeline.raster import rasterize
-    from ombrage.pipeline.vertex import gather
+    from ombrage.pipeline.vertex import View, gather
     mesh = ombrage.Mesh([[-1, -0.5, -1], [1, -0.5, -1], [0, -0.5, -6]], [[0, 1, 2]])
     cam = ombrage.Camera(position=(0, 0.5, 1), target=(0, 0, -3))
     w, h = 40, 30
-    geo = gather([ombrage.SceneObject(mesh)], cam.clip_from_view(w / h) @ cam.view_from_world(),
-                 np.asarray(cam.position), cam.forward())
+    geo = gather([ombrage.SceneObject(mesh)], View.of(cam, w, h))
     frags = rasterize(clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(w, h)), w, h, False, True)
     xy = (geo.clip[:, :2] / geo.clip[:, 3:]) * [w / 2, -h / 2] + [w / 2, h / 2]
     i, j = np.argwhere(frags.face == 0)[len(np.argwhere(frags.face == 0)) // 2]

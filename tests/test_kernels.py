@@ -5,7 +5,10 @@ import pytest
 
 import ombrage
 import reference as ref
+from ombrage import lighting as equation
 from ombrage.kernels import resolve, shading, vertex
+from ombrage.kernels.bundles import Lighting
+from ombrage.layout import PHONG_SHADING, REFLECTION_MODELS
 from ombrage.lights import pack_lights
 from ombrage.material import Material
 
@@ -42,10 +45,11 @@ def test_light_sums_match_the_twin_for_every_light_type(reflection):
     material = Material(diffuse=(1, 1, 1), specular=(1, 1, 1), shininess=17.0)
     packed = pack_lights(lights)
     out = np.empty((200, 6))
-    mode = {"lambert": shading.LAMBERT, "phong": shading.PHONG, "blinn-phong": shading.BLINN_PHONG}[reflection]
-    shading.shade_points(p, n, np.zeros(200, np.int32), material.packed()[None], mode, eye, False, np.zeros(3),
-                         packed.table, out)
-    diffuse, specular = ref.light_sums(p, n, v, 17.0, reflection, lights)
+    lighting = Lighting(lights=packed.table, ambient=packed.ambient, shading=PHONG_SHADING,
+                        reflection=REFLECTION_MODELS[reflection], two_sided=False, eye=eye, ortho=False,
+                        forward=np.zeros(3))
+    shading.shade_points(0, 200, p, n, np.zeros(200, np.int32), material.packed()[None], lighting, out)
+    diffuse, specular = equation.light_sums(p, n, v, lights, reflection, 17.0)   # the readable form
     assert np.allclose(out[:, :3], diffuse, atol=1e-12)
     assert np.allclose(out[:, 3:], specular, atol=1e-12)
     assert diffuse.max() > 0.1 and (reflection == "lambert" or specular.max() > 0.01)
@@ -55,8 +59,8 @@ def test_supersampling_filters_match_numpy():
     rng = np.random.default_rng(1)
     fine = rng.random((12, 18, 4)).astype(np.float32)
     out = np.empty((4, 6, 4), np.float32)
-    resolve.box_filter(fine, 3, out)
+    resolve.box_filter(0, 4, fine, 3, out)
     assert np.allclose(out, fine.reshape(4, 3, 6, 3, 4).mean(axis=(1, 3)), atol=1e-6)
     depth = np.empty((4, 6), np.float32)
-    resolve.min_filter(fine[..., 0].copy(), 3, depth)
+    resolve.min_filter(0, 4, fine[..., 0].copy(), 3, depth)
     assert np.array_equal(depth, fine[..., 0].reshape(4, 3, 6, 3).min(axis=(1, 3)))

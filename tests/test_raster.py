@@ -8,6 +8,7 @@ import ombrage
 import reference as ref
 from ombrage.kernels import clipping as kclip
 from ombrage.kernels import raster as kr
+from ombrage.kernels.bundles import Bins, FragmentBuffers, Raster, TriangleSetup
 from ombrage.pipeline.clipping import RasterInput, clip_faces, clip_planes
 from ombrage.pipeline.raster import rasterize
 from analytic import camera_rays, hit_plane
@@ -146,18 +147,16 @@ def random_clip(rng, n_tris, width, height, spread=1.3):
 def kernel_raster(ri: RasterInput, width, height, cull=False, perspective_correct=True):
     """The kernels one by one: setup, binning, tile rasterization -> Fragments arrays."""
     t = len(ri.tris)
-    edges, bias = np.empty((t, 3, 3), np.int64), np.empty((t, 3), np.int64)
-    inv_area2, zplane, bbox = np.empty(t, np.float64), np.empty((t, 3)), np.empty((t, 4), np.int32)
-    kr.setup_triangles(0, t, ri.clip, ri.tris, ri.skip, width, height, cull, edges, bias, inv_area2, zplane, bbox)
+    setup = TriangleSetup(edges=np.empty((t, 3, 3), np.int64), bias=np.empty((t, 3), np.int64),
+                          inv_area2=np.empty(t, np.float64), zplane=np.empty((t, 3)), bbox=np.empty((t, 4), np.int32))
+    kr.setup_triangles(0, t, ri.clip, ri.tris, ri.skip, width, height, cull, setup)
     tiles_x, tiles_y = -(-width // kr.TILE), -(-height // kr.TILE)
-    start, items = kr.bin_triangles(bbox, tiles_x, tiles_y)
-    face = np.empty((height, width), np.int32)
-    bary = np.empty((height, width, 3), np.float32)
-    depth = np.empty((height, width), np.float32)
-    kr.rasterize_tiles(0, len(start) - 1, start, items, tiles_x, ri.tris, edges, bias, inv_area2, zplane, bbox, ri.inv_w, ri.view_depth,
-                       ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices, perspective_correct, face, bary, depth,
-                       np.empty((height, width), np.float32))
-    return face, bary, depth
+    start, items = kr.bin_triangles(setup.bbox, tiles_x, tiles_y)
+    raster = Raster(triangles=ri.triangles(), setup=setup, bins=Bins(start=start, items=items, tiles_x=tiles_x))
+    out = FragmentBuffers(face=np.empty((height, width), np.int32), bary=np.empty((height, width, 3), np.float32),
+                          depth=np.empty((height, width), np.float32), zndc=np.empty((height, width), np.float32))
+    kr.rasterize_tiles(0, len(start) - 1, raster, perspective_correct, out)
+    return out.face, out.bary, out.depth
 
 
 def twin_raster(ri: RasterInput, width, height, cull=False, perspective_correct=True):
@@ -222,16 +221,17 @@ def test_prepare_reuses_a_named_thread_buffer_and_gives_the_same_setup():
                      np.empty(0, np.int32), np.empty((0, 3)), len(tris), len(clip))
     fresh = prepare(ri, 8, 8, False, None)
     a = prepare(ri, 8, 8, False, None, kept="t")
-    for x, y in zip(fresh, a):
+    for x, y in zip(fresh.setup, a.setup):
         np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(fresh.bins.items, a.bins.items)
     b = prepare(ri, 8, 8, False, None, kept="t")
-    assert np.shares_memory(a[4], b[4]) and not np.shares_memory(fresh[4], b[4])     # edges
+    assert np.shares_memory(a.setup.edges, b.setup.edges) and not np.shares_memory(fresh.setup.edges, b.setup.edges)
     c = prepare(ri, 8, 8, False, None, kept="other")
-    assert not np.shares_memory(c[4], b[4])
+    assert not np.shares_memory(c.setup.edges, b.setup.edges)
     one = RasterInput(ri.clip, ri.inv_w, ri.view_depth, tris[:1], np.zeros(1, bool), ri.parent, ri.piece_bary, 1,
                       len(clip))
     d = prepare(one, 8, 8, False, None, kept="t")           # fewer triangles: a view of the same memory
-    assert d[4].shape == (1, 3, 3) and np.shares_memory(d[4], b[4])
+    assert d.setup.edges.shape == (1, 3, 3) and np.shares_memory(d.setup.edges, b.setup.edges)
 
 
 def test_scratch_fragments_reuse_the_largest_frame_memory_and_plain_ones_are_fresh():

@@ -160,9 +160,9 @@ def test_flat_shading_is_constant_per_facet_at_its_centre():
 def _faces_of(scene, w, h):
     from ombrage.pipeline.clipping import clip_faces, clip_planes
     from ombrage.pipeline.raster import rasterize
-    from ombrage.pipeline.vertex import gather
+    from ombrage.pipeline.vertex import View, gather
     cam = scene.camera
-    geo = gather(scene.objects, cam.clip_from_view(w / h) @ cam.view_from_world(), np.asarray(cam.position), cam.forward())
+    geo = gather(scene.objects, View.of(cam, w, h))
     return rasterize(clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(w, h)), w, h, False, True).face
 
 

@@ -143,11 +143,11 @@ def test_screen_space_interpolation_differs_by_what_the_course_predicts():
     # it from the two triangles' screen barycentrics
     from ombrage.pipeline.clipping import clip_faces, clip_planes
     from ombrage.pipeline.raster import rasterize
-    from ombrage.pipeline.vertex import gather
+    from ombrage.pipeline.vertex import View, gather
     scene = ombrage.Scene([ombrage.SceneObject(ombrage.primitives.plane(4.0, 1), rotate=(-90, 0, 0))],
                           [], ombrage.Camera(position=(0, 1.2, 2.6), target=(0, 0, -0.5), fov_y=50))
     cam, w, h = scene.camera, 96, 72
-    geo = gather(scene.objects, cam.clip_from_view(w / h) @ cam.view_from_world(), np.asarray(cam.position), cam.forward())
+    geo = gather(scene.objects, View.of(cam, w, h))
     frags = rasterize(clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(w, h)), w, h, False, False)
     covered = frags.face >= 0
     mesh = scene.objects[0].mesh
@@ -163,14 +163,14 @@ def test_screen_space_interpolation_differs_by_what_the_course_predicts():
 
 
 def test_mip_level_grows_with_distance_on_a_receding_plane():
-    from ombrage.kernels.shading import uv_footprint
+    from ombrage.kernels.texture import uv_footprint
     frame, inside, uv, tex = _textured_floor("trilinear")
     scene_mesh = ombrage.primitives.plane(4.0, 1)
     obj = ombrage.SceneObject(scene_mesh, rotate=(-90, 0, 0))
     cam = ombrage.Camera(position=(0, 1.2, 2.6), target=(0, 0, -0.5), fov_y=50)
     w, h = 96, 72
-    from ombrage.pipeline.vertex import gather
-    geo = gather([obj], cam.clip_from_view(w / h) @ cam.view_from_world(), np.asarray(cam.position), cam.forward())
+    from ombrage.pipeline.vertex import View, gather
+    geo = gather([obj], View.of(cam, w, h))
     a, b, c = geo.faces[0]
     rows = [r for r in range(h) if inside[r].any()]
     rho = []

@@ -117,7 +117,7 @@ def test_a_glass_sphere_shows_its_front_and_its_back_lit_with_their_own_normals(
 def test_layers_kernel_equals_its_pure_python_twin(max_layers):
     import reference
     from ombrage.pipeline.clipping import clip_faces, clip_planes
-    from ombrage.pipeline.vertex import gather
+    from ombrage.pipeline.vertex import View, gather
     rng = np.random.default_rng(11)
     objects, alpha, color = [], [], []
     for _ in range(14):                          # random glass triangles, crossing each other
@@ -131,7 +131,7 @@ def test_layers_kernel_equals_its_pure_python_twin(max_layers):
         frame = render(objects, w, h, max_layers=max_layers)
     assert any("max_layers" in str(c.message) for c in caught) == (max_layers == 3)     # merged or not
     cam = ORTHO
-    geo = gather(objects, cam.clip_from_view(w / h) @ cam.view_from_world(), np.asarray(cam.position), cam.forward())
+    geo = gather(objects, View.of(cam, w, h))
     ri = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(w, h))
     assert len(ri.tris) == len(objects)           # nothing clipped: triangle t is object t
     behind = np.zeros((h, w, 4))

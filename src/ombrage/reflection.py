@@ -2,7 +2,8 @@
 
 Inputs are unit vectors pointing away from the surface, shape (N, 3): ``n`` the normal,
 ``l`` towards the light, ``v`` towards the eye. Outputs are (N,) factors that multiply
-p_d * I and p_s * I. No classes: lights and materials never meet here.
+p_d * I and p_s * I. No classes: lights and materials never meet here (ombrage.lighting,
+the lighting equation, combines them).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ def blinn_phong(n: np.ndarray, l: np.ndarray, v: np.ndarray, shininess: float) -
 
 
 def specular(model: str, n, l, v, shininess: float) -> np.ndarray:
-    """The specular factor of ``model`` ("lambert" gives 0)."""
+    """The specular factor spec of ``model`` ("lambert" gives 0)."""
     if model == "lambert":
         return np.zeros(len(n))
     return (phong if model == "phong" else blinn_phong)(n, l, v, shininess)

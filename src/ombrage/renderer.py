@@ -11,12 +11,12 @@ import numpy as np
 from .frame import AOVS, Frame
 from .errors import SceneError
 from .kernels.resolve import box_filter, min_filter
-from .lights import pack_lights
-from .pipeline.clipping import clip_faces, clip_planes
-from .pipeline.blending import composite, light_halos
+from .pipeline import shading
+from .pipeline.blending import composite, light_glows
+from .pipeline.parallel import parallel_for
+from .pipeline.clipping import clip
 from .pipeline.raster import rasterize
-from .pipeline.shading import face_sides, shade, surface_arrays
-from .pipeline.vertex import gather
+from .pipeline.vertex import View, gather
 from .scene import Scene
 
 __all__ = ["render", "resolve_threads"]
@@ -71,11 +71,11 @@ def _downsample(fine: Frame, n: int) -> Frame:
 
     def box(a):
         out = np.empty((h, w, a.shape[2]), np.float32)
-        box_filter(a, n, out)
+        parallel_for(box_filter, h, a, n, out)
         return out
 
     depth = np.empty((h, w), np.float32)
-    min_filter(fine.depth, n, depth)
+    parallel_for(min_filter, h, fine.depth, n, depth)
     aovs = {name: box(a) for name, a in fine.aovs.items()}
     if "normal" in aovs:
         length = np.linalg.norm(aovs["normal"], axis=2, keepdims=True)
@@ -84,36 +84,23 @@ def _downsample(fine: Frame, n: int) -> Frame:
 
 
 def _render_samples(scene: Scene, s, aovs) -> Frame:
-    cam = scene.camera
-    eye = np.asarray(cam.position, dtype=np.float64)
-    forward = cam.forward()
-    clip_from_world = cam.clip_from_view(s.width / s.height) @ cam.view_from_world()
-    geo = gather(scene.objects, clip_from_world, eye, forward)
-    raster_input = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(s.width, s.height))
-    layered = geo.layered[geo.face_material] if len(geo.faces) else np.zeros(0, bool)
-    layered_tri = layered[raster_input.face_of_triangles()]
-    frags = rasterize(raster_input, s.width, s.height, s.cull_backfaces, s.perspective_correct,
-                      select=~layered_tri if layered.any() else None, scratch=True)   # frags stay in here
-    lights = pack_lights(scene.lights)
+    """One frame at one sample per pixel, stage by stage, each handing the next its record."""
+    view = View.of(scene.camera, s.width, s.height)
+    geo = gather(scene.objects, view)                                   # vertex stage: Geometry
+    tris = clip(geo, view)                                              # clipping: RasterInput
+    frags = rasterize(tris, s.width, s.height, s.cull_backfaces, s.perspective_correct,     # Fragments of
+                      select=~tris.layered if tris.layered.any() else None, scratch=True)    # opaque surfaces
+    glows = light_glows(scene.lights, view)
+    layers = bool(tris.layered.any() or len(glows))
+    look = shading.prepare(geo, scene.lights, s, view, layers)          # what shading reads: Shading
     want = any(a in COMPONENTS for a in aovs)
-    surface = surface_arrays(geo)                   # textures, read by shading and blending
-    halos = light_halos(scene.lights, cam.view_from_world())
-    blend = layered.any() or len(halos)
-    # which faces show their back: two-sided lighting and the layers (both faces lit) read it
-    back_of = face_sides(geo, eye, forward, cam.is_orthographic) if s.two_sided or blend else None
-    color, components = shade(frags, geo, lights, s.shading, s.reflection, s.two_sided, eye, forward,
-                              cam.is_orthographic, s.background, want, surface=surface, back_of=back_of)
-    if blend:
-        composite(raster_input, layered_tri, frags, geo, lights, s.shading, s.reflection, cam, s.width, s.height,
-                  s.perspective_correct, s.max_layers, halos, color, components, surface, back_of)
-    out = {}
-    if want:
-        for index, name in enumerate(COMPONENTS):
-            if name in aovs:
-                out[name] = components[index]
+    image = shading.shade(frags, look, s.background, want)             # the opaque image: Target
+    if layers:
+        composite(tris, frags, geo, look, s, view, glows, image)        # blending, over the image
+    out = {name: image.components[index] for index, name in enumerate(COMPONENTS) if name in aovs}
     if "normal" in aovs:
         out["normal"] = _normals(frags, geo)
-    return Frame(color, frags.depth, out, s.encoding, tuple(s.background))
+    return Frame(image.color, frags.depth, out, s.encoding, tuple(s.background))
 
 
 def _normals(frags, geo) -> np.ndarray:

@@ -7,14 +7,15 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
+from .jit import inline
+from ..layout import G_POSITION, G_RADIUS
 from .raster import pixel_ndc
 
 Q_SCALE = 2.0 ** 24        # alpha_q = round(-log2(1 - alpha) * Q_SCALE)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def pixel_ray(i, j, width, height, eye, ortho, forward, world_from_view, tan_x, tan_y):
     """Pixel (i, j)'s ray in world space: (origin (3), unit direction (3), stretch), stretch =
     ray length per unit of view depth. tan_x, tan_y: tan of the half field of view (or the
@@ -33,11 +34,11 @@ def pixel_ray(i, j, width, height, eye, ortho, forward, world_from_view, tan_x, 
     return eye[0], eye[1], eye[2], dx, dy, dz, stretch
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def glow(light_halo, n, ox, oy, oz, dx, dy, dz):
     """(1 - r / radius)^2 * intensity, r = distance from the light to the ray (0 beyond radius)."""
-    px, py, pz = light_halo[n, 0] - ox, light_halo[n, 1] - oy, light_halo[n, 2] - oz
+    px, py, pz = light_halo[n, G_POSITION] - ox, light_halo[n, G_POSITION + 1] - oy, light_halo[n, G_POSITION + 2] - oz
     s = px * dx + py * dy + pz * dz
     rx, ry, rz = px - s * dx, py - s * dy, pz - s * dz
-    r = math.sqrt(rx * rx + ry * ry + rz * rz) / light_halo[n, 3]
+    r = math.sqrt(rx * rx + ry * ry + rz * rz) / light_halo[n, G_RADIUS]
     return (1.0 - r) ** 2 if r < 1.0 else 0.0

@@ -9,13 +9,13 @@ A plane (a, b, c, d) keeps the points where a*x + b*y + c*z + d*w >= 0.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .jit import allocating, kernel
 
 INSIDE, OUTSIDE, CROSSING = 0, 1, 2
 MAX_PIECES = 7          # a triangle cut by 6 planes is a polygon of at most 9 vertices
 
 
-@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+@kernel
 def classify(lo, hi, clip, tris, planes, code):
     """code (T,) uint8: INSIDE every plane, OUTSIDE one plane entirely, or CROSSING.
 
@@ -41,7 +41,7 @@ def classify(lo, hi, clip, tris, planes, code):
             code[t] = CROSSING
 
 
-@njit(cache=True, error_model="numpy")
+@allocating
 def clip_triangles(verts, planes):
     """Clips each triangle of verts (N, 3, 8) against every plane (P, 4).
 

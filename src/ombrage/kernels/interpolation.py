@@ -4,17 +4,17 @@ The rasterizer calls these; ``ombrage.interpolation`` exposes them for arrays.
 """
 
 from __future__ import annotations
+from .jit import helper, inline
 
-from numba import njit
 
 
-@njit(cache=True, error_model="numpy")
+@helper
 def lerp(fi, fj, t):
     """f(t) = (1 - t) f_i + t f_j (6.1)."""
     return (1.0 - t) * fi + t * fj
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def perspective_weights(l0, l1, l2, inv_w0, inv_w1, inv_w2):
     """Screen-space barycentrics (l0, l1, l2) -> perspective-correct ones (6.3): interpolate
     Z = 1/z and P = q/z linearly on screen, then q = P / Z; as weights: l_i Z_i / sum."""

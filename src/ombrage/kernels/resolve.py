@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from .jit import kernel
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def box_filter(fine, n, out):
-    """out (H, W, C) float32 = the mean of each n x n block of fine (H*n, W*n, C)."""
+@kernel
+def box_filter(row0, row1, fine, n, out):
+    """Rows row0..row1-1 of out (H, W, C) float32 = the mean of each n x n block of fine (H*n, W*n, C)."""
     height, width, channels = out.shape
     scale = 1.0 / (n * n)
-    for i in prange(height):
+    for i in range(row0, row1):
         for j in range(width):
             for c in range(channels):
                 acc = 0.0
@@ -21,11 +21,11 @@ def box_filter(fine, n, out):
                 out[i, j, c] = acc * scale
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def min_filter(fine, n, out):
-    """out (H, W) float32 = the minimum of each n x n block of fine (H*n, W*n)."""
+@kernel
+def min_filter(row0, row1, fine, n, out):
+    """Rows row0..row1-1 of out (H, W) float32 = the minimum of each n x n block of fine (H*n, W*n)."""
     height, width = out.shape
-    for i in prange(height):
+    for i in range(row0, row1):
         for j in range(width):
             m = np.inf
             for a in range(n):

@@ -1,7 +1,10 @@
-"""Texture sampling: nearest, bilinear, trilinear (mipmaps), with repeat/clamp/mirror wrap.
+"""Texture mapping: what the maps and vertex colours of a material give at one pixel, and
+texture sampling (nearest, bilinear, trilinear with mipmaps; repeat, clamp or mirror wrap).
 
 Texels are RGBA float32, level rows from the top of the image; v = 0 is the bottom row
-and texel centres are at (u * W - 0.5, v * H - 0.5), as in OpenGL.
+and texel centres are at (u * W - 0.5, v * H - 0.5), as in OpenGL. Trilinear filtering
+picks the mipmap level from the pixel's footprint in the texture, computed exactly per
+face from the screen-space derivatives of (u, v) (``uv_forms``, ``uv_derivatives``).
 """
 
 from __future__ import annotations
@@ -9,14 +12,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
-REPEAT, CLAMP, MIRROR = 0, 1, 2
+from .jit import allocating, helper, inline, kernel
+from ..layout import (CLAMP, LV_HEIGHT, LV_OFFSET, LV_WIDTH, MAP_DIFFUSE, MAP_EMISSION, MAP_OPACITY, MAP_SLOTS,
+                      MAP_SPECULAR, MAP_VERTEX_COLORS, MIRROR, NEAREST, T_FILTER, T_FIRST_LEVEL, T_HAS_ALPHA, T_LEVEL_COUNT, T_WRAP,
+                      TRILINEAR)
+from .raster import pixel_ndc
 _1, _2, _3, _4 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
 
 
-@njit(cache=True, error_model="numpy")
+@helper
 def wrap_index(i, n, mode):
     """Texel index i folded into [0, n) by the wrap mode."""
     if 0 <= i < n:                      # the common case, without an integer division
@@ -29,11 +34,11 @@ def wrap_index(i, n, mode):
     return i % n
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def level_sample(texels, levels, level, u, v, bilinear, wrap, alpha):
     """The RGBA sample (a 4-tuple) of one mipmap level at (u, v); alpha False: the texture's
     alpha is 1 everywhere, so it is neither read nor filtered (a quarter of the work)."""
-    offset, h, w = levels[level, 0], levels[level, 1], levels[level, 2]
+    offset, h, w = levels[level, LV_OFFSET], levels[level, LV_HEIGHT], levels[level, LV_WIDTH]
     x, y = u * w, (1.0 - v) * h                         # y grows downwards through the rows
     # texel offsets as unsigned integers: numba then indexes without its negative-index test
     if not bilinear:
@@ -63,7 +68,7 @@ def level_sample(texels, levels, level, u, v, bilinear, wrap, alpha):
             if alpha else 1.0)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def sample(texels, levels, info, tex, u, v, rho2):
     """RGBA (a 4-tuple) of texture ``tex`` at (u, v). rho2: the square of the footprint of
     a pixel in level-0 texels (OpenGL's rho); used by trilinear only.
@@ -73,7 +78,8 @@ def sample(texels, levels, info, tex, u, v, rho2):
     by comparing rho2 with powers of 4, not from the logarithm: the texel address then
     does not wait for a log2 (a long dependency chain per pixel that cost 70 % more time).
     """
-    first, count, filt, wrap, alpha = info[tex, 0], info[tex, 1], info[tex, 2], info[tex, 3], info[tex, 4] != 0
+    first, count, filt, wrap = info[tex, T_FIRST_LEVEL], info[tex, T_LEVEL_COUNT], info[tex, T_FILTER], info[tex, T_WRAP]
+    alpha = info[tex, T_HAS_ALPHA] != 0
     if filt != TRILINEAR or count == 1:
         return level_sample(texels, levels, first, u, v, filt != NEAREST, wrap, alpha)
     lo = 0
@@ -88,17 +94,176 @@ def sample(texels, levels, info, tex, u, v, rho2):
     return r, g, b, a
 
 
-@njit(cache=True, error_model="numpy")
+@helper
 def sample_called(texels, levels, info, tex, u, v, rho2):
     """``sample`` compiled once as a function of its own, for the callers' rare paths: each
     inlined copy of ``sample`` adds seconds to the first compilation of every kernel."""
     return sample(texels, levels, info, tex, u, v, rho2)
 
 
-@njit(cache=True, error_model="numpy", parallel=False)
+@helper
 def sample_many(texels, levels, info, tex, uv, rho, out):
     """Samples N points: uv (N, 2), rho (N,) the footprints in level-0 texels -> out (N, 4).
     For tests and tools."""
     for n in range(uv.shape[0]):
         out[n, 0], out[n, 1], out[n, 2], out[n, 3] = sample(texels, levels, info, tex, uv[n, 0], uv[n, 1],
                                                             rho[n] * rho[n])
+
+
+@inline
+def _face_uv_forms(clip, uv, a, b, c, out):
+    """The linear forms of NDC (x, y) whose ratios are u and v on the face with vertices
+    a, b, c, into out (9,): (s_x, s_y, s_0, U_x, U_y, U_0, V_x, V_y, V_0) with
+    s = s_x x + s_y y + s_0, u = U / s, v = V / s.
+
+    The homogeneous barycentrics are q ~ inverse([X; Y; W] of the vertices) @ (x, y, 1)
+    (valid even for w <= 0, so for clipped faces too); the adjugate stands for the
+    inverse, its determinant cancels in the ratios. s = sum q_i, U = sum q_i u_i."""
+    m00, m01, m02 = clip[a, 0], clip[b, 0], clip[c, 0]
+    m10, m11, m12 = clip[a, 1], clip[b, 1], clip[c, 1]
+    m20, m21, m22 = clip[a, 3], clip[b, 3], clip[c, 3]
+    i00, i01, i02 = m11 * m22 - m12 * m21, m02 * m21 - m01 * m22, m01 * m12 - m02 * m11
+    i10, i11, i12 = m12 * m20 - m10 * m22, m00 * m22 - m02 * m20, m02 * m10 - m00 * m12
+    i20, i21, i22 = m10 * m21 - m11 * m20, m01 * m20 - m00 * m21, m00 * m11 - m01 * m10
+    out[0], out[1], out[2] = i00 + i10 + i20, i01 + i11 + i21, i02 + i12 + i22
+    for r in range(2):
+        out[3 + 3 * r] = i00 * uv[a, r] + i10 * uv[b, r] + i20 * uv[c, r]
+        out[4 + 3 * r] = i01 * uv[a, r] + i11 * uv[b, r] + i21 * uv[c, r]
+        out[5 + 3 * r] = i02 * uv[a, r] + i12 * uv[b, r] + i22 * uv[c, r]
+
+
+@kernel
+def uv_forms(lo, hi, faces, clip, uv, out):
+    """_face_uv_forms of faces lo..hi-1 into out (F, 9): computed once per face and frame,
+    so that a pixel's mip level costs a few products (used by trilinear filtering)."""
+    for f in range(lo, hi):
+        _face_uv_forms(clip, uv, faces[f, 0], faces[f, 1], faces[f, 2], out[f])
+
+
+@inline
+def uv_derivatives(forms, f, x_ndc, y_ndc, width, height):
+    """(du/dx, dv/dx, du/dy, dv/dy) per pixel at NDC (x, y) on face f, exactly (the
+    derivatives of U / s and V / s; one pixel is 2/width in x and 2/height in y in NDC)."""
+    s = forms[f, 0] * x_ndc + forms[f, 1] * y_ndc + forms[f, 2]
+    if s == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    inv_s = 1.0 / s                                     # one division, not four
+    u = (forms[f, 3] * x_ndc + forms[f, 4] * y_ndc + forms[f, 5]) * inv_s
+    v = (forms[f, 6] * x_ndc + forms[f, 7] * y_ndc + forms[f, 8]) * inv_s
+    kx, ky = (2.0 / width) * inv_s, (2.0 / height) * inv_s
+    return ((forms[f, 3] - u * forms[f, 0]) * kx, (forms[f, 6] - v * forms[f, 0]) * kx,
+            (forms[f, 4] - u * forms[f, 1]) * ky, (forms[f, 7] - v * forms[f, 1]) * ky)
+
+
+@helper
+def footprint2(dux, dvx, duy, dvy, tex_w, tex_h):
+    """rho^2, rho = the longer of the pixel's two sides in level-0 texels (OpenGL's
+    scale factor; 0 where it is not finite)."""
+    rx2 = (dux * tex_w) ** 2 + (dvx * tex_h) ** 2
+    ry2 = (duy * tex_w) ** 2 + (dvy * tex_h) ** 2
+    r2 = max(rx2, ry2)
+    return r2 if r2 < math.inf else 0.0                 # NaN fails the test too
+
+
+@allocating
+def uv_footprint(clip, uv, a, b, c, x_ndc, y_ndc, width, height, tex_w, tex_h):
+    """How many level-0 texels one pixel covers at NDC (x, y) on the face a, b, c
+    (OpenGL's rho), by the renderer's own functions. For tests and tools."""
+    forms = np.empty((1, 9))
+    _face_uv_forms(clip, uv, a, b, c, forms[0])
+    dux, dvx, duy, dvy = uv_derivatives(forms, 0, x_ndc, y_ndc, width, height)
+    return math.sqrt(footprint2(dux, dvx, duy, dvy, tex_w, tex_h))
+
+
+NO_FACTORS = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)   # texture_factors without maps
+
+
+@inline
+def _interp3(arr, a, b, c, w0, w1, w2):
+    """Barycentric interpolation of arr's rows a, b, c (3 columns each)."""
+    return (w0 * arr[a, 0] + w1 * arr[b, 0] + w2 * arr[c, 0],
+            w0 * arr[a, 1] + w1 * arr[b, 1] + w2 * arr[c, 1],
+            w0 * arr[a, 2] + w1 * arr[b, 2] + w2 * arr[c, 2])
+
+
+@helper
+def _rho2(info, levels, tex, dux, dvx, duy, dvy):
+    """The footprint (squared) of the pixel in texture tex's level-0 texels (0 unless trilinear)."""
+    if info[tex, T_FILTER] != TRILINEAR:
+        return 0.0
+    lev = info[tex, T_FIRST_LEVEL]
+    return footprint2(dux, dvx, duy, dvy, levels[lev, LV_WIDTH], levels[lev, LV_HEIGHT])
+
+
+@inline
+def _diffuse_map_only(f, u, v, i, j, width, height, tex, textures):
+    """The usual case, a diffuse map alone, straight through (the general loop of
+    texture_factors costs more; see docs/performance.md)."""
+    texels, levels, info, forms = textures.texels, textures.levels, textures.info, textures.forms
+    rho2 = 0.0
+    if info[tex, T_FILTER] == TRILINEAR:
+        x_ndc, y_ndc = pixel_ndc(i, j, width, height)
+        dux, dvx, duy, dvy = uv_derivatives(forms, f, x_ndc, y_ndc, width, height)
+        rho2 = _rho2(info, levels, tex, dux, dvx, duy, dvy)
+    r, g, b, a = sample(texels, levels, info, tex, u, v, rho2)
+    return r, g, b, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, a
+
+
+@inline
+def texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures):
+    """What the maps and vertex colours of face f's material give at pixel (i, j) of a
+    width x height frame, barycentrics (w0, w1, w2) in the face: a 10-tuple, k_ad (3) that
+    multiplies p_a and p_d, k_s (3) p_s, k_e (3) the emission, then the opacity factor."""
+    faces, maps, m = surface.faces, textures.maps, surface.face_material[f]     # arrays before any branch
+    texels, levels, info, forms = textures.texels, textures.levels, textures.info, textures.forms
+    uv, vcolor = textures.uv, textures.vcolor
+    a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+    diffuse, specular = maps[m, MAP_DIFFUSE], maps[m, MAP_SPECULAR]
+    emission, opacity_map = maps[m, MAP_EMISSION], maps[m, MAP_OPACITY]
+    u, v = _interp2(uv, a, b, c, w0, w1, w2)
+    no_other = specular < 0 and emission < 0 and opacity_map < 0 and not maps[m, MAP_VERTEX_COLORS]
+    if diffuse >= 0 and no_other:
+        return _diffuse_map_only(f, u, v, i, j, width, height, diffuse, textures)
+    kr = kg = kb = 1.0
+    if maps[m, MAP_VERTEX_COLORS]:
+        kr, kg, kb = _interp3(vcolor, a, b, c, w0, w1, w2)
+    if diffuse < 0 and specular < 0 and emission < 0 and opacity_map < 0:
+        return kr, kg, kb, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0
+    dux = dvx = duy = dvy = 0.0
+    if _any_trilinear(maps, m, info):
+        x_ndc, y_ndc = pixel_ndc(i, j, width, height)
+        dux, dvx, duy, dvy = uv_derivatives(forms, f, x_ndc, y_ndc, width, height)
+    ar = ag = ab = sr = sg = sb = er = eg = eb = opacity = 1.0
+    for slot in range(MAP_SLOTS):
+        tex = maps[m, slot]
+        if tex < 0:
+            continue
+        rho2 = _rho2(info, levels, tex, dux, dvx, duy, dvy)
+        r, g, b_, a_ = sample_called(texels, levels, info, tex, u, v, rho2)
+        if slot == MAP_DIFFUSE:
+            ar, ag, ab, opacity = r, g, b_, opacity * a_           # the texture's alpha is opacity
+        elif slot == MAP_SPECULAR:
+            sr, sg, sb = r, g, b_
+        elif slot == MAP_EMISSION:
+            er, eg, eb = r, g, b_
+        else:
+            opacity *= r                                         # an opacity map: its first channel
+    return kr * ar, kg * ag, kb * ab, sr, sg, sb, er, eg, eb, opacity
+
+
+@inline
+def _interp2(arr, a, b, c, w0, w1, w2):
+    """Barycentric interpolation of arr's rows a, b, c (2 columns: u, v)."""
+    return (w0 * arr[a, 0] + w1 * arr[b, 0] + w2 * arr[c, 0],
+            w0 * arr[a, 1] + w1 * arr[b, 1] + w2 * arr[c, 1])
+
+
+@helper
+def _any_trilinear(maps, m, info):
+    """Whether one of material m's maps is filtered trilinearly (it then needs the pixel's
+    uv derivatives)."""
+    for slot in range(MAP_SLOTS):
+        tex = maps[m, slot]
+        if tex >= 0 and info[tex, T_FILTER] == TRILINEAR:
+            return True
+    return False

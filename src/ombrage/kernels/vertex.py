@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
+from .jit import helper, kernel
 
-from numba import njit
 
 
-@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
+@kernel
 def transform_vertices(lo, hi, positions, normals, world_from_object, normal_matrix, clip_from_world,
                        eye_forward, offset, p_world, n_world, clip, view_depth):
     """Transforms one object's vertices into rows offset.. of the output arrays.
@@ -38,7 +38,7 @@ def transform_vertices(lo, hi, positions, normals, world_from_object, normal_mat
         n_world[o, 0], n_world[o, 1], n_world[o, 2] = ax, ay, az
 
 
-@njit(cache=True, error_model="numpy")
+@helper
 def used_bounds(positions, faces, out):
     """out (2, 3): min and max corner of the vertices that faces (F, 3) use.
     Returns the number of faces (0: out untouched)."""

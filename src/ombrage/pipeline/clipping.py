@@ -11,10 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels.bundles import RasterTriangles
 from ..kernels.clipping import CROSSING, INSIDE, classify, clip_triangles
 from .parallel import parallel_for
 
-__all__ = ["RasterInput", "clip_faces", "clip_planes"]
+__all__ = ["RasterInput", "clip", "clip_faces", "clip_planes"]
 
 IDENTITY = np.eye(3)
 
@@ -35,10 +36,25 @@ class RasterInput:
     piece_bary: np.ndarray
     n_faces: int
     n_vertices: int
+    layered: np.ndarray | None = None    # (T,) bool: drawn as layers (transparent or halo), set by clip()
+
+    def triangles(self) -> RasterTriangles:
+        """The arrays the rasterizer reads, as the kernels take them."""
+        return RasterTriangles(tris=self.tris, inv_w=self.inv_w, view_depth=self.view_depth, n_direct=self.n_faces,
+                               parent=self.parent, piece_bary=self.piece_bary, n_vertices=self.n_vertices)
 
     def face_of_triangles(self) -> np.ndarray:
         """(T,) int32: the scene face each triangle is, or is a piece of."""
         return np.concatenate([np.arange(self.n_faces, dtype=np.int32), self.parent])
+
+
+def clip(geo, view) -> RasterInput:
+    """The clipping stage of a frame: the Geometry's faces against the View's planes, each
+    triangle flagged ``layered`` if its material is drawn as layers (transparent or halo)."""
+    ri = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(view.width, view.height))
+    layered = geo.layered[geo.face_material] if len(geo.faces) else np.zeros(0, bool)
+    ri.layered = layered[ri.face_of_triangles()]
+    return ri
 
 
 def clip_planes(width: int, height: int) -> np.ndarray:

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels.bundles import Bins, FragmentBuffers, Raster, TriangleSetup
 from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, setup_triangles
 from .clipping import RasterInput
 from .parallel import parallel_for
@@ -30,6 +31,10 @@ class Fragments:
     depth: np.ndarray
     zndc: np.ndarray | None = None
     blank: bool = False         # no pixel covered (face and bary are then read-only views)
+
+    def buffers(self) -> FragmentBuffers:
+        """The arrays as the kernels take them."""
+        return FragmentBuffers(face=self.face, bary=self.bary, depth=self.depth, zndc=self.zndc)
 
     @classmethod
     def empty(cls, width: int, height: int) -> "Fragments":
@@ -71,24 +76,22 @@ def _buffer(name: str | None, shape: tuple, dtype, limit: int | None = KEPT_BYTE
     return buf[:size].reshape(shape)
 
 
-def prepare(ri: RasterInput, width, height, cull_backfaces, select, kept: str | None = None):
-    """Triangle setup and tile binning: the arguments rasterize_tiles (and
-    layers.composite_tiles) take first. select (T,) bool or None: the triangles to draw.
-    kept: a name under which the calling thread's arrays of the last call are reused (the
-    caller then uses the result before its next call with that name); None: fresh."""
+def prepare(ri: RasterInput, width: int, height: int, cull_backfaces: bool, select, kept: str | None = None) -> Raster:
+    """Triangle set-up and tile binning: the Raster bundle the tile kernels read.
+    select (T,) bool or None: the triangles to draw. kept: a name under which the calling
+    thread's arrays of the last call are reused (the caller then uses the result before
+    its next call with that name); None: fresh."""
     n_t = len(ri.tris)
-    edges = _buffer(kept and f"{kept}.edges", (n_t, 3, 3), np.int64)
-    bias = _buffer(kept and f"{kept}.bias", (n_t, 3), np.int64)
-    inv_area2 = _buffer(kept and f"{kept}.inv_area2", (n_t,), np.float64)
-    zplane = _buffer(kept and f"{kept}.zplane", (n_t, 3), np.float64)
-    bbox = _buffer(kept and f"{kept}.bbox", (n_t, 4), np.int32)
+    setup = TriangleSetup(edges=_buffer(kept and f"{kept}.edges", (n_t, 3, 3), np.int64),
+                          bias=_buffer(kept and f"{kept}.bias", (n_t, 3), np.int64),
+                          inv_area2=_buffer(kept and f"{kept}.inv_area2", (n_t,), np.float64),
+                          zplane=_buffer(kept and f"{kept}.zplane", (n_t, 3), np.float64),
+                          bbox=_buffer(kept and f"{kept}.bbox", (n_t, 4), np.int32))
     skip = ri.skip if select is None else ri.skip | ~select
-    parallel_for(setup_triangles, n_t, ri.clip, ri.tris, skip, width, height, cull_backfaces,
-                 edges, bias, inv_area2, zplane, bbox)
+    parallel_for(setup_triangles, n_t, ri.clip, ri.tris, skip, width, height, cull_backfaces, setup)
     tiles_x, tiles_y = -(-width // TILE), -(-height // TILE)
-    start, items = bin_triangles(bbox, tiles_x, tiles_y)
-    return (start, items, tiles_x, ri.tris, edges, bias, inv_area2, zplane, bbox, ri.inv_w, ri.view_depth,
-            ri.n_faces, ri.parent, ri.piece_bary, ri.n_vertices)
+    start, items = bin_triangles(setup.bbox, tiles_x, tiles_y)
+    return Raster(triangles=ri.triangles(), setup=setup, bins=Bins(start=start, items=items, tiles_x=tiles_x))
 
 
 def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
@@ -106,7 +109,6 @@ def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,
         out = Fragments(face, bary, np.empty((height, width), np.float32), zndc)
     else:
         out = Fragments.empty(width, height)
-    args = prepare(ri, width, height, cull_backfaces, select, kept="opaque")     # used here only
-    parallel_for(rasterize_tiles, len(args[0]) - 1, *args, perspective_correct,
-                 out.face, out.bary, out.depth, out.zndc)
+    raster = prepare(ri, width, height, cull_backfaces, select, kept="opaque")     # used here only
+    parallel_for(rasterize_tiles, len(raster.bins.start) - 1, raster, perspective_correct, out.buffers())
     return out

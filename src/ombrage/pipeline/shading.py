@@ -1,115 +1,129 @@
-"""Shading stage: Fragments + geometry + lights -> linear colour (and its components).
+"""Shading stage: the lighting of every visible fragment (course section 5).
 
-flat: lighting once per facet, at its centre, with its geometric normal (course 5.1);
-gouraud: lighting per vertex, colours interpolated (5.2); phong: normals and positions
-interpolated, lighting per pixel (5.3).
+flat: lighting once per facet, at its centre, with its geometric normal (5.1); gouraud:
+lighting per vertex, colours interpolated (5.2); phong: normals and positions
+interpolated, lighting per pixel (5.3). ``prepare`` gathers once per frame what the
+kernels read (the Shading record, used by this stage and by blending); ``shade`` lights
+the opaque fragments.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..kernels import shading as k
-from ..lights import LightArrays
+from ..kernels.bundles import Lighting, Surface, Target, Textures
+from ..kernels.texture import uv_forms
+from ..layout import (FLAT, GOURAUD, LIT_BACK, LIT_COLUMNS, MAP_VERTEX_COLORS, MATERIAL_COLUMNS, REFLECTION_MODELS,
+                      SHADING_MODELS)
+from ..lights import pack_lights
 from ..texture import pack_textures
 from .parallel import parallel_for
 from .raster import Fragments
-from .vertex import Geometry
+from .vertex import Geometry, View
 
-__all__ = ["shade", "face_sides", "light_tables", "surface_arrays", "materials_of", "unsigned", "SHADINGS", "REFLECTIONS"]
-
-SHADINGS = {"flat": k.FLAT, "gouraud": k.GOURAUD, "phong": k.PHONG_SHADING}
-REFLECTIONS = {"lambert": k.LAMBERT, "phong": k.PHONG, "blinn-phong": k.BLINN_PHONG}
+__all__ = ["Shading", "prepare", "shade", "face_sides", "unsigned"]
 
 
-def _light_at(p, n, material_id, geo, lights, reflection, eye, ortho, forward, two_sided):
-    """(N, 12) float64: p_d*d and p_s*s (6) for normal n, then the same for -n if two-sided."""
-    out = np.zeros((len(p), 12))
-    args = (geo.materials, reflection, eye, ortho, forward, lights.table)
-    front = np.empty((len(p), 6))
-    k.shade_points(p, n, material_id, *args, front)
-    out[:, :6] = front
-    if two_sided:
-        k.shade_points(p, np.ascontiguousarray(-n), material_id, *args, front)
-        out[:, 6:] = front
-    return out
+@dataclass(frozen=True)
+class Shading:
+    """What the shading kernels read for one frame: the bundles of kernels/bundles.py."""
+
+    surface: Surface
+    lighting: Lighting
+    textures: Textures | None       # None: no material has a map or vertex colours (a smaller kernel)
 
 
-def light_tables(geo: Geometry, lights: LightArrays, mode: int, reflection: int, eye, forward, ortho: bool,
-                 two_sided: bool):
-    """(face_light, vertex_light): what FLAT reads per face (lit at its centre with its
-    geometric normal) and GOURAUD per vertex, (N, 12): p_d*d, p_s*s for the front, then
-    for the back if two-sided; (1, 12) zeros for the mode that does not read it."""
-    face_light = vertex_light = np.zeros((1, 12))
-    if mode == k.FLAT and len(geo.faces):
+def prepare(geo: Geometry, lights, settings, view: View, layers: bool) -> Shading:
+    """The Shading record of a frame. lights: the scene's light objects; settings: its
+    RenderSettings; layers: whether transparent layers will be composited (they are lit on
+    both sides, so the flat and Gouraud tables then hold both)."""
+    packed = pack_lights(lights)
+    lighting = Lighting(lights=packed.table, ambient=packed.ambient,
+                        shading=SHADING_MODELS[settings.shading], reflection=REFLECTION_MODELS[settings.reflection],
+                        two_sided=bool(settings.two_sided), eye=view.eye, ortho=view.ortho, forward=view.forward)
+    both_sides = settings.two_sided or layers
+    face_light, vertex_light = _lit_tables(geo, lighting, both_sides)
+    back_of = face_sides(geo, view) if both_sides else np.zeros(1, np.uint8)
+    materials = geo.materials if len(geo.materials) else np.zeros((1, MATERIAL_COLUMNS))   # the kernels index it
+    surface = Surface(faces=unsigned(geo.faces), p_world=geo.p_world, n_world=geo.n_world,
+                      face_material=geo.face_material, materials=materials, back_of=back_of,
+                      face_light=face_light, vertex_light=vertex_light)
+    return Shading(surface=surface, lighting=lighting, textures=_textures(geo))
+
+
+def shade(frags: Fragments, look: Shading, background, want_components: bool = False) -> Target:
+    """The opaque image: a Target with color (H, W, 4) float32 and, if wanted, the lighting
+    components (4, H, W, 3) float32 (emission, ambient, diffuse, specular)."""
+    height, width = frags.face.shape
+    target = Target(color=np.empty((height, width, 4), np.float32),
+                    components=np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32),
+                    want_components=bool(want_components), background=np.asarray(background, np.float64))
+    if frags.blank:                                     # nothing to shade: the background, alpha 0
+        target.color[0] = np.array([*target.background[:3], 0.0], np.float32)
+        target.color[1:] = target.color[0]              # whole rows at a time: a fast copy
+        if want_components:
+            target.components[...] = 0.0
+        return target
+    parallel_for(k.shade_pixels, height, frags.buffers(), look.surface, look.lighting, look.textures, target)
+    return target
+
+
+def _lit_tables(geo: Geometry, lighting: Lighting, both_sides: bool) -> tuple:
+    """(face_light, vertex_light) (N, LIT_COLUMNS): the light flat shading reads per face (at
+    its centre, with its geometric normal) and Gouraud per vertex, p_d * d and p_s * s for
+    the front and, if both_sides, the back; (1, LIT_COLUMNS) zeros for the one not read."""
+    face_light = vertex_light = np.zeros((1, LIT_COLUMNS))
+    if lighting.shading == FLAT and len(geo.faces):
         centre, n = np.empty((len(geo.faces), 3)), np.empty((len(geo.faces), 3))
-        k.face_frames(geo.p_world, geo.faces, centre, n)
-        face_light = _light_at(centre, n, geo.face_material, geo, lights, reflection, eye, ortho, forward, two_sided)
-    elif mode == k.GOURAUD and len(geo.p_world):
-        vertex_light = _light_at(geo.p_world, geo.n_world, geo.vertex_material, geo, lights, reflection,
-                                 eye, ortho, forward, two_sided)
+        parallel_for(k.face_frames, len(geo.faces), geo.p_world, geo.faces, centre, n, grain=20_000)
+        face_light = _lit_points(centre, n, geo.face_material, geo, lighting, both_sides)
+    elif lighting.shading == GOURAUD and len(geo.p_world):
+        vertex_light = _lit_points(geo.p_world, geo.n_world, geo.vertex_material, geo, lighting, both_sides)
     return face_light, vertex_light
 
 
-def surface_arrays(geo: Geometry) -> tuple:
-    """(maps, uv, vcolor, forms, texels, levels, info): what the kernels read for textures
-    and vertex colours (texels None when the frame has neither: a smaller kernel)."""
-    pack = pack_textures(geo.textures)
-    maps = geo.maps if len(geo.maps) else np.full((1, 5), -1, np.int64)
-    forms = np.zeros((1, 9))
-    if len(geo.faces) and any(t.filter == "trilinear" for t in geo.textures):
-        forms = np.empty((len(geo.faces), 9))
-        parallel_for(k.uv_forms, len(geo.faces), geo.faces, geo.clip, geo.uv, forms, grain=50_000)
-    texels = pack.texels if geo.textures or np.any(maps[:, 4] > 0) else None
-    return maps, geo.uv, geo.vcolor, forms, texels, pack.levels, pack.info
-
-
-def face_sides(geo: Geometry, eye, forward, ortho: bool) -> np.ndarray:
-    """(F,) uint8: 1 for the faces that show their back to the camera (two-sided lighting
-    flips their normals), once per face and frame."""
-    out = np.zeros(max(len(geo.faces), 1), np.uint8)
-    if len(geo.faces):
-        parallel_for(k.face_sides, len(geo.faces), geo.faces, geo.p_world, np.asarray(eye, np.float64), ortho,
-                     np.asarray(forward, np.float64), out, grain=50_000)
+def _lit_points(p, n, material_id, geo: Geometry, lighting: Lighting, both_sides: bool) -> np.ndarray:
+    """(N, LIT_COLUMNS) float64: p_d*d and p_s*s for normal n, then the same for -n if both_sides."""
+    out = np.zeros((len(p), LIT_COLUMNS))
+    side = np.empty((len(p), LIT_BACK))
+    parallel_for(k.shade_points, len(p), p, n, material_id, geo.materials, lighting, side, grain=4_000)
+    out[:, :LIT_BACK] = side
+    if both_sides:
+        parallel_for(k.shade_points, len(p), p, np.ascontiguousarray(-n), material_id, geo.materials, lighting, side,
+                     grain=4_000)
+        out[:, LIT_BACK:] = side
     return out
 
 
-def shade(frags: Fragments, geo: Geometry, lights: LightArrays, shading: str, reflection: str,
-          two_sided: bool, eye, forward, ortho: bool, background, want_components: bool = False,
-          color: np.ndarray | None = None, surface: tuple | None = None, back_of: np.ndarray | None = None):
-    """Returns (color (H, W, 4) float32, components (4, H, W, 3) float32 or None).
-    surface: ``surface_arrays(geo)`` if the caller has it (the blending stage reads it too);
-    back_of: ``face_sides`` likewise (read if two_sided)."""
-    height, width = frags.face.shape
-    mode, refl = SHADINGS[shading], REFLECTIONS[reflection]
-    eye = np.asarray(eye, dtype=np.float64)
-    forward = np.asarray(forward, dtype=np.float64)
-    if color is None:
-        color = np.empty((height, width, 4), np.float32)
-    if frags.blank:                                     # nothing to shade: the background, alpha 0
-        color[0] = np.array([*np.asarray(background, np.float32)[:3], 0.0], np.float32)
-        color[1:] = color[0]                            # whole rows at a time: a fast copy
-        return color, (np.zeros((4, height, width, 3), np.float32) if want_components else None)
-    face_light, vertex_light = light_tables(geo, lights, mode, refl, eye, forward, ortho, two_sided)
-    components = np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32)
-    if back_of is None:
-        back_of = face_sides(geo, eye, forward, ortho) if two_sided else np.zeros(1, np.uint8)
-    parallel_for(k.shade_pixels, height, frags.face, frags.bary, unsigned(geo.faces), geo.p_world, geo.n_world, geo.face_material,
-                 materials_of(geo), lights.ambient, mode, refl, two_sided, back_of, eye, ortho, forward,
-                 face_light, vertex_light, lights.table, *(surface or surface_arrays(geo)),
-                 np.asarray(background, np.float64), color, components, want_components)
-    return color, (components if want_components else None)
+def _textures(geo: Geometry) -> Textures | None:
+    """The Textures bundle, or None when no material has a map or vertex colours."""
+    if not geo.textures and not np.any(geo.maps[:, MAP_VERTEX_COLORS] > 0):
+        return None
+    pack = pack_textures(geo.textures)
+    forms = np.zeros((1, 9))
+    if len(geo.faces) and any(t.filter == "trilinear" for t in geo.textures):
+        forms = np.empty((len(geo.faces), 9))
+        parallel_for(uv_forms, len(geo.faces), geo.faces, geo.clip, geo.uv, forms, grain=50_000)
+    return Textures(maps=geo.maps, uv=geo.uv, vcolor=geo.vcolor, forms=forms, texels=pack.texels,
+                    levels=pack.levels, info=pack.info)
 
 
-def materials_of(geo: Geometry) -> np.ndarray:
-    """The packed materials, (1, 16) zeros when there are none (the kernels index them)."""
-    return geo.materials if len(geo.materials) else np.zeros((1, 16))
+def face_sides(geo: Geometry, view: View) -> np.ndarray:
+    """(F,) uint8: 1 for the faces that show their back to the camera (two-sided lighting
+    flips their normals; the layers light each face on the side it shows), once per face."""
+    out = np.zeros(max(len(geo.faces), 1), np.uint8)
+    if len(geo.faces):
+        parallel_for(k.face_sides, len(geo.faces), geo.faces, geo.p_world, view.eye, view.ortho, view.forward, out,
+                     grain=50_000)
+    return out
 
 
 def unsigned(index: np.ndarray) -> np.ndarray:
     """int32 indices (never negative) seen as uint32, without a copy, for the shading
     kernels: numba reads an array at an unsigned index without first testing for a
-    negative (wrap-around) one, a few instructions less per read (the ten-sphere frames'
-    shading about -3 %). Other integer arrays are converted to int32 first (a view of
-    int64 as uint32 would read each index as two)."""
+    negative (wrap-around) one. Other integer arrays are converted to int32 first (a view
+    of int64 as uint32 would read each index as two)."""
     return np.ascontiguousarray(index, dtype=np.int32).view(np.uint32)

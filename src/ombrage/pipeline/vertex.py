@@ -1,4 +1,5 @@
-"""Vertex stage: every object of a scene into one world-space vertex and face buffer."""
+"""Vertex stage: the frame's view, and every object of the scene into one world- and
+clip-space vertex and face buffer (the Geometry the later stages read)."""
 
 from __future__ import annotations
 
@@ -7,10 +8,43 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError
+from ..kernels.blending import Q_SCALE
 from ..kernels.vertex import transform_vertices
+from ..layout import (ALPHA_MASK, H_DENSITY, HALO_COLUMNS, M_ALPHA_MODE, M_OPACITY, MAP_COLUMNS,
+                      MAP_VERTEX_COLORS, MATERIAL_COLUMNS)
 from .parallel import parallel_for
 
-__all__ = ["Geometry", "gather"]
+__all__ = ["View", "Geometry", "gather"]
+
+
+@dataclass(frozen=True)
+class View:
+    """The camera of one frame of width x height pixels: eye (3,) and unit forward (3,)
+    float64 in world space, whether it is orthographic, the (4, 4) float64 matrices, and
+    tan_x, tan_y, the tangents of the half fields of view (orthographic: the half sizes)."""
+
+    width: int
+    height: int
+    eye: np.ndarray
+    forward: np.ndarray
+    ortho: bool
+    view_from_world: np.ndarray
+    clip_from_world: np.ndarray
+    tan_x: float
+    tan_y: float
+
+    @classmethod
+    def of(cls, camera, width: int, height: int) -> "View":
+        view_from_world = camera.view_from_world()
+        ortho = camera.is_orthographic
+        tan_y = camera.height / 2 if ortho else float(np.tan(np.radians(camera.fov_y) / 2))
+        return cls(width, height, np.asarray(camera.position, dtype=np.float64), camera.forward(), ortho,
+                   view_from_world, camera.clip_from_view(width / height) @ view_from_world,
+                   tan_y * width / height, tan_y)
+
+    @property
+    def world_from_view(self) -> np.ndarray:
+        return np.linalg.inv(self.view_from_world)
 
 
 @dataclass
@@ -44,7 +78,7 @@ class Geometry:
     alpha_q: np.ndarray
 
 
-def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.ndarray) -> Geometry:
+def gather(objects, view: View) -> Geometry:
     """Transforms every object (a sequence of SceneObject) into world and clip space."""
     counts = [(len(o.mesh.positions), len(o.mesh.faces)) for o in objects]
     n_v, n_f = sum(c[0] for c in counts), sum(c[1] for c in counts)
@@ -54,48 +88,64 @@ def gather(objects, clip_from_world: np.ndarray, eye: np.ndarray, forward: np.nd
     face_material = np.empty(n_f, dtype=np.int32)
     vertex_material = np.empty(n_v, dtype=np.int32)
     uv, vcolor = np.zeros((n_v, 2)), np.ones((n_v, 3))
-    maps = np.full((len(objects), 5), -1, dtype=np.int64)
-    textures, ids = [], {}
-    eye_forward = np.ascontiguousarray([eye, forward], dtype=np.float64)
+    eye_forward = np.ascontiguousarray([view.eye, view.forward], dtype=np.float64)
     v0 = f0 = 0
     for index, (obj, (nv, nf)) in enumerate(zip(objects, counts)):
         mesh = obj.mesh
-        if nv and not np.all(np.isfinite(mesh.positions)):
-            bad = int(np.argmax(~np.all(np.isfinite(mesh.positions), axis=1)))
-            raise SceneError(f"vertex {bad} has a NaN or infinite coordinate", where=f"objects[{index}]")
-        if nf and (mesh.faces.min() < 0 or mesh.faces.max() >= nv):
-            bad = int(np.argmax(np.any((mesh.faces < 0) | (mesh.faces >= nv), axis=1)))
-            raise SceneError(f"face {bad} refers to a vertex out of range [0, {nv})", where=f"objects[{index}]")
+        _check_mesh(mesh, f"objects[{index}]")
         m = obj.world_from_object()
         normal_matrix = np.ascontiguousarray(np.linalg.inv(m[:3, :3]).T)
-        parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), m, normal_matrix,
-                           clip_from_world, eye_forward, v0, p_world, n_world, clip, view_depth, grain=20_000)
+        parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), m,
+                     normal_matrix, view.clip_from_world, eye_forward, v0, p_world, n_world, clip, view_depth,
+                     grain=20_000)
         faces[f0:f0 + nf] = mesh.faces + v0
         face_material[f0:f0 + nf] = index
         vertex_material[v0:v0 + nv] = index
         if mesh.uvs is not None:
             uv[v0:v0 + nv] = mesh.uvs
-        maps[index, 4] = mesh.colors is not None
         if mesh.colors is not None:
             vcolor[v0:v0 + nv] = mesh.colors
+        v0, f0 = v0 + nv, f0 + nf
+    maps, textures = _texture_maps(objects)
+    materials = np.array([o.material.packed() for o in objects]).reshape(-1, MATERIAL_COLUMNS)
+    halo = np.array([[*o.material.halo.color, o.material.halo.density] if o.material.halo else [0.0] * HALO_COLUMNS
+                     for o in objects], dtype=np.float64).reshape(-1, HALO_COLUMNS)
+    layered = np.array([o.material.transparent or o.material.halo is not None for o in objects], dtype=bool)
+    opacity = np.where(materials[:, M_ALPHA_MODE] == ALPHA_MASK, 1.0, materials[:, M_OPACITY])
+    return Geometry(p_world, n_world, clip, view_depth, faces, face_material, vertex_material, materials,
+                    uv, vcolor, maps, textures, layered, halo, alpha_q(opacity, halo[:, H_DENSITY] > 0))
+
+
+def _check_mesh(mesh, where: str) -> None:
+    """SceneError for a vertex that is not finite or a face out of range (the kernels trust both)."""
+    nv, nf = len(mesh.positions), len(mesh.faces)
+    if nv and not np.all(np.isfinite(mesh.positions)):
+        bad = int(np.argmax(~np.all(np.isfinite(mesh.positions), axis=1)))
+        raise SceneError(f"vertex {bad} has a NaN or infinite coordinate", where=where)
+    if nf and (mesh.faces.min() < 0 or mesh.faces.max() >= nv):
+        bad = int(np.argmax(np.any((mesh.faces < 0) | (mesh.faces >= nv), axis=1)))
+        raise SceneError(f"face {bad} refers to a vertex out of range [0, {nv})", where=where)
+
+
+def _texture_maps(objects) -> tuple:
+    """(maps (M, MAP_COLUMNS) int64, textures): per object, the ids of its maps in the list of
+    the frame's distinct textures (-1: none), and whether its vertex colours are used."""
+    maps = np.full((len(objects), MAP_COLUMNS), -1, dtype=np.int64)
+    textures, ids = [], {}
+    for index, obj in enumerate(objects):
+        maps[index, MAP_VERTEX_COLORS] = obj.mesh.colors is not None
         for slot, tex in enumerate(obj.material.maps()):
             if tex is not None:
                 if id(tex) not in ids:
                     ids[id(tex)] = len(textures)
                     textures.append(tex)
                 maps[index, slot] = ids[id(tex)]
-        v0, f0 = v0 + nv, f0 + nf
-    materials = np.array([o.material.packed() for o in objects]).reshape(-1, 16)
-    halo = np.array([[*o.material.halo.color, o.material.halo.density] if o.material.halo else [0.0] * 4
-                     for o in objects], dtype=np.float64).reshape(-1, 4)
-    layered = np.array([o.material.transparent or o.material.halo is not None for o in objects], dtype=bool)
-    return Geometry(p_world, n_world, clip, view_depth, faces, face_material, vertex_material, materials,
-                    uv, vcolor, maps, textures, layered, halo, alpha_q(np.where(materials[:, 14] == 2, 1.0, materials[:, 13]), halo[:, 3] > 0))
+    return maps, textures
 
 
 def alpha_q(opacity: np.ndarray, is_halo: np.ndarray) -> np.ndarray:
-    """(M,) int64: round(-log2(1 - t) * 2**24), an integer so that sums of it do not depend
+    """(M,) int64: round(-log2(1 - t) * Q_SCALE), an integer so that sums of it do not depend
     on their order; opaque (t = 1) is capped at 2**40 (transmittance 2**-65536); halos: 0."""
     with np.errstate(divide="ignore"):
-        q = -np.log2(np.maximum(1.0 - opacity, 0.0)) * 2.0 ** 24
+        q = -np.log2(np.maximum(1.0 - opacity, 0.0)) * Q_SCALE
     return np.where(is_halo, 0, np.minimum(np.round(q), 2.0 ** 40)).astype(np.int64)

@@ -1,0 +1,139 @@
+"""The named bundles the kernels take instead of long lists of arrays.
+
+Each bundle is a NamedTuple (numba passes one to a kernel as a struct: reading a field costs
+nothing), built in one place by the pipeline stage that owns it, with keyword arguments, so
+that two arrays of the same type cannot be swapped unnoticed. Shapes use the letters of
+DESIGN.md: V vertices, F faces, T raster triangles (the faces, then the clipped pieces), V'
+raster vertices (the V vertices, then 3 per piece), M materials, L emitters, H x W pixels.
+
+A bundle argument that may be None (``textures``, ``halos``) is numba's way of compiling a
+smaller copy of a kernel: numba types a None argument apart and removes every branch under
+``if textures is not None``, so a frame without textures runs code without texture
+sampling (its kernels are smaller and faster; each such argument at most doubles the
+variants compiled).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class RasterTriangles(NamedTuple):
+    """The clipping stage's triangles: the scene's faces, then the pieces of the faces that
+    crossed a clipping plane (each remembers its face and its corners' barycentrics in it)."""
+
+    tris: np.ndarray            # (T, 3) int32 raster-vertex indices
+    inv_w: np.ndarray           # (V',) float64 1 / w_clip
+    view_depth: np.ndarray      # (V',) float64 -z_view
+    n_direct: int               # triangles below this are the scene's faces themselves
+    parent: np.ndarray          # (T - n_direct,) int32: the face each clipped piece comes from
+    piece_bary: np.ndarray      # (V' - n_vertices, 3) float64: a piece vertex's barycentrics in its face
+    n_vertices: int             # raster vertices below this are the scene's vertices
+
+
+class TriangleSetup(NamedTuple):
+    """Each triangle's screen set-up in fixed point (written by raster.setup_triangles)."""
+
+    edges: np.ndarray           # (T, 3, 3) int64 rows (a, b, c): edge k is a*X + b*Y + c, > 0 inside
+    bias: np.ndarray            # (T, 3) int64: 0 on a top-left edge, else -1 (the fill rule)
+    inv_area2: np.ndarray       # (T,) float64: 1 / twice the area (0: not drawn)
+    zplane: np.ndarray          # (T, 3) float64: z_ndc = z0*X + z1*Y + z2
+    bbox: np.ndarray            # (T, 4) int32: pixel rows i0..i1, columns j0..j1 (empty if i1 < i0)
+
+
+class Bins(NamedTuple):
+    """The triangles each TILE x TILE tile must draw (raster.bin_triangles)."""
+
+    start: np.ndarray           # (tiles + 1,) int64: tile k's triangles are items[start[k]:start[k + 1]]
+    items: np.ndarray           # (N,) int32 triangle ids, in increasing order within a tile
+    tiles_x: int                # tiles per row
+
+
+class Raster(NamedTuple):
+    """Everything the tile rasterizers read about the triangles."""
+
+    triangles: RasterTriangles
+    setup: TriangleSetup
+    bins: Bins
+
+
+class FragmentBuffers(NamedTuple):
+    """What each pixel sees, written by the rasterizer (the arrays of pipeline.raster.Fragments)."""
+
+    face: np.ndarray            # (H, W) int32 (-1: empty)
+    bary: np.ndarray            # (H, W, 3) float32 barycentrics in that face
+    depth: np.ndarray           # (H, W) float32 view depth (+inf: empty)
+    zndc: np.ndarray            # (H, W) float32 the z-buffer value (+inf: empty)
+
+
+class Surface(NamedTuple):
+    """The scene's faces as shading reads them (built by pipeline.shading.prepare)."""
+
+    faces: np.ndarray           # (F, 3) uint32 (unsigned: numba indexes with it without a sign test)
+    p_world: np.ndarray         # (V, 3) float64
+    n_world: np.ndarray         # (V, 3) float64 unit vertex normals
+    face_material: np.ndarray   # (F,) int32
+    materials: np.ndarray       # (M, MATERIAL_COLUMNS) float64 (layout.M_*)
+    back_of: np.ndarray         # (F,) uint8: 1 where the face shows its back to the camera
+    face_light: np.ndarray      # (F, LIT_COLUMNS) flat shading's light per face ((1, 12) if unused)
+    vertex_light: np.ndarray    # (V, LIT_COLUMNS) Gouraud's light per vertex ((1, 12) if unused)
+
+
+class Lighting(NamedTuple):
+    """The lights, the models and the viewer: what the lighting equation needs besides the surface."""
+
+    lights: np.ndarray          # (L, LIGHT_COLUMNS) float64 (layout.L_*)
+    ambient: np.ndarray         # (3,) float64: the sum of the ambient lights, I_a
+    shading: int                # layout.FLAT, GOURAUD or PHONG_SHADING
+    reflection: int             # layout.LAMBERT, PHONG or BLINN_PHONG
+    two_sided: bool             # back faces lit on their own side
+    eye: np.ndarray             # (3,) float64 world position of the camera
+    ortho: bool                 # orthographic: V is -forward everywhere
+    forward: np.ndarray         # (3,) float64 unit view direction
+
+
+class Textures(NamedTuple):
+    """Texture maps and vertex colours (None for a frame with neither)."""
+
+    maps: np.ndarray            # (M, MAP_COLUMNS) int64 (layout.MAP_*)
+    uv: np.ndarray              # (V, 2) float64
+    vcolor: np.ndarray          # (V, 3) float64
+    forms: np.ndarray           # (F, 9) float64: uv_forms per face (trilinear's mip level); (1, 9) if unused
+    texels: np.ndarray          # (N,) float32: every level of every texture, RGBA interleaved
+    levels: np.ndarray          # (levels, LEVEL_COLUMNS) int64 (layout.LV_*)
+    info: np.ndarray            # (textures, TEXTURE_COLUMNS) int64 (layout.T_*)
+
+
+class Target(NamedTuple):
+    """Where shading writes: the frame's colour, and its lighting components if wanted."""
+
+    color: np.ndarray           # (H, W, 4) float32, clamped; alpha = coverage * opacity
+    components: np.ndarray      # (4, H, W, 3) float32 emission, ambient, diffuse, specular ((4, 1, 1, 3) if not wanted)
+    want_components: bool
+    background: np.ndarray      # (3,) float64
+
+
+class Layers(NamedTuple):
+    """What compositing transparent layers needs besides the raster and the shading bundles."""
+
+    opaque_zndc: np.ndarray     # (H, W) float32: the opaque surface's z-buffer value (+inf: none)
+    opaque_depth: np.ndarray    # (H, W) float32: its view depth
+    alpha_q: np.ndarray         # (T,) int64: each triangle's opacity, round(-log2(1 - t) * Q_SCALE)
+    q_face: np.ndarray          # (F,) int64: each face's
+    n_layers: int               # K, the fragments kept per pixel
+    perspective_correct: bool
+    glow_tile: np.ndarray       # (tiles,) bool: the tiles a light's glow may reach
+
+
+class Halos(NamedTuple):
+    """Halo volumes and light glows (course 4.6). None for a frame with neither that makes no
+    lighting components either: the layers kernel is then compiled without their code."""
+
+    halo: np.ndarray            # (M, HALO_COLUMNS) float64 per material (H_DENSITY 0: not a volume)
+    any_halo: bool              # whether a material is a halo volume
+    glows: np.ndarray           # (L, GLOW_COLUMNS) float64 light glows (layout.G_*)
+    world_from_view: np.ndarray  # (4, 4) float64: the pixel rays
+    tan_x: float                # tan of the half field of view (or the half width, orthographic)
+    tan_y: float

@@ -1,0 +1,76 @@
+"""The columns of the tables the kernels read: one name per column, shared by the code that
+packs a table (lights.py, material.py, texture.py, pipeline/) and the kernels that read it.
+
+A table is a plain 2-D float64 (or int64) array, one row per light, material, texture...;
+``table[k, L_RADIANCE + 1]`` is the green radiance of light k. A vector of three columns is
+named by its first. Plain numbers, no numba: importing this module costs nothing.
+"""
+
+# LightArrays.table (L, LIGHT_COLUMNS) float64: one row per emitter (an area light is one per sample)
+L_KIND = 0              # POSITIONAL or DIRECTIONAL
+L_POSITION = 1          # 3 columns
+L_AXIS = 4              # 3: spot or anisotropic axis, a directional light's travel direction (0: none)
+L_RADIANCE = 7          # 3: colour * intensity (an area light's share)
+L_ATTENUATION = 10      # 3: constant, linear, quadratic: F_a(d) = 1 / (c + l d + q d^2)
+L_COS_CUTOFF = 13       # cosine of the cone's half-angle (NO_CONE: no cone)
+L_EXPONENT = 14         # concentration: S = max(0, -L.D)^exponent
+LIGHT_COLUMNS = 15
+POSITIONAL, DIRECTIONAL = 0, 1
+NO_CONE = -2.0          # a cos_cutoff that no cosine is below
+
+# Material.packed() rows (M, MATERIAL_COLUMNS) float64
+M_AMBIENT = 0           # 3: p_a
+M_DIFFUSE = 3           # 3: p_d
+M_SPECULAR = 6          # 3: p_s
+M_EMISSION = 9          # 3
+M_SHININESS = 12        # n
+M_OPACITY = 13          # t
+M_ALPHA_MODE = 14       # ALPHA_BLEND, ALPHA_OPAQUE or ALPHA_MASK
+M_ALPHA_CUTOFF = 15
+MATERIAL_COLUMNS = 16
+ALPHA_BLEND, ALPHA_OPAQUE, ALPHA_MASK = 0, 1, 2
+
+# Geometry.maps (M, MAP_COLUMNS) int64: per material, the texture ids of its maps (-1: none)
+MAP_DIFFUSE = 0         # modulates p_a and p_d; its alpha is opacity
+MAP_SPECULAR = 1        # modulates p_s
+MAP_EMISSION = 2        # modulates the emission
+MAP_OPACITY = 3         # its first channel modulates the opacity
+MAP_VERTEX_COLORS = 4   # 1 if the mesh's vertex colours modulate p_a and p_d
+MAP_SLOTS = 4           # the four maps come first, in this order
+MAP_COLUMNS = 5
+
+# TexturePack.info (T, TEXTURE_COLUMNS) int64 and TexturePack.levels (L, LEVEL_COLUMNS) int64
+T_FIRST_LEVEL = 0       # row of its level 0 in ``levels``
+T_LEVEL_COUNT = 1
+T_FILTER = 2            # NEAREST, BILINEAR or TRILINEAR
+T_WRAP = 3              # REPEAT, CLAMP or MIRROR
+T_HAS_ALPHA = 4         # 0: alpha is 1 everywhere, never read
+TEXTURE_COLUMNS = 5
+LV_OFFSET = 0           # index of the level's first texel in ``texels``
+LV_HEIGHT = 1
+LV_WIDTH = 2
+LEVEL_COLUMNS = 3
+NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
+REPEAT, CLAMP, MIRROR = 0, 1, 2
+
+# Lit-point tables (N, LIT_COLUMNS) float64: what flat shading reads per face and Gouraud per vertex
+LIT_DIFFUSE = 0         # 3: p_d * sum F S I max(0, N.L), the side the normal faces
+LIT_SPECULAR = 3        # 3: p_s * sum F S I spec
+LIT_BACK = 6            # the same 6 columns for the other side (two-sided lighting)
+LIT_COLUMNS = 12
+
+# Halo volumes, per material (M, HALO_COLUMNS) float64, and light glows (L, GLOW_COLUMNS) float64
+H_COLOR = 0             # 3
+H_DENSITY = 3           # 0: the material is not a halo volume
+HALO_COLUMNS = 4
+G_POSITION = 0          # 3: the light's position
+G_RADIUS = 3
+G_COLOR = 4             # 3: glow colour * intensity
+G_DEPTH = 7             # the light's view depth
+GLOW_COLUMNS = 8
+
+# Shading and reflection models, as the kernels number them
+FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2
+LAMBERT, PHONG, BLINN_PHONG = 0, 1, 2
+SHADING_MODELS = {"flat": FLAT, "gouraud": GOURAUD, "phong": PHONG_SHADING}
+REFLECTION_MODELS = {"lambert": LAMBERT, "phong": PHONG, "blinn-phong": BLINN_PHONG}
