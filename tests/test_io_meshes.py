@@ -430,8 +430,9 @@ def test_missing_directory_empty_extension(tmp_path):
 
 
 def test_too_large(tmp_path, monkeypatch):
-    monkeypatch.setattr(meshes, "MAX_FILE_BYTES", 10)
-    bad(write(tmp_path / "t.obj", TRI), "", "too large")
+    from ombrage.io import files
+    monkeypatch.setitem(files.LIMITS, "mesh file", 10)
+    bad(write(tmp_path / "t.obj", TRI), "", "is too large (32 bytes; the limit for a mesh file is 10 bytes)")
 
 
 @pytest.mark.parametrize("text, where, word", [

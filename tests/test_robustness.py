@@ -193,12 +193,12 @@ def test_bad_mesh_files_end_to_end(tmp_path, capsys, old_output, name, content, 
 
 
 def test_mesh_file_too_large_to_read_is_refused_before_reading(tmp_path, capsys, old_output, monkeypatch):
-    from ombrage.io import meshes
-    monkeypatch.setattr(meshes, "MAX_FILE_BYTES", 100)
+    from ombrage.io import files
+    monkeypatch.setitem(files.LIMITS, "mesh file", 100)
     mesh = write(tmp_path / "m.ply", ply_binary(GOOD_TRI * 5, [[0, 1, 2]]))
     before = sorted(tmp_path.iterdir())
     status, err = run(capsys, "render", mesh, "-o", old_output)
-    assert "file too large" in assert_failed(tmp_path, before, old_output, status, err)
+    assert "is too large" in assert_failed(tmp_path, before, old_output, status, err)
 
 
 QUADS = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 1.5 0\n"
@@ -270,16 +270,16 @@ def test_files_that_never_end_are_not_read(tmp_path, capsys, old_output):
     mesh = write(tmp_path / "m.obj", "mtllib /dev/zero\n" + TRI_OBJ)
     status, err = run(capsys, "render", mesh, "-o", tmp_path / "o.png", *SMALL)
     assert status == 0 and warning_lines(err) == [
-        f"warning: {mesh}: material file '/dev/zero' is not a regular file: loaded without it"]
+        f"warning: {mesh}: material file '/dev/zero' is a character device, not a material file: loaded without it"]
     write(tmp_path / "m.mtl", "newmtl a\nmap_Kd /dev/zero\n")
     write(tmp_path / "t.obj", "mtllib m.mtl\nusemtl a\n" + TRI_OBJ)
     assert run(capsys, "render", tmp_path / "t.obj", "-o", tmp_path / "o.png", *SMALL)[0] == 0
     scene = write(tmp_path / "s.toml", SPHERE + '[objects.material]\ntexture = "/dev/zero"\n')
     status, err = run(capsys, "render", scene, "-o", old_output)
-    assert status == 2 and "no such texture file: /dev/zero" in error_line(err)
+    assert status == 2 and "/dev/zero is a character device, not a texture file" in error_line(err)
     scene = write(tmp_path / "s.toml", '[[objects]]\nmesh = "/dev/zero"\n')
     status, err = run(capsys, "render", scene, "-o", old_output)
-    assert status == 2 and "no such mesh file: /dev/zero" in error_line(err)
+    assert status == 2 and "/dev/zero is a character device, not a mesh file" in error_line(err)
 
 
 def test_utf8_and_spaces_in_every_path(tmp_path, capsys):
@@ -339,7 +339,7 @@ def bad_images(folder: Path) -> dict:
     (None, "material file 'm.mtl' not found: loaded without it"),
     ("newmtl a\nKd 1 x 0\n", "material file 'm.mtl' is broken (line 2: "),
     (b"\xff\xfe\x00\x01 garbage", "material file 'm.mtl' is broken ("),
-    ("newmtl a\nKd 1 0 0\nmap_Kd missing.png\n", "texture 'missing.png' (from m.mtl) not found: loaded without it"),
+    ("newmtl a\nKd 1 0 0\nmap_Kd missing.png\n", "texture 'missing.png' (from m.mtl, line 3) not found: loaded without it"),
     ("newmtl b\nKd 1 0 0\n", "material 'a' is not in its MTL files"),
 ])
 def test_broken_mtl_warns_once_then_renders(tmp_path, capsys, mtl, expected):

@@ -16,9 +16,11 @@ import threading
 import warnings
 from pathlib import Path
 
+from .errors import cut
+
 EXIT_BAD_INPUT = 2          # bad input: one line "error: FILE: WHERE: WHAT"
 EXIT_INTERNAL = 1           # a bug in ombrage (still one line)
-EXIT_INTERRUPTED = 130      # Ctrl-C or SIGTERM: nothing written
+EXIT_INTERRUPTED = 130      # Ctrl-C, SIGTERM, SIGHUP, ... (STOP_SIGNALS): nothing written
 
 
 class _UsageError(Exception):
@@ -87,6 +89,7 @@ def _figures(args) -> None:
 def _render(args) -> None:
     from .errors import SceneError
     from .frame import AOVS
+    from .io.files import os_reason
     from .io.images import IMAGE_SUFFIXES
     from .io.scene_file import load_scene
     from .renderer import render
@@ -102,16 +105,20 @@ def _render(args) -> None:
     if not out.parent.is_dir():
         raise SceneError(f"the output folder {str(out.parent)!r} does not exist", str(out))
     if out.suffix.lower() not in IMAGE_SUFFIXES:
-        raise SceneError(f"unknown image format {out.suffix or '(none)'!r}; use one of {', '.join(IMAGE_SUFFIXES)}",
+        raise SceneError(f"unknown image format {cut(out.suffix or '(none)')!r}; use one of {', '.join(IMAGE_SUFFIXES)}",
                          str(out))
     for name in aovs:
         if name not in AOVS:
-            raise SceneError(f"unknown AOV {name!r}; choose from {', '.join(AOVS)}", where="--aov")
-    scene = load_scene(source)
-    for target in targets:                        # nor any image the scene reads (its textures)
-        for used in _input_files(scene):
-            if _same_file(target, used):
-                raise SceneError(f"refusing to overwrite {used}, a texture of the scene", str(target))
+            raise SceneError(f"unknown AOV {cut(name)!r}; choose from {', '.join(AOVS)}", where="--aov")
+    try:
+        scene = load_scene(source)
+    except OSError as e:                          # a last net: every reader names the file it cannot read
+        raise SceneError(os_reason(e), e.filename or str(source)) from None
+    for target in targets:                        # nor any file the scene was read from
+        for used in scene.inputs:
+            if _same_file(target, used.path):
+                raise SceneError(f"refusing to overwrite {used.path}, {INPUT_KINDS.get(used.kind, 'an input')} "
+                                 "of the scene", str(target))
     overrides = {k: getattr(args, k) for k in ("width", "height", "shading", "reflection", "encoding", "threads",
                                                "samples") if getattr(args, k) is not None}
     try:                                          # before framing or allocating anything
@@ -141,16 +148,9 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def _input_files(scene) -> list:
-    """The image files a loaded scene reads (its textures), for the overwrite check."""
-    files = []
-    for obj in scene.objects:
-        material = getattr(obj, "material", None)
-        for texture in (material.maps() if hasattr(material, "maps") else []):
-            name = getattr(texture, "name", "")
-            if name and Path(name).is_file():
-                files.append(Path(name))
-    return files
+# how the overwrite refusal names each kind of input file (Scene.inputs)
+INPUT_KINDS = {"scene file": "the scene file", "mesh file": "a mesh", "material file": "a material (MTL) file",
+               "image file": "a texture", "glTF buffer": "a glTF buffer"}
 
 
 BYTES_PER_SAMPLE = 64      # colour, depth, fragments and shading buffers (as RenderSettings.check counts)
@@ -240,17 +240,29 @@ def _write_all(frame, out: Path, aovs, bits: int, alpha: bool) -> None:
 
 
 class _Terminated(KeyboardInterrupt):
-    """SIGTERM, handled as Ctrl-C: clean up, write nothing."""
+    """A signal that asks the process to end (SIGTERM, SIGHUP, ...), handled as Ctrl-C:
+    clean up, write nothing."""
+
+
+# Every signal whose default action ends the process and that someone sends to stop a
+# program: each is handled as Ctrl-C is (the render stops, the staging folder of the
+# outputs is removed, nothing is written, the old outputs stay, exit status 130). SIGHUP:
+# a closed terminal or a dropped ssh session; SIGQUIT (Ctrl-\): its core dump would hold
+# nothing a user wants. Left as they are: SIGPIPE (Python ignores it: a closed stderr
+# never stops a render, and the render's result is still written), SIGPROF and
+# SIGVTALRM (profilers' timers), and SIGKILL, which cannot be caught (docs/files.md).
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT", "SIGALRM",
+                                                        "SIGUSR1", "SIGUSR2", "SIGXCPU") if hasattr(signal, name))
 
 
 @contextlib.contextmanager
 def _signals_held():
-    """Holds SIGINT and SIGTERM back while the outputs are renamed into place: once begun,
+    """Holds the stop signals back while the outputs are renamed into place: once begun,
     the renames finish (the work is done; the signal is then ignored)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    held = {sig: signal.signal(sig, lambda *_: None) for sig in (signal.SIGINT, signal.SIGTERM)}
+    held = {sig: signal.signal(sig, lambda *_: None) for sig in STOP_SIGNALS}
     try:
         yield
     finally:
@@ -259,21 +271,37 @@ def _signals_held():
 
 
 def _raise_terminated(signum, frame):
+    """The first stop signal interrupts; any further one is ignored, so that the clean-up
+    it starts (removing the staging folder) runs to its end."""
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
     raise _Terminated()
+
+
+def _say(line: str) -> None:
+    """Prints one line to stderr; a stderr that is gone (a closed terminal after SIGHUP, a
+    closed pipe) is no error: later lines go nowhere."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        try:
+            sys.stderr = open(os.devnull, "w")      # nor at exit, when Python flushes it
+        except OSError:
+            pass
 
 
 def main(argv=None) -> int:
     """Entry point of the console script; returns the exit status."""
     in_main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    previous = {sig: signal.signal(sig, _raise_terminated) for sig in STOP_SIGNALS} if in_main_thread else {}
     try:
         return _main(argv)
     except KeyboardInterrupt:                     # before or after the command itself
-        print("error: interrupted; nothing was written", file=sys.stderr)
+        _say("error: interrupted; nothing was written")
         return EXIT_INTERRUPTED
     finally:
-        if in_main_thread:
-            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
 def _main(argv) -> int:
@@ -281,13 +309,12 @@ def _main(argv) -> int:
     try:
         args = parser.parse_args(argv)
     except _UsageError as error:
-        print(f"error: {error}", file=sys.stderr)
+        _say(f"error: {cut(str(error), 1000)}")
         return EXIT_BAD_INPUT
     except SystemExit as done:                   # --help, --version
         return done.code if isinstance(done.code, int) else 0
     if args.command is None:
-        print("error: no command given; usage: ombrage render SCENE|MESH -o OUT (see 'ombrage --help')",
-              file=sys.stderr)
+        _say("error: no command given; usage: ombrage render SCENE|MESH -o OUT (see 'ombrage --help')")
         return EXIT_BAD_INPUT
     from .errors import OmbrageError
 
@@ -298,7 +325,7 @@ def _main(argv) -> int:
         text = f"warning: {_one_line(str(message))}"
         if issubclass(category, UserWarning) and text not in shown:   # as they happen, once each
             shown.add(text)
-            print(text, file=sys.stderr, flush=True)
+            _say(text)
 
     with warnings.catch_warnings():
         warnings.simplefilter("always")
@@ -307,32 +334,36 @@ def _main(argv) -> int:
             {"render": _render, "figures": _figures}[args.command](args)
             status = 0
         except OmbrageError as error:
-            print(f"error: {_one_line(error.line())}", file=sys.stderr)
+            _say(f"error: {_one_line(error.line())}")
             status = EXIT_BAD_INPUT
-        except OSError as error:                  # e.g. the output folder is not writable
-            print(f"error: {args.output}: cannot write: {_one_line(str(error.strerror or error))}", file=sys.stderr)
+        except OSError as error:                  # a last net: the readers and writers name their files
+            named = f"{error.filename}: " if error.filename else f"{args.output}: cannot write: "
+            _say(f"error: {_one_line(named + str(error.strerror or error))}")
             status = EXIT_BAD_INPUT
         except KeyboardInterrupt:
-            print("error: interrupted; nothing was written", file=sys.stderr)
+            _say("error: interrupted; nothing was written")
             status = EXIT_INTERRUPTED
         except MemoryError:
-            print(f"error: {subject}: not enough memory for this render", file=sys.stderr)
+            _say(f"error: {subject}: not enough memory for this render")
             status = EXIT_BAD_INPUT
         except RecursionError:
-            print(f"error: {subject}: nested too deeply to process", file=sys.stderr)
+            _say(f"error: {subject}: nested too deeply to process")
             status = EXIT_BAD_INPUT
         except Exception as error:                # a bug: still one line, unless debugging
             if os.environ.get("OMBRAGE_DEBUG"):
                 raise
             what = _one_line(str(error))[:300]
-            print(f"error: {subject}: internal error ({type(error).__name__}{': ' + what if what else ''}); "
-                  "this is a bug in ombrage (set OMBRAGE_DEBUG=1 for the traceback)", file=sys.stderr)
+            _say(f"error: {subject}: internal error ({type(error).__name__}{': ' + what if what else ''}); "
+                 "this is a bug in ombrage (set OMBRAGE_DEBUG=1 for the traceback)")
             status = EXIT_INTERNAL
     return status
 
 
+MAX_LINE_CHARS = 2000       # a message line's length at most (paths included): never a 100 MB line
+
+
 def _one_line(text: str) -> str:
-    return " ".join(text.splitlines())
+    return cut(" ".join(text.splitlines()), MAX_LINE_CHARS)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,21 @@ command line can print exactly one line ``error: FILE: WHERE: WHAT``.
 
 from __future__ import annotations
 
-__all__ = ["OmbrageError", "SceneError", "MeshError", "ImageError"]
+import reprlib
+
+__all__ = ["OmbrageError", "SceneError", "MeshError", "ImageError", "cut"]
+
+MAX_VALUE_CHARS = 80        # a value quoted in a message is cut to this many characters
+_REPR = reprlib.Repr()               # repr that never builds a long string (a 10**6-item list)
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 3, 8, 8, 4
+_REPR.maxstring = _REPR.maxother = _REPR.maxlong = MAX_VALUE_CHARS
+
+
+def cut(value, limit: int = MAX_VALUE_CHARS) -> str:
+    """``value`` (a str as it is, anything else as its repr) cut to ``limit`` characters,
+    the last one an ellipsis: a value quoted in a message stays short whatever its size."""
+    text = value if isinstance(value, str) else _REPR.repr(value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 class OmbrageError(Exception):

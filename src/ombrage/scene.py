@@ -109,13 +109,16 @@ class SceneObject:
 
 @dataclass
 class Scene:
-    """Everything a frame needs. ``source`` is the file it came from (for messages)."""
+    """Everything a frame needs. ``source`` is the file it came from (for messages);
+    ``inputs``: every file it was read from (``InputFile(path, kind)`` rows: the scene file,
+    meshes, MTL files, textures, glTF buffers), never to be overwritten by an output."""
 
     objects: list = field(default_factory=list)
     lights: list = field(default_factory=list)
     camera: Camera = field(default_factory=Camera)
     render: RenderSettings = field(default_factory=RenderSettings)
     source: str = ""
+    inputs: tuple = field(default=(), compare=False, repr=False)
 
     def check(self) -> None:
         """Raise SceneError (naming this scene's file) at the first invalid value."""

@@ -171,43 +171,19 @@ def decode_srgb(encoded: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
 
 
-def read_image(path, srgb: bool = False) -> np.ndarray:
+def read_image(path, srgb: bool = False, files=None) -> np.ndarray:
     """An image file as (H, W, C) float32 in [0, 1], row 0 = top; C = 1 to 4.
 
     ``srgb``: the file's colour channels are sRGB-encoded, decode them to linear (alpha
     is always linear). Corrupt files and decompression bombs (beyond Pillow's pixel
-    limit) raise ImageError naming the file.
+    limit) raise ImageError naming the file. ``files``: the ``InputFiles`` policy it is
+    read under (io/files.py; by default, anywhere): only a regular file is read.
     """
-    import warnings
-
-    from PIL import Image
+    from .files import InputFiles
 
     path = Path(path)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", Image.DecompressionBombWarning)
-            with Image.open(path) as image:
-                image.load()
-                mode = image.mode
-                if mode in ("I;16", "I;16B", "I;16L", "I"):
-                    data = np.asarray(image, dtype=np.float64) / (65535.0 if mode.startswith("I;16") else 2**31 - 1)
-                    data = data[..., None]
-                elif mode == "F":                 # 32-bit float TIFF: linear values as they are
-                    data = np.asarray(image, dtype=np.float64)[..., None]
-                else:
-                    target = {"L": "L", "LA": "LA", "RGB": "RGB", "RGBA": "RGBA", "1": "L"}.get(mode, "RGBA")
-                    data = np.asarray(image.convert(target), dtype=np.float64) / 255.0
-    except FileNotFoundError:
-        raise ImageError("no such image file", file=str(path)) from None
-    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
-        raise ImageError(f"image too large to decode safely ({e})", file=str(path)) from None
-    except MemoryError:
-        raise ImageError("not enough memory to decode this image", file=str(path)) from None
-    except Exception as e:                        # Pillow's plugins raise many kinds on bad data
-        raise ImageError(f"not a readable image ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})",
-                         file=str(path)) from None
-    if data.ndim == 2:
-        data = data[..., None]
+    with (files or InputFiles()).open(path, "image file", ImageError) as fh:
+        data = decode_image(fh, str(path))
     if data.size == 0:
         raise ImageError("the image has no pixels", file=str(path))
     if not np.all(np.isfinite(data)):
@@ -216,3 +192,56 @@ def read_image(path, srgb: bool = False) -> np.ndarray:
         colour = 1 if data.shape[2] <= 2 else 3
         data[..., :colour] = decode_srgb(data[..., :colour])
     return data.astype(np.float32)
+
+
+def decode_image(source, name: str) -> np.ndarray:
+    """(H, W, C) float64 in [0, 1] of an image file's bytes (a path, a binary file or a
+    ``BytesIO``): ImageError naming ``name`` for a corrupt file or a decompression bomb
+    (an image of more than Pillow's ``MAX_IMAGE_PIXELS``, whatever its size on disk)."""
+    import warnings
+
+    from PIL import Image
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(source) as image:
+                check_image_size(image.size, name)
+                image.load()
+                mode = image.mode
+                if mode in ("I;16", "I;16B", "I;16L", "I"):
+                    data = np.asarray(image, dtype=np.float64) / (65535.0 if mode.startswith("I;16") else 2**31 - 1)
+                elif mode == "F":                 # 32-bit float TIFF: linear values as they are
+                    data = np.asarray(image, dtype=np.float64)
+                else:
+                    target = {"L": "L", "LA": "LA", "RGB": "RGB", "RGBA": "RGBA", "1": "L"}.get(mode, "RGBA")
+                    data = np.asarray(image.convert(target), dtype=np.float64) / 255.0
+    except ImageError:
+        raise
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
+        raise ImageError(f"image too large to decode safely ({e})", file=name) from None
+    except MemoryError:
+        raise ImageError("not enough memory to decode this image", file=name) from None
+    except Exception as e:                        # Pillow's plugins raise many kinds on bad data
+        raise ImageError(f"not a readable image ({type(e).__name__}: {_no_quotes(e)})", file=name) from None
+    return data[..., None] if data.ndim == 2 else data
+
+
+def check_image_size(size, name: str) -> None:
+    """ImageError if an image of ``size`` (width, height) is a decompression bomb: more
+    pixels than Pillow's ``MAX_IMAGE_PIXELS`` (the limit every texture has, glTF's too)."""
+    from PIL import Image
+
+    width, height = size
+    limit = Image.MAX_IMAGE_PIXELS
+    if limit is not None and width * height > limit:
+        raise ImageError(f"image too large to decode safely ({width}x{height} = {width * height} pixels; the "
+                         f"limit is {limit} pixels)", file=name)
+
+
+def _no_quotes(error: Exception) -> str:
+    """The first line of an exception's message, quoted parts (the file's bytes) left out."""
+    import re
+
+    text = (str(error).splitlines() or [""])[0]
+    return re.sub(r"'[^']*'|\"[^\"]*\"|b'[^']*'", "'…'", text)[:200]

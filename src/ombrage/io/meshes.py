@@ -13,9 +13,11 @@ Recoverable problems (missing or broken MTL, missing texture) give a MeshWarning
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import re
+import stat
 import struct
 import warnings
 from array import array
@@ -24,12 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MeshError
+from ..errors import MeshError, cut
+from .files import LIMITS, InputFiles, os_reason
 
 __all__ = ["MeshPart", "MeshWarning", "load_mesh", "SUPPORTED_EXTENSIONS", "MAX_FILE_BYTES"]
 
 SUPPORTED_EXTENSIONS = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
-MAX_FILE_BYTES = 4 << 30  # refuse bigger files rather than exhaust memory (10M tris < 1 GiB)
+MAX_FILE_BYTES = LIMITS["mesh file"]  # bigger files are refused (io/files.py): 10M triangles < 1 GiB
 
 
 class MeshWarning(UserWarning):
@@ -57,46 +60,68 @@ class MeshPart:
     name: str
 
 
-def load_mesh(path) -> list[MeshPart]:
-    """Load a mesh file as one MeshPart per material (or per glTF node); at least one."""
+class _Source:
+    """The mesh file being read: its path, its name as given (for messages), and the
+    policy it and the files it names are read under (io/files.py)."""
+
+    def __init__(self, path: Path, file: str, files: InputFiles) -> None:
+        self.path, self.file, self.files = path, file, files
+        with self.open() as fh:                             # refused here unless a regular file
+            self.size = os.fstat(fh.fileno()).st_size
+
+    def open(self):
+        """The file, opened anew in binary (checked again: it is a regular file)."""
+        return self.files.open(self.path, "mesh file", MeshError)
+
+    def text(self):
+        """The file, opened anew as UTF-8 text (a BOM skipped)."""
+        return io.TextIOWrapper(self.open(), encoding="utf-8-sig")
+
+    def read(self) -> bytes:
+        with self.open() as fh:
+            return fh.read()
+
+
+def load_mesh(path, files: InputFiles | None = None) -> list[MeshPart]:
+    """Load a mesh file as one MeshPart per material (or per glTF node); at least one.
+    ``files``: the policy it and the files it names (MTL, textures, glTF buffers) are read
+    under (io/files.py; by default, anywhere: relative names are relative to its folder)."""
     file = os.fspath(path)
     p = Path(file)
-    try:
-        size = p.stat().st_size
-    except FileNotFoundError:
-        raise MeshError("no such file", file) from None
-    except OSError as e:
-        raise MeshError(f"cannot read: {e.strerror or e}", file) from None
-    if p.is_dir():
-        raise MeshError("is a directory, not a mesh file", file)
+    src = _Source(p, file, files or InputFiles())
     ext = p.suffix.lower()
     if ext not in SUPPORTED_EXTENSIONS:
-        raise MeshError(f"unsupported mesh type '{p.suffix}' (supported: "
+        raise MeshError(f"unsupported mesh type '{cut(p.suffix)}' (supported: "
                         f"{', '.join(SUPPORTED_EXTENSIONS)})", file)
-    if size == 0:
+    if src.size == 0:
         raise MeshError("empty file", file)
-    if size > MAX_FILE_BYTES:
-        raise MeshError(f"file too large ({size / 2**30:.1f} GiB, limit "
-                        f"{MAX_FILE_BYTES / 2**30:.0f} GiB)", file)
     reader = {".obj": _read_obj, ".ply": _read_ply, ".off": _read_off}.get(ext, _read_trimesh)
     try:
         with np.errstate(all="ignore"):
-            return reader(p, file)
+            return reader(src)
     except MeshError as e:
-        raise MeshError(e.what + _looks_like(p, ext), e.file, e.where) from None
+        raise MeshError(e.what + _looks_like(src, ext), e.file, e.where) from None
     except MemoryError:
         raise MeshError("not enough memory to load this mesh", file) from None
     except OSError as e:
-        raise MeshError(f"cannot read: {e.strerror or e}", file) from None
+        raise MeshError(os_reason(e), file) from None
     except Exception as e:  # whatever trimesh/numpy say about a malformed file
-        msg = (str(e).strip().splitlines() or [""])[0][:200]
-        raise MeshError(f"not a valid {ext[1:].upper()} file ({type(e).__name__}: {msg})"
-                        + _looks_like(p, ext), file) from None
+        if os.environ.get("OMBRAGE_DEBUG"):
+            raise
+        raise MeshError(f"not a valid {ext[1:].upper()} file ({type(e).__name__}: {_no_quotes(e)})"
+                        + _looks_like(src, ext), file) from None
 
 
-def _looks_like(p: Path, ext: str) -> str:
+def _no_quotes(error: Exception) -> str:
+    """The first line of an exception's message without its quoted parts (bytes of the
+    file: a message never shows a file's contents), at most 200 characters."""
+    text = (str(error).strip().splitlines() or [""])[0]
+    return re.sub(r"b?'[^']*'|b?\"[^\"]*\"", "'…'", text)[:200]
+
+
+def _looks_like(src: _Source, ext: str) -> str:
     """" (the content looks like a PLY file: ...)" when the first bytes are another type's."""
-    looks = _sniff(p)                   # "no faces" from a PLY named .obj: say what it is
+    looks = _sniff(src)                 # "no faces" from a PLY named .obj: say what it is
     if not looks or looks == ext or {looks, ext} == {".glb", ".gltf"}:
         return ""
     kind = looks[1:].upper()
@@ -104,13 +129,13 @@ def _looks_like(p: Path, ext: str) -> str:
     return f" (the content looks like {article} {kind} file: is the extension wrong?)"
 
 
-def _sniff(p: Path) -> str | None:
+def _sniff(src: _Source) -> str | None:
     """The mesh type the first bytes of the file suggest (None if unclear)."""
     try:
-        with open(p, "rb") as fh:
+        with src.open() as fh:
             head = fh.read(4096)
-        size = p.stat().st_size
-    except OSError:
+        size = src.size
+    except (OSError, MeshError):
         return None
     text = head.lstrip(b"\xef\xbb\xbf \t\r\n")
     if head.startswith(b"glTF"):
@@ -181,9 +206,9 @@ def _polygons(file, flat, counts, nverts) -> np.ndarray:
     return _fan(flat, counts)
 
 
-def _text(p: Path, file, kind: str) -> str:
+def _text(src: _Source, kind: str) -> str:
     """The file as text; invalid UTF-8 (binary garbage) names its line."""
-    data = p.read_bytes()
+    data, file = src.read(), src.file
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
@@ -191,9 +216,9 @@ def _text(p: Path, file, kind: str) -> str:
         raise MeshError(f"not a text {kind} file (invalid UTF-8)", file, f"line {line}") from None
 
 
-def _nth_line(p: Path, key: str, i: int) -> int:
+def _nth_line(src: _Source, key: str, i: int) -> int:
     """The line number of the i-th (from 0) line starting with `key` (for error messages)."""
-    with open(p, encoding="utf-8-sig") as fh:
+    with src.text() as fh:
         for no, line in enumerate(fh, 1):
             if line.split(None, 1)[:1] == [key]:
                 i -= 1
@@ -222,14 +247,15 @@ def _obj_face(parts, line, tables, corners) -> None:
             k += 1
 
 
-def _parse_obj(p: Path, file):
+def _parse_obj(src: _Source):
     """Stream the OBJ into compact arrays (no copy of the text is kept in memory)."""
+    file = src.file
     v, vt, vn, rgb = (array("d") for _ in range(4))
     cv, ct, cn = (array("i") for _ in range(3))  # per corner: raw v / vt / vn numbers
     counts = array("i")  # per polygon: its number of corners
     runs, libs = [], []  # (first polygon, material name); mtllib names
     try:
-        with open(p, encoding="utf-8-sig") as fh:
+        with src.text() as fh:
             for no, line in enumerate(fh, 1):
                 parts = line.split()
                 key = parts[0] if parts else ""
@@ -268,14 +294,15 @@ def _parse_obj(p: Path, file):
                 except (ValueError, OverflowError, IndexError) as e:
                     raise MeshError(f"bad '{key}' line: {e}", file, f"line {no}") from None
     except UnicodeDecodeError:
-        _text(p, file, "OBJ")  # raises, naming the line
+        _text(src, "OBJ")  # raises, naming the line
     if not counts:
         raise MeshError("no faces in the file", file)
     return v, vt, vn, rgb, (cv, ct, cn), counts, runs, libs
 
 
-def _read_obj(p: Path, file) -> list[MeshPart]:
-    v, vt, vn, rgb, corners, counts, runs, libs = _parse_obj(p, file)
+def _read_obj(src: _Source) -> list[MeshPart]:
+    p, file = src.path, src.file
+    v, vt, vn, rgb, corners, counts, runs, libs = _parse_obj(src)
     counts = np.frombuffer(counts, np.int32)
     tables = [np.frombuffer(t).reshape(-1, w) for t, w in ((v, 3), (vt, 2), (vn, 3))]
     for table, key, what in zip(tables, ("v", "vt", "vn"), ("vertex", "texture coordinate",
@@ -283,7 +310,7 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
         bad = np.flatnonzero(~np.isfinite(table).all(axis=1))
         if bad.size:
             raise MeshError(f"{what} {bad[0] + 1} has a non-finite number", file,
-                            f"line {_nth_line(p, key, bad[0])}")
+                            f"line {_nth_line(src, key, bad[0])}")
     idx = [None, None, None]  # 0-based per-corner v, vt, vn (None: not every corner has one)
     for k, (raw, what) in enumerate(zip(corners, ("vertex", "texture coordinate", "normal"))):
         if len(raw) != len(corners[0]):
@@ -295,7 +322,7 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
         if bad.size:
             i = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
             raise MeshError(f"{what} index {idx[k][bad[0]] + 1} out of range (the file has "
-                            f"{len(tables[k])})", file, f"line {_nth_line(p, 'f', i)}")
+                            f"{len(tables[k])})", file, f"line {_nth_line(src, 'f', i)}")
     positions, nv = tables[0], len(tables[0])
     colors = np.frombuffer(rgb).reshape(-1, 3) if len(rgb) == len(v) else None
     if rgb and colors is None:
@@ -309,13 +336,13 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
         first = np.r_[True, uniq[1:, 0] != uniq[:-1, 0]]  # one copy per v keeps its place
         slot = uniq[:, 0].copy()
         slot[~first] = nv + np.arange(np.count_nonzero(~first))
-        src = np.concatenate([np.arange(nv), uniq[~first, 0]])
-        positions, corner = positions[src], slot[inv.reshape(-1)]
-        colors = None if colors is None else colors[src]
+        origin = np.concatenate([np.arange(nv), uniq[~first, 0]])
+        positions, corner = positions[origin], slot[inv.reshape(-1)]
+        colors = None if colors is None else colors[origin]
         col = 1
         for k in (1, 2):
             if idx[k] is not None:
-                extra[k - 1] = np.zeros((len(src), tables[k].shape[1]))
+                extra[k - 1] = np.zeros((len(origin), tables[k].shape[1]))
                 extra[k - 1][slot] = tables[k][uniq[:, col]]
                 col += 1
     faces = _fan(corner, counts)
@@ -326,7 +353,7 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
     lengths = np.diff([0] + [s for s, _ in runs] + [len(counts)])
     tri_mat = np.repeat(np.repeat(ids, lengths), counts - 2)
     used = set(np.unique(tri_mat).tolist())
-    materials, loaded = _read_mtls(p, file, libs)
+    materials, loaded = _read_mtls(src, libs)
     parts = []
     for name, i in names.items():
         if i not in used:
@@ -345,43 +372,69 @@ def _read_obj(p: Path, file) -> list[MeshPart]:
 _MTL_COLOURS = {"Ka": "ambient", "Kd": "diffuse", "Ks": "specular", "Ke": "emission"}
 
 
-def _read_mtls(obj: Path, file, libs) -> tuple[dict, bool]:
-    """{material name: material dict} from the OBJ's mtllib files; warns and skips broken ones."""
-    materials, loaded = {}, False
+def _read_mtls(src: _Source, libs) -> tuple[dict, bool]:
+    """{material name: material dict} from the OBJ's mtllib files; warns and skips broken ones
+    (a missing MTL file is a warning whatever the reason, a name too long included)."""
+    materials, loaded, file, folder = {}, False, src.file, src.path.parent
     for lib in libs:
         split = lib.split()  # "mtllib a.mtl b.mtl", unless a file is named "a.mtl b.mtl"
-        if (obj.parent / lib).is_file() or not all((obj.parent / n).is_file() for n in split):
+        if _is_file(folder / lib) or not all(_is_file(folder / n) for n in split):
             split = [lib]
         for name in split:
-            path = obj.parent / name
-            if path.exists() and not path.is_file():  # a folder, /dev/zero, a pipe: never read
-                warnings.warn(f"{file}: material file '{name}' is not a regular file: loaded "
-                              "without it", MeshWarning)
+            try:
+                path = src.files.locate(name, folder, MeshError, file)
+                with src.files.open(path, "material file", MeshError) as fh:
+                    data = fh.read()
+            except MeshError as e:
+                why = "not found" if e.what == "no such file" else e.what
+                warnings.warn(f"{file}: material file '{cut(name)}' {why}: loaded without it", MeshWarning)
+                continue
+            except OSError as e:
+                warnings.warn(f"{file}: material file '{cut(name)}' {os_reason(e)}: loaded without it",
+                              MeshWarning)
                 continue
             try:
-                if path.is_file() and path.stat().st_size > MAX_MTL_BYTES:
-                    warnings.warn(f"{file}: material file '{name}' is too large "
-                                  f"({path.stat().st_size >> 20} MiB): loaded without it", MeshWarning)
-                    continue
-                materials.update(_read_mtl(path, file))
+                materials.update(_read_mtl(data, path, src))
                 loaded = True
-            except OSError as e:
-                why = "not found" if isinstance(e, FileNotFoundError) else "unreadable"
-                warnings.warn(f"{file}: material file '{name}' {why}: loaded without it",
-                              MeshWarning)
             except ValueError as e:
-                warnings.warn(f"{file}: material file '{name}' is broken ({e}): loaded without "
+                warnings.warn(f"{file}: material file '{cut(name)}' is broken ({e}): loaded without "
                               "it", MeshWarning)
     return materials, loaded
 
 
-MAX_MTL_BYTES = 64 << 20
+def _is_file(path: Path) -> bool:
+    """Whether ``path`` names an existing regular file (False for a name too long, too)."""
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
+
+
+MAX_MTL_BYTES = LIMITS["material file"]
 _MTL_MAPS = {"map_Kd": "texture", "map_Ks": "specular_map", "map_Ke": "emission_map", "map_d": "opacity_map"}
+# the suffixes of image file names: a texture name is quoted in a message only if it has
+# one, so that no other line of a file read as an MTL (mtllib secret.txt) is ever shown
+IMAGE_NAME_SUFFIXES = (".png", ".jpg", ".jpeg", ".tga", ".bmp", ".tif", ".tiff", ".gif", ".webp", ".ppm",
+                       ".pgm", ".pnm", ".dds", ".exr", ".hdr", ".ktx", ".ktx2", ".jp2", ".psd", ".sgi", ".ico")
 
 
-def _read_mtl(mtl: Path, file) -> dict:
+def texture_name(name: str, origin: str = "") -> str:
+    """How a message names a texture file that a mesh file names: 'NAME' (cut short) if
+    it has an image suffix, else without the name (it may be any line of a file)."""
+    if Path(name).suffix.lower() in IMAGE_NAME_SUFFIXES:
+        return f"texture '{cut(name)}'" + (f" (from {origin})" if origin else "")
+    return "a texture named " + (f"in {origin}" if origin else "by it") + " (not an image file name)"
+
+
+def _read_mtl(data: bytes, mtl: Path, src: _Source) -> dict:
+    """The materials of an MTL file's bytes; ValueError (never quoting the file) if broken."""
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise ValueError(f"line {line}: not UTF-8 text") from None
     materials, cur = {}, None
-    for no, line in enumerate(mtl.read_text(encoding="utf-8-sig").splitlines(), 1):
+    for no, line in enumerate(text.splitlines(), 1):
         parts = line.split()
         if not parts or parts[0].startswith("#"):
             continue
@@ -394,23 +447,34 @@ def _read_mtl(mtl: Path, file) -> dict:
             elif key in _MTL_COLOURS:
                 x = [float(a) for a in args]
                 if len(x) not in (1, 3):
-                    raise ValueError(f"{key} needs 1 or 3 numbers")
+                    raise ValueError(f"'{key}' needs 1 or 3 numbers, got {len(x)}")
                 cur[_MTL_COLOURS[key]] = x * 3 if len(x) == 1 else x
             elif key == "Ns":
                 cur["shininess"] = float(args[0])
             elif key in ("d", "Tr"):
                 cur["opacity"] = float(args[-1]) if key == "d" else 1.0 - float(args[-1])
             elif key in _MTL_MAPS and args:
-                rel = " ".join(args).replace("\\", "/")
-                tex = mtl.parent / rel if (mtl.parent / rel).is_file() else mtl.parent / args[-1]
-                if tex.is_file():
-                    cur[_MTL_MAPS[key]] = str(tex.resolve())
-                else:
-                    warnings.warn(f"{file}: texture '{rel}' (from {mtl.name}) not found: "
-                                  "loaded without it", MeshWarning)
-        except (ValueError, IndexError) as e:
-            raise ValueError(f"line {no}: {e or 'missing value'}") from None
+                _mtl_map(cur, key, args, mtl, src, no)
+        except IndexError:
+            raise ValueError(f"line {no}: '{key}' needs a value") from None
+        except ValueError as e:
+            what = str(e) if str(e).startswith("'") else f"'{key}' needs numbers"
+            raise ValueError(f"line {no}: {what}") from None
     return materials
+
+
+def _mtl_map(material: dict, key: str, args: list, mtl: Path, src: _Source, no: int) -> None:
+    """A map_* line: the texture's path in ``material``, or a warning (loaded without it)."""
+    rel = " ".join(args).replace("\\", "/")          # "map_Kd -s 1 1 1 tex.png": the file is the last word
+    name = rel if _is_file(mtl.parent / rel) else args[-1]
+    origin = f"{mtl.name}, line {no}"
+    if src.files.outside(mtl.parent / name):
+        warnings.warn(f"{src.file}: {texture_name(name, origin)} is outside the folder {src.files.confine} that "
+                      "this scene may read from: loaded without it", MeshWarning)
+    elif _is_file(mtl.parent / name):
+        material[_MTL_MAPS[key]] = str((mtl.parent / name).resolve())
+    else:
+        warnings.warn(f"{src.file}: {texture_name(rel, origin)} not found: loaded without it", MeshWarning)
 
 
 def _ply_lists(a) -> tuple[np.ndarray, np.ndarray]:
@@ -707,8 +771,9 @@ def _ply_binary_rows(data: bytes, pos: int, count: int, props, columns: dict, na
     return at
 
 
-def _read_ply(p: Path, file) -> list[MeshPart]:
-    with open(p, "rb") as fh:
+def _read_ply(src: _Source) -> list[MeshPart]:
+    p, file = src.path, src.file
+    with src.open() as fh:
         texture = _check_ply_header(fh.read(1 << 16), file)
         fh.seek(0)
         head = fh.read(1 << 16)
@@ -746,20 +811,24 @@ def _read_ply(p: Path, file) -> list[MeshPart]:
                     else _strips(file, flat, counts, len(positions)))
     faces = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
     material = None
-    if texture and (p.parent / texture).is_file():
+    if texture and src.files.outside(p.parent / texture):
+        warnings.warn(f"{file}: {texture_name(texture)} is outside the folder {src.files.confine} that this "
+                      "scene may read from: loaded without it", MeshWarning)
+    elif texture and _is_file(p.parent / texture):
         material = {"texture": str((p.parent / texture).resolve())}
     elif texture:
-        warnings.warn(f"{file}: texture '{texture}' not found: loaded without it", MeshWarning)
+        warnings.warn(f"{file}: {texture_name(texture)} not found: loaded without it", MeshWarning)
     return [_part(file, p.stem, positions, faces, normals, uvs, colors, material)]
 
 
-def _read_off(p: Path, file) -> list[MeshPart]:
+def _read_off(src: _Source) -> list[MeshPart]:
+    p, file = src.path, src.file
     try:
-        with open(p, encoding="utf-8-sig") as fh:  # streamed, like the OBJ
+        with src.text() as fh:  # streamed, like the OBJ
             rows = ((no, s.split("#", 1)[0].split()) for no, s in enumerate(fh, 1))
             return _parse_off(file, p.stem, ((no, t) for no, t in rows if t))
     except UnicodeDecodeError:
-        _text(p, file, "OFF")  # raises, naming the line
+        _text(src, "OFF")  # raises, naming the line
 
 
 def _parse_off(file, name, rows) -> list[MeshPart]:
@@ -805,50 +874,27 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
                   np.frombuffer(normals).reshape(-1, 3) if kind[3] else None, None, colors)]
 
 
-def _read_trimesh(p: Path, file) -> list[MeshPart]:
-    """STL, glTF, GLB via trimesh: one part per scene node, its transform applied."""
+def _read_trimesh(src: _Source) -> list[MeshPart]:
+    """STL, glTF, GLB via trimesh: one part per scene node, its transform applied. A glTF
+    is read and resolved by io/gltf.py first: trimesh itself opens no file."""
     import trimesh                                          # imported when needed: it is slow to import
 
+    p, file = src.path, src.file
     if p.suffix.lower() == ".stl":  # trimesh's guesses at garbage give odd messages
-        with open(p, "rb") as fh:
-            head = fh.read(1024)
+        data = src.read()
+        head = data[:1024]
         count = int.from_bytes(head[80:84], "little") if len(head) >= 84 else -1
-        binary = p.stat().st_size == 84 + 50 * count
+        binary = len(data) == 84 + 50 * count
         if not binary and not (head.lstrip().lower().startswith(b"solid") and b"\0" not in head):
             raise MeshError("not an STL file (neither 'solid' text nor binary STL of the size "
                             "its triangle count gives)", file)
-    if p.suffix.lower() == ".gltf":  # trimesh reads text that is not JSON as other things
-        try:
-            doc = json.loads(p.read_bytes().decode("utf-8-sig"))
-        except UnicodeDecodeError as e:
-            raise MeshError(f"not a glTF file (invalid UTF-8 at byte {e.start})", file) from None
-        except json.JSONDecodeError as e:
-            raise MeshError(f"not a glTF file (invalid JSON at line {e.lineno}, column {e.colno}: "
-                            f"{e.msg})", file) from None
-        except (ValueError, RecursionError) as e:
-            raise MeshError(f"not a glTF file (invalid JSON: {type(e).__name__})", file) from None
-        if not isinstance(doc, dict) or not isinstance(doc.get("asset"), dict):
-            raise MeshError("not a glTF file (no 'asset' object at the top level)", file)
-        for kind in ("buffers", "images"):  # the files it names: regular files only
-            items = doc.get(kind)
-            for item in items if isinstance(items, list) else []:
-                uri = item.get("uri") if isinstance(item, dict) else None
-                if isinstance(uri, str) and not uri.startswith("data:"):
-                    from urllib.parse import unquote
-                    ref = p.parent / unquote(uri)
-                    if kind == "images" and not ref.exists():      # trimesh goes on without it
-                        warnings.warn(f"{file}: texture '{uri}' not found: loaded without it", MeshWarning)
-                    elif not ref.is_file():
-                        what = "missing" if not ref.exists() else "not a regular file"
-                        raise MeshError(f"the file '{uri}' it refers to is {what}", file)
-        del doc
-    try:
-        loaded = trimesh.load(str(p), file_type=p.suffix[1:].lower(), process=False,
+        loaded = trimesh.load(io.BytesIO(data), file_type="stl", process=False, maintain_order=True)
+    else:
+        from .gltf import prepare_gltf
+
+        doc, resolver = prepare_gltf(src, MeshWarning)
+        loaded = trimesh.load(io.BytesIO(doc), file_type="gltf", resolver=resolver, process=False,
                               maintain_order=True)
-    except FileNotFoundError as e:  # a buffer or image file that the glTF names
-        if e.errno is None:
-            raise MeshError(f"the file '{e.filename or e}' it refers to is missing", file) from None
-        raise
     single = not isinstance(loaded, trimesh.Scene)
     scene = trimesh.Scene(loaded) if single else loaded
     parts = []

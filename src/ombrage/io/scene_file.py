@@ -41,12 +41,13 @@ from pathlib import Path
 import numpy as np
 
 from ..camera import Camera
-from ..errors import ImageError, MeshError, SceneError
+from ..errors import ImageError, MeshError, SceneError, cut
 from ..lights import LIGHT_TYPES, LightHalo
 from ..material import Halo, Material
 from ..mesh import Mesh
 from ..primitives import PRIMITIVES
 from ..scene import RenderSettings, Scene, SceneObject
+from .files import InputFiles
 from .meshes import load_mesh
 from .textures import texture_from_array, texture_from_file, texture_from_spec
 
@@ -90,10 +91,11 @@ PRIMITIVE_INT_RANGE = {"segments": (3, 1024), "rings": (2, 1024), "divisions": (
 class _Where:
     """Builds error messages for one file."""
 
-    def __init__(self, file: str, srgb: bool = False) -> None:
+    def __init__(self, file: str, srgb: bool = False, files: InputFiles | None = None) -> None:
         self.file = file
         self.srgb = srgb                 # image textures are sRGB-encoded (encoding = "srgb")
         self.images = {}                 # decoded image files, shared by the objects
+        self.files = files or InputFiles()   # where named files may be; which ones were read
 
     def fail(self, where: str, what: str):
         raise SceneError(what, self.file, where)
@@ -174,16 +176,11 @@ def _kind(value) -> str:
     return type(value).__name__
 
 
-def read_document(path: Path) -> dict:
-    """Parses a .toml or .json file into a dict; syntax errors name line and column."""
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise SceneError("no such file", str(path)) from None
-    except IsADirectoryError:
-        raise SceneError("is a directory, not a scene file", str(path)) from None
-    except OSError as e:
-        raise SceneError(f"cannot read: {e.strerror or e}", str(path)) from None
+def read_document(path: Path, files: InputFiles | None = None) -> dict:
+    """Parses a .toml or .json file into a dict; syntax errors name line and column.
+    ``files``: the policy it is read under (by default, anywhere)."""
+    path = Path(path)
+    data = (files or InputFiles()).read_bytes(path, "scene file", SceneError)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
@@ -207,25 +204,34 @@ def read_document(path: Path) -> dict:
         if at == "end of document":
             lines = text.split("\n")
             at = f"line {len(lines)}, column {len(lines[-1]) + 1} (end of file)"
-        raise SceneError(f"invalid TOML: {msg}", str(path), at) from None
+        raise SceneError(f"invalid TOML: {cut(msg)}", str(path), at) from None
     except (ValueError, RecursionError) as e:
-        raise SceneError(f"invalid TOML: {_first_line(e)}", str(path)) from None
+        raise SceneError(f"invalid TOML: {cut(_first_line(e))}", str(path)) from None
 
 
 def _first_line(error: Exception) -> str:
     return (str(error).split(";")[0].splitlines() or [type(error).__name__])[0]
 
 
-def load_scene(path) -> Scene:
-    """Reads and validates a scene file (or a bare mesh file: auto-framed, default lights)."""
+def load_scene(path, *, confine=None) -> Scene:
+    """Reads and validates a scene file (or a bare mesh file: auto-framed, default lights).
+
+    ``confine``: a folder, for a server (the explorer): the scene file and every file it
+    names (meshes, MTL files, textures, glTF buffers and images) must then lie inside it
+    once links are resolved; a file outside is treated as a missing one (an error for
+    what the scene file names and for glTF buffers, a warning for a mesh's MTL files and
+    textures). Without it, relative names (upwards too) and absolute names work.
+    ``Scene.inputs`` lists every file read (docs/files.md).
+    """
     path = Path(path)
+    files = InputFiles(confine)
     if path.suffix.lower() in MESH_SUFFIXES:
-        return scene_from_mesh(path)
+        return scene_from_mesh(path, files=files)
     if path.suffix.lower() not in (".toml", ".json"):
-        raise SceneError(f"unknown file type {path.suffix or '(none)'!r}: expected a scene (.toml, .json) "
+        raise SceneError(f"unknown file type {cut(path.suffix or '(none)')!r}: expected a scene (.toml, .json) "
                          f"or a mesh ({', '.join(MESH_SUFFIXES)})", str(path))
-    doc = read_document(path)
-    w = _Where(str(path))
+    doc = read_document(path, files)
+    w = _Where(str(path), files=files)
     try:
         top = w.table("", doc, TOP_KEYS)
         render_values = w.table("render", top.get("render", {}), RENDER_KEYS)
@@ -240,7 +246,8 @@ def load_scene(path) -> Scene:
             objects.extend(_objects(w, f"objects[{i}]", item, path.parent, cache))
     except SceneError as error:                        # checks of the parts do not know the file
         raise SceneError(error.what, error.file or str(path), error.where) from None
-    scene = Scene(objects, lights if "lights" in top else Scene.default_lights(), camera, render, str(path))
+    scene = Scene(objects, lights if "lights" in top else Scene.default_lights(), camera, render, str(path),
+                  inputs=tuple(files.read))
     scene.check()
     if not objects:
         warnings.warn(f"{path}: the scene has no objects: the image will be only the background", UserWarning)
@@ -294,12 +301,12 @@ def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[Sce
                 w.fail(f"{where}.{key}", f"must be > 0, got {value}")
         objects = [SceneObject(PRIMITIVES[name](**sizes), Material(**material_values), **placement)]
     else:
-        mesh_path = folder / values["mesh"]
-        if not mesh_path.is_file():
-            w.fail(f"{where}.mesh", f"no such mesh file: {mesh_path}")
+        mesh_path = w.files.locate(values["mesh"], folder, SceneError, w.file, f"{where}.mesh")
+        w.files.check(mesh_path, "mesh file", SceneError, w.file, f"{where}.mesh")
         if mesh_path not in cache:
-            cache[mesh_path] = load_mesh(mesh_path)
-        objects = _from_parts(cache[mesh_path], material_values, placement, str(mesh_path), w.srgb, w.images)
+            cache[mesh_path] = load_mesh(mesh_path, w.files)
+        objects = _from_parts(cache[mesh_path], material_values, placement, str(mesh_path), w.srgb, w.images,
+                              w.files)
     for obj in objects:           # here, where the place in the file is known (a mesh may give several)
         obj.check(where)
         if not _placeable(obj):
@@ -328,12 +335,13 @@ def _material(w: _Where, where: str, value, folder: Path) -> dict:
         values["halo"] = Halo(**w.table(f"{where}.halo", values["halo"], HALO_KEYS))
     for key in TEXTURE_KEYS:
         if key in values:
-            values[key] = texture_from_spec(values[key], folder, w.srgb, filter, wrap, f"{where}.{key}", w.images)
+            values[key] = texture_from_spec(values[key], folder, w.srgb, filter, wrap, f"{where}.{key}", w.images,
+                                            w.files)
     return values
 
 
 def _from_parts(parts, material_values: dict, placement: dict, file: str, srgb: bool = False,
-                images=None) -> list[SceneObject]:
+                images=None, files: InputFiles | None = None) -> list[SceneObject]:
     """SceneObjects of a mesh file's parts: the file's materials, overridden per key.
     Several parts are fitted together (their common bounding box), by moving vertices."""
     meshes = [Mesh(p.positions, p.faces, p.normals, p.uvs, p.colors, p.name) for p in parts]
@@ -356,20 +364,21 @@ def _from_parts(parts, material_values: dict, placement: dict, file: str, srgb: 
                     file_material[key] = texture_from_array(tex_path, srgb, name=f"{file} ({key})")
                     continue
                 try:
-                    file_material[key] = texture_from_file(tex_path, srgb, cache=images)
+                    file_material[key] = texture_from_file(tex_path, srgb, cache=images, files=files)
                 except ImageError as error:
                     warnings.warn(f"{error.line()}: rendering without this texture", UserWarning)
         objects.append(SceneObject(mesh, Material(**{**file_material, **material_values}), **placement))
     return objects
 
 
-def scene_from_mesh(path: Path, **settings) -> Scene:
+def scene_from_mesh(path: Path, files: InputFiles | None = None, **settings) -> Scene:
     """A scene for a bare mesh file: fitted to the unit box, default lights, camera framing it."""
-    objects = _from_parts(load_mesh(path), {}, {"fit": True}, str(path))
+    files = files or InputFiles()
+    objects = _from_parts(load_mesh(path, files), {}, {"fit": True}, str(path), files=files)
     if not all(_placeable(obj) for obj in objects):
         raise MeshError(UNPLACEABLE, str(path))
     scene = Scene(objects, Scene.default_lights(), Camera(),
-                  RenderSettings(**settings), str(path))
+                  RenderSettings(**settings), str(path), inputs=tuple(files.read))
     scene.frame_objects()
     scene.check()
     return scene

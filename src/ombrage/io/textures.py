@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import ImageError, SceneError
 from ..texture import FILTERS, WRAPS, Texture, checker, uv_grid
+from .files import InputFiles
 from .images import read_image
 
 __all__ = ["texture_from_spec", "texture_from_file", "texture_from_array"]
@@ -36,20 +37,23 @@ def texture_from_array(pixels, srgb: bool, filter: str = "trilinear", wrap: str 
     return Texture(data, filter=filter, wrap=wrap, name=name)
 
 
-def texture_from_file(path, srgb: bool, filter: str = "trilinear", wrap: str = "repeat", cache=None) -> Texture:
-    """The texture of an image file (ImageError if it is missing or unreadable)."""
+def texture_from_file(path, srgb: bool, filter: str = "trilinear", wrap: str = "repeat", cache=None,
+                      files: InputFiles | None = None) -> Texture:
+    """The texture of an image file (ImageError if it is missing or unreadable); ``files``:
+    the policy it is read under (io/files.py)."""
     path = Path(path)
     key = (str(path.resolve()), srgb)
     if cache is not None and key in cache:
         data = cache[key]
     else:
-        data = read_image(path, srgb=srgb)
+        data = read_image(path, srgb=srgb, files=files)
         if cache is not None:
             cache[key] = data
     return Texture(data, filter=filter, wrap=wrap, name=str(path))
 
 
-def texture_from_spec(spec, folder: Path, srgb: bool, filter: str, wrap: str, where: str, cache=None) -> Texture:
+def texture_from_spec(spec, folder: Path, srgb: bool, filter: str, wrap: str, where: str, cache=None,
+                      files: InputFiles | None = None) -> Texture:
     """A scene file's texture value: a path string or a procedural table."""
     if filter not in FILTERS:
         raise SceneError(f"must be one of {', '.join(map(repr, FILTERS))}, got {filter!r}",
@@ -58,11 +62,11 @@ def texture_from_spec(spec, folder: Path, srgb: bool, filter: str, wrap: str, wh
         raise SceneError(f"must be one of {', '.join(map(repr, WRAPS))}, got {wrap!r}",
                          where=where.rsplit(".", 1)[0] + ".texture_wrap")
     if isinstance(spec, str):
-        path = folder / spec
-        if not path.is_file():
-            raise SceneError(f"no such texture file: {path}", where=where)
+        files = files or InputFiles()
+        path = files.locate(spec, folder, SceneError, where=where)
+        files.check(path, "image file", SceneError, where=where, noun="texture file")
         try:
-            return texture_from_file(path, srgb, filter, wrap, cache)
+            return texture_from_file(path, srgb, filter, wrap, cache, files)
         except ImageError as error:
             raise SceneError(error.what, where=f"{where} ({path})") from None
     if not isinstance(spec, dict):
