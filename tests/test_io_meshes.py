@@ -450,9 +450,9 @@ def test_too_large(tmp_path, monkeypatch):
     ("v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "line 2", "vertex 2"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 inf\nf 1 2 3\n", "line 3", "vertex 3"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 nan\nf 1//1 2//1 3//1\n", "line 4", "normal 1"),
-    ("v 0 0 abc\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1", "abc"),
+    ("v 0 0 abc\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1", "bad 'v' line: expected numbers"),
     ("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1", "vertex"),
-    (QUAD + "f 1 x 3\n", "line 5", "x"),
+    (QUAD + "f 1 x 3\n", "line 5", "bad 'f' line: expected vertex indices (integers)"),
     (QUAD + "vt 0 0\nf 1/1 2//1 3/1/1\n", "line 6", "mix"),
     (QUAD + "f 1 2 99999999999\n", "line 5", "f"),
     (QUAD + "mtllib\n" + "f 1 2 3\n", "line 5", "mtllib"),
@@ -481,7 +481,7 @@ def test_bad_ply_values(tmp_path):
     bad(write(tmp_path / "m.ply", ply_ascii(props, normal, [[0, 1, 2]])), "vertex 0", "normal")
     bad(write(tmp_path / "h.ply", "ply\nformat nonsense 1.0\nend_header\n"), "line 2", "format")
     header = ply_ascii(XYZ, SQUARE, [[0, 1, 2]])
-    bad(write(tmp_path / "t.ply", header.replace("float y", "flaot y")), "line 5", "flaot")
+    bad(write(tmp_path / "t.ply", header.replace("float y", "flaot y")), "line 5", "needs a type (char")
     bad(write(tmp_path / "l.ply", header.replace("list uchar int", "list uchar")), "line 8")
     bad(write(tmp_path / "x.ply", "not a ply\n"), "line 1", "PLY")
     bad(write(tmp_path / "d.ply", header.replace("-1 0.5 0\n", "-1 0.5\n")), "", "PLY")
@@ -493,7 +493,7 @@ def test_bad_ply_values(tmp_path):
     ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n", "face 0", "2 vertices"),
     ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n", "face 0", "5"),
     ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n", "", "ends"),
-    ("OFF\n3 1 0\n0 0 0\n1 x 0\n0 1 0\n3 0 1 2\n", "line 4", "x"),
+    ("OFF\n3 1 0\n0 0 0\n1 x 0\n0 1 0\n3 0 1 2\n", "line 4", "expected numbers"),
     ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 nan\n3 0 1 2\n", "vertex 2", "non-finite"),
     ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n", "line 6", "4"),
     ("OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n", "", "no faces"),

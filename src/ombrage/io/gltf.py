@@ -47,6 +47,7 @@ def prepare_gltf(src, warning) -> tuple[bytes, dict]:
         resolver = {}
         buffers = _buffers(doc, binary, src, resolver)
         _images(doc, buffers, src, resolver, warning)
+        _check_bufferless(doc, len(data) + sum(len(b) for b in buffers))
         _densify_sparse(doc, buffers, resolver)
     except _Bad as e:
         raise MeshError(f"not a valid {kind} file ({e})", src.file) from None
@@ -217,6 +218,21 @@ def _accessor_array(doc: dict, buffers: list, view, offset, count: int, componen
     raw = np.frombuffer(data, np.uint8, len(data) - offset, offset) if count else np.zeros(0, np.uint8)
     rows = np.lib.stride_tricks.as_strided(raw, (count, dtype.itemsize * width), (stride, 1))
     return np.ascontiguousarray(rows).view(dtype).reshape(count, width)
+
+
+def _check_bufferless(doc: dict, stored: int) -> None:
+    """An accessor without a bufferView is zeros (plus its sparse values): refuse those
+    that claim far more values than the file holds (a 200-byte file claiming 10**12
+    vertices), before anything is allocated for them."""
+    claimed = 0
+    for i, accessor in enumerate(_list(doc, "accessors")):
+        count, width = accessor.get("count"), COMPONENTS.get(accessor.get("type"))
+        if not isinstance(count, int) or isinstance(count, bool) or count < 0 or width is None:
+            raise _Bad(f"accessors[{i}]: bad count or type")
+        if "bufferView" not in accessor:
+            claimed += count * width * np.dtype(COMPONENT_TYPES.get(accessor.get("componentType"), "f4")).itemsize
+            if claimed > max(1 << 20, 16 * stored):
+                raise _Bad(f"accessors[{i}] claims {count} values with no data for them: the file ends early")
 
 
 def _densify_sparse(doc: dict, buffers: list, resolver: dict) -> None:

@@ -14,7 +14,6 @@ Recoverable problems (missing or broken MTL, missing texture) give a MeshWarning
 from __future__ import annotations
 
 import io
-import json
 import os
 import re
 import stat
@@ -219,12 +218,42 @@ def _text(src: _Source, kind: str) -> str:
 def _nth_line(src: _Source, key: str, i: int) -> int:
     """The line number of the i-th (from 0) line starting with `key` (for error messages)."""
     with src.text() as fh:
-        for no, line in enumerate(fh, 1):
+        for no, line in _obj_lines(fh):
             if line.split(None, 1)[:1] == [key]:
                 i -= 1
                 if i < 0:
                     return no
     return 0
+
+
+class _FormatError(ValueError):
+    """A problem of a text mesh's line, in ombrage's words (other ValueErrors, float()'s,
+    quote the file: a message never shows a file's contents)."""
+
+
+_OBJ_DATA = ("v", "vt", "vn", "vp", "f", "l", "p")  # lines of numbers: a '#' on them starts a comment
+
+
+def _obj_lines(fh):
+    """(line number, text) of an OBJ's logical lines: a line ending with a backslash goes on
+    on the next one (numbered by its first line), and a '#' on a line of numbers starts a
+    comment (names, as in usemtl or mtllib, may hold a '#')."""
+    pending, first = "", 0
+    for no, line in enumerate(fh, 1):
+        if "\\" in line:
+            body = line.rstrip("\r\n \t")
+            if body.endswith("\\") and not (pending + body).lstrip().startswith("#"):
+                pending, first = pending + body[:-1] + " ", first or no
+                continue
+        if pending:
+            line, no, pending, first = pending + line, first, "", 0
+        if "#" in line:
+            head = line.split("#", 1)[0]
+            if (head.split(None, 1) or [""])[0] in _OBJ_DATA:
+                line = head
+        yield no, line
+    if pending:
+        yield first, pending
 
 
 def _obj_face(parts, line, tables, corners) -> None:
@@ -234,7 +263,7 @@ def _obj_face(parts, line, tables, corners) -> None:
     nums = [int(s) for s in " ".join(parts[1:]).replace("/", " ").split()]
     per = sum(has)
     if len(nums) != per * (len(parts) - 1) or line.count("/") != slashes * (len(parts) - 1):
-        raise ValueError("face corners mix the v, v/vt, v//vn forms")
+        raise _FormatError("face corners mix the v, v/vt, v//vn forms")
     k = 0
     for table, out, width, what, present in zip(tables, corners, (3, 2, 3),
                                                 ("vertex", "texture coordinate", "normal"), has):
@@ -242,7 +271,7 @@ def _obj_face(parts, line, tables, corners) -> None:
             size = len(table) // width
             for i in nums[k::per]:
                 if i < 0 and i + size < 0:
-                    raise ValueError(f"{what} index {i} out of range (there are {size} so far)")
+                    raise _FormatError(f"{what} index {i} out of range (there are {size} so far)")
                 out.append(i if i >= 0 else i + size + 1)
             k += 1
 
@@ -256,20 +285,20 @@ def _parse_obj(src: _Source):
     runs, libs = [], []  # (first polygon, material name); mtllib names
     try:
         with src.text() as fh:
-            for no, line in enumerate(fh, 1):
+            for no, line in _obj_lines(fh):
                 parts = line.split()
                 key = parts[0] if parts else ""
                 try:
                     if key == "v":
                         x = [float(s) for s in parts[1:]]
                         if len(x) not in (3, 4, 6):
-                            raise ValueError("a vertex needs 3 (or 6 with colour) numbers")
+                            raise _FormatError("a vertex needs 3 (or 6 with colour) numbers")
                         v.extend(x[:3])
                         rgb.extend(x[3:] if len(x) == 6 else ())
                     elif key == "f":
                         n = len(parts) - 1
                         if n < 3:
-                            raise ValueError(f"a face has {n} vertices, needs at least 3")
+                            raise _FormatError(f"a face has {n} vertices, needs at least 3")
                         if "/" not in line and "-" not in line:  # the common "f 1 2 3"
                             cv.extend(map(int, parts[1:]))
                         else:
@@ -278,12 +307,12 @@ def _parse_obj(src: _Source):
                     elif key == "vt":
                         x = [float(s) for s in parts[1:]]
                         if not 1 <= len(x) <= 3:
-                            raise ValueError("a texture coordinate needs 1 to 3 numbers")
+                            raise _FormatError("a texture coordinate needs 1 to 3 numbers")
                         vt.extend((x + [0.0])[:2])
                     elif key == "vn":
                         x = [float(s) for s in parts[1:]]
                         if len(x) != 3:
-                            raise ValueError("a normal needs 3 numbers")
+                            raise _FormatError("a normal needs 3 numbers")
                         vn.extend(x)
                     elif key == "usemtl":
                         runs.append((len(counts), " ".join(parts[1:])))
@@ -291,8 +320,10 @@ def _parse_obj(src: _Source):
                         libs.append(line.split(None, 1)[1].strip())
                     elif "\x00" in line:
                         raise MeshError("binary data in a text OBJ file", file, f"line {no}")
-                except (ValueError, OverflowError, IndexError) as e:
-                    raise MeshError(f"bad '{key}' line: {e}", file, f"line {no}") from None
+                except (ValueError, OverflowError, IndexError) as e:   # never quoting the file's text
+                    what = e if isinstance(e, (_FormatError, OverflowError)) else (
+                        "expected vertex indices (integers)" if key == "f" else "expected numbers")
+                    raise MeshError(f"bad '{key}' line: {what}", file, f"line {no}") from None
     except UnicodeDecodeError:
         _text(src, "OBJ")  # raises, naming the line
     if not counts:
@@ -477,17 +508,26 @@ def _mtl_map(material: dict, key: str, args: list, mtl: Path, src: _Source, no: 
         warnings.warn(f"{src.file}: {texture_name(rel, origin)} not found: loaded without it", MeshWarning)
 
 
-def _ply_lists(a) -> tuple[np.ndarray, np.ndarray]:
-    """A PLY list property as parsed -> (flat int64 indices, count per row)."""
+def _ply_lists(a, file, elem: str) -> tuple[np.ndarray, np.ndarray]:
+    """A PLY list property as parsed -> (flat int64 indices, count per row). Indices
+    stored as floats must be whole numbers (2.5 is an error, not vertex 2)."""
     if isinstance(a, tuple):  # our binary reader: (flat values, counts)
-        return np.asarray(a[0]).astype(np.int64), np.asarray(a[1], np.int64)
-    if a.dtype.names:  # binary: records (count, values)
-        a = a[a.dtype.names[-1]]
-    if a.dtype == object:  # ascii with rows of different lengths
-        counts = np.fromiter(map(len, a), np.int64, len(a))
-        return np.concatenate([np.zeros(0, np.int64), *a]).astype(np.int64), counts
-    a = np.asarray(a, np.int64).reshape(len(a), -1)
-    return a.reshape(-1), np.full(len(a), a.shape[1])
+        flat, counts = np.asarray(a[0]), np.asarray(a[1], np.int64)
+    else:
+        if a.dtype.names:  # binary: records (count, values)
+            a = a[a.dtype.names[-1]]
+        if a.dtype == object:  # ascii with rows of different lengths
+            counts = np.fromiter(map(len, a), np.int64, len(a))
+            flat = np.concatenate([np.zeros(0, np.int64), *a])
+        else:
+            a = np.asarray(a).reshape(len(a), -1)
+            flat, counts = a.reshape(-1), np.full(len(a), a.shape[1])
+    if flat.dtype.kind == "f":
+        bad = np.flatnonzero(~np.isfinite(flat) | (flat != np.round(flat)) | (np.abs(flat) >= 2**62))
+        if bad.size:
+            row = int(np.searchsorted(np.cumsum(counts), bad[0], side="right"))
+            raise MeshError(f"vertex index {float(flat[bad[0]]):g} is not an integer", file, f"{elem} {row}")
+    return flat.astype(np.int64), counts
 
 
 def _strips(file, flat, counts, nverts) -> np.ndarray:
@@ -527,8 +567,13 @@ def _check_ply_header(head: bytes, file) -> str | None:
               "property": element is not None and (
                   len(w) == 3 and w[1] in _PLY_TYPES or len(w) == 5 and w[1] == "list"
                   and w[2] in _PLY_TYPES and w[3] in _PLY_TYPES)}.get(key, False)
-        if not ok:
-            raise MeshError(f"bad PLY header line '{line.strip()[:60]}'", file, f"line {no}")
+        if not ok:                              # its words named only if they are PLY's own
+            what = {"format": "a format line needs one of ascii, binary_little_endian, binary_big_endian and a "
+                              "version", "element": "an element line needs a name and a count",
+                    "property": "a property line needs a type (char, uchar, short, ushort, int, uint, float, double, "
+                                "or int8 ... float64) and a name, after an element line",
+                    "ply": "'ply' must be the first line only"}.get(key, "unknown keyword")
+            raise MeshError(f"bad PLY header line ({what})", file, f"line {no}")
         element = w[1] if key == "element" else element
         if w[:2] == ["comment", "TextureFile"]:
             texture = line.split("TextureFile", 1)[1].strip()
@@ -559,11 +604,11 @@ def _ply_numbers(tokens, dtype, file, where) -> np.ndarray:
         values = np.array(tokens, dtype=bytes).astype(np.float64) if len(tokens) else np.zeros(0)
     except ValueError:
         bad = next(t for t in tokens if not _is_number(t))
-        raise MeshError(f"bad number '{bad.decode('utf-8', 'replace')[:20]}'", file, where()) from None
+        raise MeshError("expected numbers", file, where()) from None
     if np.dtype(dtype).kind in "iu":
         whole = np.isfinite(values) & (values == np.round(values))
         if not whole.all():
-            raise MeshError(f"expected an integer, got {values[~whole][0]!r}", file, where())
+            raise MeshError(f"expected an integer, got {float(values[~whole][0]):g}", file, where())
         info = np.iinfo(np.dtype(dtype))
         if len(values) and (values.min() < info.min or values.max() > info.max):
             raise MeshError(f"integer out of range for {np.dtype(dtype).name}", file, where())
@@ -684,6 +729,10 @@ def _read_ply_binary(data: bytes, big: bool, file) -> dict:
             raw[name] = {"data": np.frombuffer(data, dtype, count, pos)}
             pos += count * dtype.itemsize
         else:
+            smallest = sum(np.dtype(kind[0] if isinstance(kind, tuple) else kind).itemsize for _, kind in props)
+            if pos + count * smallest > len(data):     # before allocating anything for its rows
+                raise MeshError(f"file ends inside its '{name}' element ({count} promised, room for at most "
+                                f"{(len(data) - pos) // max(smallest, 1)})", file)
             raw[name] = {"data": (columns := {})}
             pos = _ply_binary_rows(data, pos, count, props, columns, name, file)
     if pos != len(data):
@@ -806,7 +855,7 @@ def _read_ply(src: _Source) -> list[MeshPart]:
                     if k in (d.keys() if isinstance(d, dict) else d.dtype.names)), None)
         if key is None:
             raise MeshError(f"the '{elem}' element has no vertex_indices list", file)
-        flat, counts = _ply_lists(d[key])
+        flat, counts = _ply_lists(d[key], file, elem)
         tris.append(_polygons(file, flat, counts, len(positions)) if elem == "face"
                     else _strips(file, flat, counts, len(positions)))
     faces = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
@@ -843,13 +892,13 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
     try:
         sizes = head[1:] or next(rows)[1]
         if len(sizes) < 2:
-            raise ValueError("the header needs the numbers of vertices and faces")
+            raise _FormatError("the header needs the numbers of vertices and faces")
         nv, nf = int(sizes[0]), int(sizes[1])
         for _ in range(nv):
             no, t = next(rows)
             x = [float(s) for s in t]
             if len(x) < need:
-                raise ValueError(f"a {kind[0]} vertex needs {need} numbers, got {len(x)}")
+                raise _FormatError(f"a {kind[0]} vertex needs {need} numbers, got {len(x)}")
             positions.extend(x[:3])
             normals.extend(x[3:6] if kind[3] else ())
             colors.extend(x[6 if kind[3] else 3:][:3] if kind[2] else ())
@@ -857,7 +906,7 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
             no, t = next(rows)
             n = int(t[0])
             if len(t) < n + 1:
-                raise ValueError(f"a face of {n} vertices needs {n} indices, got {len(t) - 1}")
+                raise _FormatError(f"a face of {n} vertices needs {n} indices, got {len(t) - 1}")
             flat.extend(int(s) for s in t[1:n + 1])
             counts.append(n)
     except StopIteration:
@@ -866,7 +915,8 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
     except UnicodeDecodeError:
         raise
     except (ValueError, OverflowError) as e:
-        raise MeshError(str(e), file, f"line {no}") from None
+        raise MeshError(str(e) if isinstance(e, (_FormatError, OverflowError)) else "expected numbers", file,
+                        f"line {no}") from None
     faces = _polygons(file, flat, counts, len(positions) // 3)
     colors = np.frombuffer(colors).reshape(-1, 3) if kind[2] else None
     colors = colors / 255 if colors is not None and colors.size and colors.max() > 1 else colors
