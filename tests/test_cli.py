@@ -345,7 +345,7 @@ BAD_SCENES = [
     ("s.toml", '[[lights]]\ntype = "directional"\ndirection = [0, 0, 0]\n', [],
      "lights[0].direction: must not be the zero vector"),
     ("s.toml", SPHERE + "[objects.material]\nshininess = -1\n", [],
-     "objects[0].material.shininess: must be a finite number >= 0, got -1.0"),
+     "objects[0].material.shininess: must be >= 0, got -1.0"),
     ("s.toml", SPHERE + "[objects.material]\ndiffuse = [1, -1, 1]\n", [],
      "objects[0].material.diffuse: must be >= 0, got [1.0, -1.0, 1.0]"),
     ("s.toml", '[[lights]]\ntype = "point"\ncolor = [1, -1, 1]\n', [],

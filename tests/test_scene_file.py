@@ -567,7 +567,8 @@ def test_coordinates_too_large_to_fit(tmp_path):
     assert info.value.file == str(mesh) and "too large" in info.value.what
     _, e = error(tmp_path, '[[objects]]\nmesh = "huge.obj"\nfit = true\n')
     assert e.where == "objects[0]" and "too large" in e.what
-    assert len(load(tmp_path, '[[objects]]\nmesh = "huge.obj"\n').objects) == 1     # unfitted: fine
+    _, e = error(tmp_path, '[[objects]]\nmesh = "huge.obj"\n')             # unfitted: beyond the world's range
+    assert e.where == "objects[0]" and "world coordinates reach 1e+308: at most 1e+75" in e.what
     two = write(tmp_path / "two.obj", "mtllib m.mtl\n" + HUGE_OBJ + "usemtl red\nf 1 2 3\nusemtl blue\nf 1 2 4\n")
     write(tmp_path / "m.mtl", MTL)
     _, e = error(tmp_path, '[[objects]]\nmesh = "two.obj"\nfit = true\n', kind=MeshError)

@@ -2,13 +2,27 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import transforms
+from .errors import SceneError
+from .values import WORLD_LIMIT, choice, number, vec3
 
-__all__ = ["Camera"]
+__all__ = ["Camera", "MIN_FOV_Y", "MAX_ORTHO_RATIO"]
+
+# The narrowest field of view, in degrees. Below about 1e-11 degrees (at 640x480; the
+# limit grows with the image's height) a triangle much larger than the view no longer
+# keeps its place in float64 clip space: pixels on the view axis show the wrong face,
+# unlit (measured on the primitives, the axis through a vertex). 1e-6 keeps 5 orders of
+# magnitude of margin, and is a telescope's field of view 1000 times over.
+MIN_FOV_Y = 1e-6
+# An orthographic view must be at least 1e-9 times as tall as the scene is wide around
+# the camera (its objects' farthest corner from it): at 1e-12 (640x480) the same loss of
+# place shows; and 2 / height must not overflow (height = 1e-300).
+MAX_ORTHO_RATIO = 1e9
 
 
 @dataclass
@@ -45,3 +59,43 @@ class Camera:
     @property
     def is_orthographic(self) -> bool:
         return self.projection == "orthographic"
+
+    def validated(self, where: str = "camera") -> "Camera":
+        """A copy with every value checked and converted to Python numbers (SceneError,
+        naming the key, at the first bad one)."""
+        projection = choice(self.projection, f"{where}.projection", ("perspective", "orthographic"), either=True)
+        position, target = (vec3(getattr(self, key), f"{where}.{key}", hi=WORLD_LIMIT) for key in ("position", "target"))
+        up = vec3(self.up, f"{where}.up")
+        forward = np.subtract(target, position, dtype=np.float64)
+        if not np.any(forward):
+            raise SceneError("position and target are the same point", where=f"{where}.target")
+        length = np.linalg.norm(forward)             # look_at normalizes it: neither overflow nor underflow
+        if not (np.isfinite(length) and length > 0):
+            raise SceneError(f"position and target are too {'far apart' if length else 'close'} to give a view "
+                             "direction in float64", where=f"{where}.target")
+        up_length = np.linalg.norm(up)
+        if not np.any(up):
+            raise SceneError("must not be the zero vector", where=f"{where}.up")
+        if not 1e-100 <= up_length <= 1e100:
+            raise SceneError(f"must have a length between 1e-100 and 1e100, got {list(up)}", where=f"{where}.up")
+        if np.linalg.norm(np.cross(forward / length, up)) <= 1e-9 * up_length:
+            raise SceneError("is parallel to the view direction (target - position)", where=f"{where}.up")
+        fov_y = number(self.fov_y, f"{where}.fov_y", 0.0, 180.0, open_lo=True, open_hi=True, unit="degrees")
+        if fov_y < MIN_FOV_Y:
+            raise SceneError(f"must be at least {MIN_FOV_Y:g} degrees, got {fov_y!r} (narrower views lose the "
+                             "place of triangles in float64)", where=f"{where}.fov_y")
+        height = number(self.height, f"{where}.height", 0.0, open_lo=True)
+        near = number(self.near, f"{where}.near", 0.0, open_lo=True)
+        far = number(self.far, f"{where}.far")
+        if not far > near:
+            raise SceneError(f"must be greater than near ({near}), got {far!r}", where=f"{where}.far")
+        return dataclasses.replace(self, position=position, target=target, up=up, projection=projection,
+                                   fov_y=fov_y, height=height, near=near, far=far)
+
+    def check_view_of(self, extent: float, where: str = "camera") -> None:
+        """SceneError if an orthographic view is too small for a scene that reaches
+        ``extent`` world units from the camera (see ``MAX_ORTHO_RATIO``)."""
+        if self.projection == "orthographic" and extent > self.height * MAX_ORTHO_RATIO:
+            raise SceneError(f"must be at least {1 / MAX_ORTHO_RATIO:g} times the size of the scene around the "
+                             f"camera ({extent:.3g}), got {self.height!r} (smaller views lose the place of "
+                             "triangles in float64)", where=f"{where}.height")

@@ -8,12 +8,15 @@ Lights know nothing of materials; reflection.py knows nothing of lights.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from .errors import SceneError
-from .transforms import normalize
+from .mesh import unit_vectors
+from .values import WORLD_LIMIT, integer, number, vec3
 
 __all__ = ["LightHalo", "AmbientLight", "PointLight", "DirectionalLight", "SpotLight", "AreaLight",
            "LightArrays", "pack_lights", "LIGHT_TYPES"]
@@ -22,47 +25,80 @@ POSITIONAL, DIRECTIONAL = 0, 1
 NO_CONE = -2.0          # cos_cutoff that no cosine is below
 
 
-def _vec3(value, where: str, nonzero: bool = False) -> np.ndarray:
-    v = np.asarray(value, dtype=np.float64)
-    if v.shape != (3,) or not np.all(np.isfinite(v)):
-        raise SceneError(f"expected 3 finite numbers, got {value!r}", where=where)
-    if nonzero and not np.any(v):
-        raise SceneError("must not be the zero vector", where=where)
-    return v
+def normalize(v) -> np.ndarray:
+    """Unit vectors along the last axis of ``v`` ((3,) or (N, 3)), robust at any finite
+    size ((1e300, 0, 0) too); zero vectors stay zero."""
+    v = np.asarray(v, dtype=np.float64)
+    return unit_vectors(v).reshape(v.shape)
+
+
+MAX_RADIANCE = 1e30       # colour, intensity and their product: sums and products of them stay finite
+
+
+class _Checked:
+    """``validated()``: a copy whose fields are checked and converted to Python numbers
+    (``POSITIONS``: world points, ``VECTORS``: 3 numbers, ``NUMBERS``: one number,
+    ``INTEGERS``; None stays None where ``OPTIONAL`` says so), then ``_check_ranges``."""
+
+    POSITIONS: ClassVar[tuple] = ()
+    VECTORS: ClassVar[tuple] = ()
+    NUMBERS: ClassVar[tuple] = ()
+    INTEGERS: ClassVar[tuple] = ()
+    OPTIONAL: ClassVar[tuple] = ()
+
+    def validated(self, where: str = "light"):
+        values = {}
+        for key in self.POSITIONS + self.VECTORS + self.NUMBERS + self.INTEGERS:
+            value = getattr(self, key)
+            if value is None and key in self.OPTIONAL:
+                continue
+            values[key] = (vec3(value, f"{where}.{key}", hi=WORLD_LIMIT) if key in self.POSITIONS else
+                           vec3(value, f"{where}.{key}") if key in self.VECTORS else
+                           number(value, f"{where}.{key}") if key in self.NUMBERS else
+                           integer(value, f"{where}.{key}"))
+        copy = dataclasses.replace(self, **values)
+        copy._check_ranges(where)
+        return copy
+
+    def check(self, where: str = "light") -> None:
+        """Raise SceneError naming the first value out of range."""
+        self.validated(where)
+
+    def _check_ranges(self, where: str) -> None:
+        pass
 
 
 @dataclass
-class LightHalo:
+class LightHalo(_Checked):
     """A glow around a point or spot light in the image (course 4.6): at distance r from
     the light (measured across the pixel's ray) it adds colour * intensity * (1 - r/radius)^2,
     at the light's depth: hidden by opaque surfaces in front of the light."""
 
     radius: float = 0.3
     intensity: float = 0.5
+    NUMBERS: ClassVar[tuple] = ("radius", "intensity")
 
-    def check(self, where: str) -> None:
+    def _check_ranges(self, where: str) -> None:
         for key in ("radius", "intensity"):
-            value = getattr(self, key)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
-                raise SceneError(f"must be a finite number > 0, got {value!r}", where=f"{where}.{key}")
+            number(getattr(self, key), f"{where}.{key}", 0.0, open_lo=True)
 
 
 @dataclass
-class _Light:
+class _Light(_Checked):
     color: tuple = (1.0, 1.0, 1.0)
     intensity: float = 1.0
+    VECTORS: ClassVar[tuple] = ("color",)
+    NUMBERS: ClassVar[tuple] = ("intensity",)
 
     def radiance(self) -> np.ndarray:
         """(3,) float64: I = color * intensity."""
         return np.asarray(self.color, dtype=np.float64) * self.intensity
 
-    def check(self, where: str) -> None:
-        c = _vec3(self.color, f"{where}.color")
-        if np.any(c < 0):
-            raise SceneError(f"must be >= 0, got {c.tolist()}", where=f"{where}.color")
-        if not (np.isfinite(self.intensity) and self.intensity >= 0):
-            raise SceneError(f"must be a finite number >= 0, got {self.intensity!r}", where=f"{where}.intensity")
-        if np.any(self.radiance() > 1e30):          # sums and products of it stay finite (no NaN pixels)
+    def _check_ranges(self, where: str) -> None:
+        vec3(self.color, f"{where}.color", lo=0.0, hi=MAX_RADIANCE)       # each names its own key
+        number(self.intensity, f"{where}.intensity", 0.0)
+        number(self.intensity, f"{where}.intensity", hi=MAX_RADIANCE)
+        if np.any(self.radiance() > MAX_RADIANCE):  # sums and products of it stay finite (no NaN pixels)
             raise SceneError(f"color * intensity must be at most 1e30, got {self.radiance().max():g}",
                              where=f"{where}.intensity")
 
@@ -78,11 +114,12 @@ class AmbientLight(_Light):
 class _Positional(_Light):
     position: tuple = (0.0, 0.0, 0.0)
     attenuation: tuple = (1.0, 0.0, 0.0)   # F_a(d) = 1 / (c + l d + q d^2)
+    POSITIONS: ClassVar[tuple] = ("position",)
+    VECTORS: ClassVar[tuple] = ("color", "attenuation")
 
-    def check(self, where: str) -> None:
-        super().check(where)
-        _vec3(self.position, f"{where}.position")
-        a = _vec3(self.attenuation, f"{where}.attenuation")
+    def _check_ranges(self, where: str) -> None:
+        super()._check_ranges(where)
+        a = np.asarray(self.attenuation)
         if np.any(a < 0) or not np.any(a):
             raise SceneError(f"coefficients must be >= 0 and not all 0, got {a.tolist()}",
                              where=f"{where}.attenuation")
@@ -111,11 +148,14 @@ class _Positional(_Light):
         return out_l, out_r
 
 
-def _check_halo(halo, where: str) -> None:
-    if halo is not None:
-        if not isinstance(halo, LightHalo):
-            raise SceneError(f"expected a LightHalo, got {type(halo).__name__}", where=f"{where}.halo")
-        halo.check(f"{where}.halo")
+def _check_halo(halo, where: str):
+    """The halo validated (None stays None)."""
+    if halo is None:
+        return None
+    if not isinstance(halo, LightHalo):
+        from .values import kind_of
+        raise SceneError(f"expected a LightHalo, got {kind_of(halo)}", where=f"{where}.halo")
+    return halo.validated(f"{where}.halo")
 
 
 @dataclass
@@ -126,14 +166,20 @@ class PointLight(_Positional):
     direction: tuple | None = None
     exponent: float = 0.0
     halo: LightHalo | None = None
+    VECTORS: ClassVar[tuple] = ("color", "attenuation", "direction")
+    NUMBERS: ClassVar[tuple] = ("intensity", "exponent")
+    OPTIONAL: ClassVar[tuple] = ("direction",)
 
-    def check(self, where: str) -> None:
-        super().check(where)
-        _check_halo(self.halo, where)
+    def validated(self, where: str = "light"):
+        copy = super().validated(where)
+        copy.halo = _check_halo(self.halo, where)
+        return copy
+
+    def _check_ranges(self, where: str) -> None:
+        super()._check_ranges(where)
         if self.direction is not None:
-            _vec3(self.direction, f"{where}.direction", nonzero=True)
-        if not (np.isfinite(self.exponent) and self.exponent >= 0):
-            raise SceneError(f"must be >= 0, got {self.exponent!r}", where=f"{where}.exponent")
+            vec3(self.direction, f"{where}.direction", nonzero=True)
+        number(self.exponent, f"{where}.exponent", 0.0)
 
     def _cone(self):
         if self.direction is None:
@@ -151,15 +197,19 @@ class SpotLight(_Positional):
     cutoff: float = 30.0
     exponent: float = 8.0
     halo: LightHalo | None = None
+    VECTORS: ClassVar[tuple] = ("color", "attenuation", "direction")
+    NUMBERS: ClassVar[tuple] = ("intensity", "cutoff", "exponent")
 
-    def check(self, where: str) -> None:
-        super().check(where)
-        _check_halo(self.halo, where)
-        _vec3(self.direction, f"{where}.direction", nonzero=True)
-        if not (0.0 <= self.cutoff <= 90.0):
-            raise SceneError(f"must be in [0, 90] degrees, got {self.cutoff!r}", where=f"{where}.cutoff")
-        if not (np.isfinite(self.exponent) and self.exponent >= 0):
-            raise SceneError(f"must be >= 0, got {self.exponent!r}", where=f"{where}.exponent")
+    def validated(self, where: str = "light"):
+        copy = super().validated(where)
+        copy.halo = _check_halo(self.halo, where)
+        return copy
+
+    def _check_ranges(self, where: str) -> None:
+        super()._check_ranges(where)
+        vec3(self.direction, f"{where}.direction", nonzero=True)
+        number(self.cutoff, f"{where}.cutoff", 0.0, 90.0, unit="degrees")
+        number(self.exponent, f"{where}.exponent", 0.0)
 
     def _cone(self):
         axis = normalize(np.asarray(self.direction, dtype=np.float64))
@@ -177,17 +227,18 @@ class AreaLight(_Positional):
     v: tuple = (0.0, 0.0, 0.5)
     radius: float | None = None
     samples: int = 16
+    POSITIONS: ClassVar[tuple] = ("position", "u", "v")
+    VECTORS: ClassVar[tuple] = ("color", "attenuation")
+    NUMBERS: ClassVar[tuple] = ("intensity", "radius")
+    INTEGERS: ClassVar[tuple] = ("samples",)
+    OPTIONAL: ClassVar[tuple] = ("radius",)
 
-    def check(self, where: str) -> None:
-        super().check(where)
-        if not (isinstance(self.samples, int) and 1 <= self.samples <= 4096):
-            raise SceneError(f"must be an integer in [1, 4096], got {self.samples!r}", where=f"{where}.samples")
+    def _check_ranges(self, where: str) -> None:
+        super()._check_ranges(where)
+        integer(self.samples, f"{where}.samples", 1, 4096)
         if self.radius is not None:
-            if not (np.isfinite(self.radius) and self.radius > 0):
-                raise SceneError(f"must be > 0, got {self.radius!r}", where=f"{where}.radius")
-        else:
-            _vec3(self.u, f"{where}.u")
-            _vec3(self.v, f"{where}.v")
+            number(self.radius, f"{where}.radius", 0.0, open_lo=True)
+            number(self.radius, f"{where}.radius", hi=WORLD_LIMIT)
 
     def sample_points(self) -> np.ndarray:
         """(samples, 3) float64 sample positions (stratified grid cells, fixed jitter)."""
@@ -221,10 +272,11 @@ class DirectionalLight(_Light):
     """Parallel rays travelling along ``direction`` (the sun); no position, no falloff."""
 
     direction: tuple = (-1.0, -1.0, -1.0)
+    VECTORS: ClassVar[tuple] = ("color", "direction")
 
-    def check(self, where: str) -> None:
-        super().check(where)
-        _vec3(self.direction, f"{where}.direction", nonzero=True)
+    def _check_ranges(self, where: str) -> None:
+        super()._check_ranges(where)
+        vec3(self.direction, f"{where}.direction", nonzero=True)
 
     def emitters(self):
         d = normalize(np.asarray(self.direction, dtype=np.float64))

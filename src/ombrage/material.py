@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -9,6 +10,9 @@ import numpy as np
 
 from .errors import SceneError
 from .texture import Texture
+from .values import choice, kind_of, number, vec3
+
+MAX_COEFFICIENT = 1e30      # products and sums of coefficients and radiances stay finite (no NaN pixels)
 
 __all__ = ["Material", "Halo", "ALPHA_MODES"]
 
@@ -24,12 +28,13 @@ class Halo:
     color: tuple = (1.0, 0.8, 0.3)
     density: float = 4.0
 
-    def check(self, where: str) -> None:
-        c = np.asarray(self.color, dtype=np.float64)
-        if c.shape != (3,) or not np.all(np.isfinite(c)) or np.any(c < 0):
-            raise SceneError(f"expected 3 finite numbers >= 0, got {self.color!r}", where=f"{where}.color")
-        if not (np.isfinite(self.density) and self.density > 0):
-            raise SceneError(f"must be a finite number > 0, got {self.density!r}", where=f"{where}.density")
+    def validated(self, where: str = "halo") -> "Halo":
+        """A copy with its values checked and converted to Python numbers."""
+        return Halo(vec3(self.color, f"{where}.color", lo=0.0, hi=MAX_COEFFICIENT),
+                    number(self.density, f"{where}.density", 0.0, open_lo=True))
+
+    def check(self, where: str = "halo") -> None:
+        self.validated(where)
 
 
 @dataclass
@@ -60,34 +65,31 @@ class Material:
         """The four texture slots, in the kernels' order (None where empty)."""
         return [getattr(self, name) for name in self.MAPS]
 
-    def check(self, where: str = "material") -> None:
-        """Raise SceneError naming the first coefficient out of range."""
-        for key in ("ambient", "diffuse", "specular", "emission"):
-            value = np.asarray(getattr(self, key), dtype=np.float64)
-            if value.shape != (3,) or not np.all(np.isfinite(value)):
-                raise SceneError(f"expected 3 finite numbers, got {getattr(self, key)!r}", where=f"{where}.{key}")
-            if np.any(value < 0):
-                raise SceneError(f"must be >= 0, got {value.tolist()}", where=f"{where}.{key}")
-            if np.any(value > 1e30):                # products and sums of them stay finite (no NaN pixels)
-                raise SceneError(f"must be at most 1e30, got {value.tolist()}", where=f"{where}.{key}")
-        if not (np.isfinite(self.shininess) and self.shininess >= 0):
-            raise SceneError(f"must be a finite number >= 0, got {self.shininess!r}", where=f"{where}.shininess")
-        if not (0.0 <= self.opacity <= 1.0):
-            raise SceneError(f"must be in [0, 1], got {self.opacity!r}", where=f"{where}.opacity")
+    def validated(self, where: str = "material") -> "Material":
+        """A copy with every coefficient checked and converted to Python numbers (the same
+        textures); SceneError naming the first one out of range."""
+        colours = {key: vec3(getattr(self, key), f"{where}.{key}", lo=0.0, hi=MAX_COEFFICIENT)
+                   for key in ("ambient", "diffuse", "specular", "emission")}
+        shininess = number(self.shininess, f"{where}.shininess", 0.0)
+        opacity = number(self.opacity, f"{where}.opacity", 0.0, 1.0)
         for name, tex in zip(self.MAPS, self.maps()):
             if tex is not None and not isinstance(tex, Texture):
-                raise SceneError(f"expected a Texture, got {type(tex).__name__}", where=f"{where}.{name}")
+                raise SceneError(f"expected a Texture, got {kind_of(tex)}", where=f"{where}.{name}")
             if tex is not None:
                 tex.check(f"{where}.texture")
-        if self.alpha_mode not in ALPHA_MODES:
-            raise SceneError(f"must be one of {', '.join(map(repr, ALPHA_MODES))}, got {self.alpha_mode!r}",
-                             where=f"{where}.alpha_mode")
-        if not (isinstance(self.alpha_cutoff, (int, float)) and 0.0 <= self.alpha_cutoff <= 1.0):
-            raise SceneError(f"must be in [0, 1], got {self.alpha_cutoff!r}", where=f"{where}.alpha_cutoff")
-        if self.halo is not None:
-            if not isinstance(self.halo, Halo):
-                raise SceneError(f"expected a Halo, got {type(self.halo).__name__}", where=f"{where}.halo")
-            self.halo.check(f"{where}.halo")
+        alpha_mode = choice(self.alpha_mode, f"{where}.alpha_mode", ALPHA_MODES)
+        alpha_cutoff = number(self.alpha_cutoff, f"{where}.alpha_cutoff", 0.0, 1.0)
+        halo = self.halo
+        if halo is not None:
+            if not isinstance(halo, Halo):
+                raise SceneError(f"expected a Halo, got {kind_of(halo)}", where=f"{where}.halo")
+            halo = halo.validated(f"{where}.halo")
+        return dataclasses.replace(self, **colours, shininess=shininess, opacity=opacity, alpha_mode=alpha_mode,
+                                   alpha_cutoff=alpha_cutoff, halo=halo)
+
+    def check(self, where: str = "material") -> None:
+        """Raise SceneError naming the first coefficient out of range."""
+        self.validated(where)
 
     @property
     def transparent(self) -> bool:

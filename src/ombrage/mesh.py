@@ -6,9 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .transforms import normalize
-
-__all__ = ["Mesh", "face_normals", "vertex_normals"]
+__all__ = ["Mesh", "face_normals", "vertex_normals", "unit_vectors"]
 
 
 def face_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -20,18 +18,42 @@ def face_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.cross(b - a, c - a)
 
 
+def unit_vectors(v: np.ndarray) -> np.ndarray:
+    """(N, 3) float64: each row of ``v`` made unit length; zero rows stay zero (never NaN).
+
+    Robust at every scale: each row is first divided by a power of two near its largest
+    component (exact: the bits of the result do not change), so neither ``1e308`` (whose
+    square overflows) nor ``1e-200`` (whose square underflows) loses its direction.
+    """
+    v = np.asarray(v, dtype=np.float64).reshape(-1, 3)
+    with np.errstate(all="ignore"):
+        big = np.max(np.abs(v), axis=1, keepdims=True)
+        exponent = np.frexp(np.where(np.isfinite(big) & (big > 0), big, 1.0))[1]
+        scaled = np.ldexp(v, -exponent)                       # largest component in [0.5, 1)
+        length = np.sqrt(np.einsum("ij,ij->i", scaled, scaled))[:, None]
+        out = np.divide(scaled, length, out=np.zeros_like(v), where=length > 0)
+    return np.where(np.isfinite(out), out, 0.0)
+
+
 def vertex_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(V, 3) float64 unit vertex normals: the area-weighted sum of incident face normals.
 
     Vertices that share a position share the normal (so unwelded seams stay smooth).
-    A vertex with no face, or whose faces cancel out, gets a zero normal.
+    A vertex with no face, or whose faces cancel out, gets a zero normal. Coordinates of
+    any finite size work: they are scaled by a power of two (exactly) so that the largest
+    is near 1 before the cross products, which would overflow beyond 1e154 (and whose
+    squares underflow below 1e-77).
     """
+    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
     group = _position_groups(positions)
+    big = float(np.max(np.abs(positions), initial=0.0))
+    if big > 0 and np.isfinite(big):
+        positions = np.ldexp(positions, -np.frexp(big)[1])
     area_vectors = face_normals(positions, faces)
     acc = np.zeros((group.max(initial=-1) + 1, 3))
     for k in range(3):
         np.add.at(acc, group[faces[:, k]], area_vectors)
-    return normalize(acc[group])
+    return unit_vectors(acc[group])
 
 
 def _position_groups(positions: np.ndarray) -> np.ndarray:
@@ -62,12 +84,13 @@ class Mesh:
     colors: np.ndarray | None = None
     name: str = ""
     _normals_cache: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _bounds_cache: tuple | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
         self.faces = np.ascontiguousarray(self.faces, dtype=np.int32).reshape(-1, 3)
         if self.normals is not None:
-            self.normals = normalize(np.asarray(self.normals, dtype=np.float64).reshape(-1, 3))
+            self.normals = unit_vectors(self.normals)
 
     @property
     def vertex_normals(self) -> np.ndarray:
@@ -79,7 +102,16 @@ class Mesh:
         return self._normals_cache
 
     def bounds(self) -> np.ndarray:
-        """(2, 3) float64: min and max corner of the vertices used by faces."""
+        """(2, 3) float64: min and max corner of the vertices used by faces. Computed once
+        for the arrays it has (like the normals: make new arrays rather than edit them)."""
+        cached = self._bounds_cache
+        if cached is not None and cached[0] is self.positions and cached[1] is self.faces:
+            return cached[2].copy()
+        out = self._bounds()
+        self._bounds_cache = (self.positions, self.faces, out.copy())
+        return out
+
+    def _bounds(self) -> np.ndarray:
         from .kernels.vertex import used_bounds          # numba loads when first needed
 
         out = np.zeros((2, 3))

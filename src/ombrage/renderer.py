@@ -37,21 +37,40 @@ def render(scene: Scene, aovs=(), **overrides) -> Frame:
     """Renders ``scene``; keyword arguments override its ``[render]`` settings
     (width=, height=, shading=, reflection=, background=, threads=, ...).
 
-    ``aovs``: names among depth, normal, emission, ambient, diffuse, specular.
-    Raises SceneError for invalid settings or geometry.
+    ``aovs``: names among depth, normal, emission, ambient, diffuse, specular (one name
+    as a string, or several). Every value is checked and converted to a Python number
+    first (numpy numbers are welcome); raises SceneError for invalid settings or geometry.
     """
-    unknown = set(overrides) - {f.name for f in dataclasses.fields(scene.render)}
+    import difflib
+
+    from .errors import cut
+    from .scene import RenderSettings
+    from .values import kind_of
+
+    if not isinstance(scene, Scene):
+        raise SceneError(f"expected a Scene, got {kind_of(scene)}", where="scene")
+    names = [f.name for f in dataclasses.fields(RenderSettings)]
+    unknown = sorted(set(overrides) - set(names))
     if unknown:
-        raise SceneError(f"unknown render setting {sorted(unknown)[0]!r}", file=scene.source, where="render")
-    for name in aovs:
-        if name not in AOVS:
-            raise SceneError(f"unknown AOV {name!r}; choose from {', '.join(AOVS)}", file=scene.source, where="aov")
-    settings = dataclasses.replace(scene.render, **overrides)
-    Scene(scene.objects, scene.lights, scene.camera, settings, scene.source).check()
-    previous = numba.get_num_threads()
-    numba.set_num_threads(resolve_threads(settings.threads))
+        near = difflib.get_close_matches(unknown[0], names, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else f"; valid settings: {', '.join(names)}"
+        raise SceneError(f"unknown render setting {cut(unknown[0])!r}{hint}", file=scene.source, where="render")
+    aovs = (aovs,) if isinstance(aovs, str) else aovs
     try:
-        return _render(scene, settings, tuple(aovs))
+        aovs = tuple(aovs)
+    except TypeError:
+        raise SceneError(f"expected AOV names, got {kind_of(aovs)}", file=scene.source, where="aovs") from None
+    for name in aovs:
+        if not isinstance(name, str) or name not in AOVS:
+            raise SceneError(f"unknown AOV {cut(name)!r}; choose from {', '.join(AOVS)}", file=scene.source,
+                             where="aovs")
+    settings = (dataclasses.replace(scene.render, **overrides) if isinstance(scene.render, RenderSettings)
+                else scene.render)
+    checked = Scene(scene.objects, scene.lights, scene.camera, settings, scene.source, scene.inputs).validated()
+    previous = numba.get_num_threads()
+    numba.set_num_threads(resolve_threads(checked.render.threads))
+    try:
+        return _render(checked, checked.render, tuple(dict.fromkeys(aovs)))
     finally:
         numba.set_num_threads(previous)
 

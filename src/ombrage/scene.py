@@ -5,6 +5,7 @@ Build one in Python or load one with ``ombrage.load_scene``; mutate it between r
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,9 +13,10 @@ import numpy as np
 from . import transforms
 from .camera import Camera
 from .errors import SceneError
-from .lights import AmbientLight, PointLight
+from .lights import LIGHT_TYPES, AmbientLight, PointLight
 from .material import Material
 from .mesh import Mesh
+from .values import WORLD_LIMIT, WORLD_MIN_SIZE, boolean, choice, integer, kind_of, number, vec3
 
 __all__ = ["RenderSettings", "SceneObject", "Scene", "SHADINGS", "REFLECTIONS", "ENCODINGS"]
 
@@ -22,6 +24,7 @@ SHADINGS = ("flat", "gouraud", "phong")
 REFLECTIONS = ("lambert", "phong", "blinn-phong")
 ENCODINGS = ("linear", "srgb")
 MAX_PIXELS = 16384 * 16384
+BYTES_PER_PIXEL = 64        # the buffers of one pixel, for the MAX_PIXELS message (cli.py estimates memory)
 
 
 @dataclass
@@ -41,34 +44,35 @@ class RenderSettings:
     samples: int = 1            # supersampling: 1, 4, 9 or 16 samples per pixel (a regular grid)
     max_layers: int = 8         # transparent layers kept per pixel (beyond: merged into the last)
 
-    def check(self, where: str = "render") -> None:
-        for key in ("width", "height"):
-            value = getattr(self, key)
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value <= 0:
-                raise SceneError(f"must be a positive integer, got {value!r}", where=f"{where}.{key}")
-        if self.width * self.height > MAX_PIXELS:
-            raise SceneError(f"{self.width}x{self.height} is too large: its buffers would need "
-                             f"{self.width * self.height * 64 / 2**30:.1f} GiB (at most {MAX_PIXELS} pixels)",
+    def validated(self, where: str = "render") -> "RenderSettings":
+        """A copy with every value checked and converted to Python types (a numpy integer
+        as ``width`` too: ``width * height`` is then never computed in uint8); SceneError
+        naming the first bad key."""
+        width, height = (integer(getattr(self, key), f"{where}.{key}", 1) for key in ("width", "height"))
+        if width * height > MAX_PIXELS:
+            raise SceneError(f"{width}x{height} is too large: its buffers would need "
+                             f"{width * height * BYTES_PER_PIXEL / 2**30:.1f} GiB (at most {MAX_PIXELS} pixels)",
                              where=f"{where}.width")
-        for key, allowed in (("shading", SHADINGS), ("reflection", REFLECTIONS), ("encoding", ENCODINGS)):
-            if getattr(self, key) not in allowed:
-                raise SceneError(f"must be one of {', '.join(map(repr, allowed))}, got {getattr(self, key)!r}",
-                                 where=f"{where}.{key}")
-        bg = np.asarray(self.background, dtype=np.float64)
-        if bg.shape != (3,) or not np.all(np.isfinite(bg)):
-            raise SceneError(f"expected 3 finite numbers, got {self.background!r}", where=f"{where}.background")
-        if np.any(np.abs(bg) > 1e30):                # float32 pixels: keep every value finite
-            raise SceneError(f"must be at most 1e30, got {bg.tolist()}", where=f"{where}.background")
-        if isinstance(self.max_layers, bool) or not isinstance(self.max_layers, int) or not 1 <= self.max_layers <= 64:
-            raise SceneError(f"must be an integer in [1, 64], got {self.max_layers!r}", where=f"{where}.max_layers")
-        if self.samples not in (1, 4, 9, 16):
-            raise SceneError(f"must be 1, 4, 9 or 16, got {self.samples!r}", where=f"{where}.samples")
-        if self.width * self.height * self.samples > MAX_PIXELS:     # supersampling renders samples x pixels
-            raise SceneError(f"{self.width}x{self.height} with {self.samples} samples per pixel is too large: its "
-                             f"buffers would need {self.width * self.height * self.samples * 64 / 2**30:.1f} GiB "
+        names = {key: choice(getattr(self, key), f"{where}.{key}", allowed)
+                 for key, allowed in (("shading", SHADINGS), ("reflection", REFLECTIONS), ("encoding", ENCODINGS))}
+        background = vec3(self.background, f"{where}.background", hi=1e30)    # float32 pixels stay finite
+        flags = {key: boolean(getattr(self, key), f"{where}.{key}")
+                 for key in ("cull_backfaces", "two_sided", "perspective_correct")}
+        max_layers = integer(self.max_layers, f"{where}.max_layers", 1, 64)
+        samples = integer(self.samples, f"{where}.samples")
+        if samples not in (1, 4, 9, 16):
+            raise SceneError(f"must be 1, 4, 9 or 16, got {samples}", where=f"{where}.samples")
+        if width * height * samples > MAX_PIXELS:     # supersampling renders samples x pixels
+            raise SceneError(f"{width}x{height} with {samples} samples per pixel is too large: its "
+                             f"buffers would need {width * height * samples * BYTES_PER_PIXEL / 2**30:.1f} GiB "
                              f"(at most {MAX_PIXELS} samples in all)", where=f"{where}.samples")
-        if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
-            raise SceneError(f"must be a positive integer, got {self.threads!r}", where=f"{where}.threads")
+        threads = None if self.threads is None else integer(self.threads, f"{where}.threads", 1)
+        return RenderSettings(width=width, height=height, background=background, threads=threads, samples=samples,
+                              max_layers=max_layers, **names, **flags)
+
+    def check(self, where: str = "render") -> None:
+        """Raise SceneError naming the first bad setting."""
+        self.validated(where)
 
 
 @dataclass
@@ -96,15 +100,60 @@ class SceneObject:
         return (transforms.translate(self.translate) @ transforms.rotate_xyz(self.rotate)
                 @ transforms.scale(self.scale) @ self.fit_transform())
 
-    def check(self, where: str) -> None:
-        self.material.check(f"{where}.material")
-        for key in ("translate", "rotate"):
-            v = np.asarray(getattr(self, key), dtype=np.float64)
-            if v.shape != (3,) or not np.all(np.isfinite(v)):
-                raise SceneError(f"expected 3 finite numbers, got {getattr(self, key)!r}", where=f"{where}.{key}")
-        s = np.asarray(self.scale, dtype=np.float64)
-        if s.shape not in ((), (3,)) or not np.all(np.isfinite(s)) or np.any(s == 0):
-            raise SceneError(f"expected a non-zero number or 3 of them, got {self.scale!r}", where=f"{where}.scale")
+    def validated(self, where: str = "object") -> "SceneObject":
+        """A copy with its placement checked and converted to Python numbers (the same
+        mesh, its material validated); SceneError naming the first bad value."""
+        if not isinstance(self.mesh, Mesh):
+            raise SceneError(f"expected a Mesh, got {kind_of(self.mesh)}", where=f"{where}.mesh")
+        if not isinstance(self.material, Material):
+            raise SceneError(f"expected a Material, got {kind_of(self.material)}", where=f"{where}.material")
+        material = self.material.validated(f"{where}.material")
+        translate = vec3(self.translate, f"{where}.translate", hi=WORLD_LIMIT)
+        rotate = vec3(self.rotate, f"{where}.rotate")
+        scale = self.scale
+        if isinstance(scale, (str, bytes)) or np.ndim(scale) == 0:
+            scale = number(scale, f"{where}.scale")
+            if scale == 0:
+                raise SceneError("expected a non-zero number or 3 of them, got 0", where=f"{where}.scale")
+        else:
+            scale = vec3(scale, f"{where}.scale", what="a non-zero number or 3 of them")
+            if not all(scale):
+                raise SceneError(f"expected a non-zero number or 3 of them, got {list(scale)}",
+                                 where=f"{where}.scale")
+        placed = dataclasses.replace(self, material=material, translate=translate, rotate=rotate, scale=scale,
+                                     fit=boolean(self.fit, f"{where}.fit"))
+        placed._check_world_size(where)
+        return placed
+
+    def check(self, where: str = "object") -> None:
+        """Raise SceneError naming the first bad value."""
+        self.validated(where)
+
+    def world_box(self) -> np.ndarray:
+        """(2, 3) float64: the world-space box around the placed mesh (its used vertices)."""
+        box = self.mesh.bounds()
+        corners = _box_corners(box)
+        with np.errstate(all="ignore"):
+            world = transforms.transform_points(self.world_from_object(), corners)
+        return np.array([world.min(axis=0), world.max(axis=0)])
+
+    def _check_world_size(self, where: str) -> None:
+        """SceneError if the placed mesh reaches beyond WORLD_LIMIT or is smaller than
+        WORLD_MIN_SIZE: the kernels' squares of lengths would overflow or underflow."""
+        if not len(self.mesh.faces):
+            return
+        with np.errstate(all="ignore"):
+            box = self.world_box()
+            reach = float(np.max(np.abs(box)))
+            size = float(np.max(box[1] - box[0]))
+        if not reach <= WORLD_LIMIT:
+            raise SceneError(f"its world coordinates reach {reach:.3g}: at most {WORLD_LIMIT:g} are supported "
+                             "(lighting squares lengths, which overflow beyond); scale the scene down",
+                             where=where)
+        if 0 < size < WORLD_MIN_SIZE:
+            raise SceneError(f"it is {size:.3g} across in the world: at least {WORLD_MIN_SIZE:g} is supported "
+                             "(lighting squares lengths, which underflow below); scale the scene up",
+                             where=where)
 
 
 @dataclass
@@ -120,18 +169,31 @@ class Scene:
     source: str = ""
     inputs: tuple = field(default=(), compare=False, repr=False)
 
+    def validated(self) -> "Scene":
+        """A copy of the scene with every value checked and converted to Python numbers
+        (the same meshes and textures): what ``render`` draws. SceneError, naming this
+        scene's file and the key, at the first invalid value."""
+        try:
+            for key, kind in (("render", RenderSettings), ("camera", Camera)):
+                if not isinstance(getattr(self, key), kind):
+                    raise SceneError(f"expected a {kind.__name__}, got {kind_of(getattr(self, key))}", where=key)
+            render = self.render.validated()
+            camera = self.camera.validated()
+            lights = [_light(light, f"lights[{i}]") for i, light in enumerate(_sequence(self.lights, "lights",
+                                                                                         "light"))]
+            objects = [_object(obj, f"objects[{i}]") for i, obj in enumerate(_sequence(self.objects, "objects",
+                                                                                       "SceneObject"))]
+            with np.errstate(all="ignore"):
+                reach = max((float(np.max(np.abs(o.world_box() - np.asarray(camera.position)))) for o in objects
+                             if len(o.mesh.faces)), default=0.0)
+            camera.check_view_of(reach)
+        except SceneError as error:
+            raise SceneError(error.what, error.file or self.source, error.where) from None
+        return Scene(objects, lights, camera, render, self.source, self.inputs)
+
     def check(self) -> None:
         """Raise SceneError (naming this scene's file) at the first invalid value."""
-        try:
-            self.render.check()
-            _check_camera(self.camera)
-            for i, light in enumerate(self.lights):
-                light.check(f"lights[{i}]")
-            for i, obj in enumerate(self.objects):
-                obj.check(f"objects[{i}]")
-        except SceneError as error:
-            error.file = error.file or self.source
-            raise SceneError(error.what, error.file, error.where) from None
+        self.validated()
 
     @staticmethod
     def default_lights() -> list:
@@ -161,32 +223,23 @@ def _box_corners(box: np.ndarray) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
-def _check_camera(cam: Camera, where: str = "camera") -> None:
-    if cam.projection not in ("perspective", "orthographic"):
-        raise SceneError(f"must be 'perspective' or 'orthographic', got {cam.projection!r}", where=f"{where}.projection")
-    for key in ("position", "target", "up"):
-        v = np.asarray(getattr(cam, key), dtype=np.float64)
-        if v.shape != (3,) or not np.all(np.isfinite(v)):
-            raise SceneError(f"expected 3 finite numbers, got {getattr(cam, key)!r}", where=f"{where}.{key}")
-    forward = np.subtract(cam.target, cam.position, dtype=np.float64)
-    if not np.any(forward):
-        raise SceneError("position and target are the same point", where=f"{where}.target")
-    length = np.linalg.norm(forward)             # look_at normalizes it: neither overflow nor underflow
-    if not (np.isfinite(length) and length > 0):
-        raise SceneError(f"position and target are too {'far apart' if length else 'close'} to give a view "
-                         "direction in float64", where=f"{where}.target")
-    up = np.asarray(cam.up, dtype=np.float64)
-    if not np.any(up):
-        raise SceneError("must not be the zero vector", where=f"{where}.up")
-    if not 1e-100 <= np.linalg.norm(up) <= 1e100:
-        raise SceneError(f"must have a length between 1e-100 and 1e100, got {cam.up!r}", where=f"{where}.up")
-    if np.linalg.norm(np.cross(forward / length, up)) <= 1e-9 * np.linalg.norm(up):
-        raise SceneError("is parallel to the view direction (target - position)", where=f"{where}.up")
-    if not (0.0 < cam.fov_y < 180.0):
-        raise SceneError(f"must be in (0, 180) degrees, got {cam.fov_y!r}", where=f"{where}.fov_y")
-    if not (np.isfinite(cam.height) and cam.height > 0):
-        raise SceneError(f"must be > 0, got {cam.height!r}", where=f"{where}.height")
-    if not (np.isfinite(cam.near) and cam.near > 0):
-        raise SceneError(f"must be > 0, got {cam.near!r}", where=f"{where}.near")
-    if not (np.isfinite(cam.far) and cam.far > cam.near):
-        raise SceneError(f"must be greater than near ({cam.near}), got {cam.far!r}", where=f"{where}.far")
+def _sequence(items, where: str, kind: str) -> list:
+    if not isinstance(items, (list, tuple)):
+        raise SceneError(f"expected a list of {kind}s, got {kind_of(items)}", where=where)
+    return list(items)
+
+
+def _light(light, where: str):
+    if not isinstance(light, tuple(LIGHT_TYPES.values())):
+        raise SceneError(f"expected a light ({', '.join(c.__name__ for c in LIGHT_TYPES.values())}), got "
+                         f"{kind_of(light)}", where=where)
+    return light.validated(where)
+
+
+def _object(obj, where: str) -> SceneObject:
+    if isinstance(obj, Mesh):
+        raise SceneError("expected a SceneObject, got a Mesh: place it as SceneObject(mesh, Material(...))",
+                         where=where)
+    if not isinstance(obj, SceneObject):
+        raise SceneError(f"expected a SceneObject, got {kind_of(obj)}", where=where)
+    return obj.validated(where)
