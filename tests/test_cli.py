@@ -353,7 +353,7 @@ BAD_SCENES = [
     ("s.toml", '[render]\nwidth = "big"\n', [], "render.width: expected an integer, got the string 'big'"),
     ("s.toml", "[render]\nwidth = 0\n", [], "render.width: must be a positive integer, got 0"),
     ("s.toml", "[render]\nwidth = 1000000\nheight = 1000000\n", [],
-     "render.width: 1000000x1000000 is too large: its buffers would need 59604.6 GiB (at most 268435456 pixels)"),
+     "render.width: 1000000x1000000 is too large: its buffers would need 78231.1 GiB (at most 268435456 pixels)"),
     ("s.toml", "[render]\nwidth = \n", [], "line 2, column 9: invalid TOML: Invalid value"),
     ("s.json", '{"render": {"width": }}', [], "line 1, column 22: invalid JSON: Expecting value"),
     ("s.toml", '[[objects]]\nmesh = "gone.obj"\n', [], "objects[0].mesh: no such mesh file: {dir}/gone.obj"),

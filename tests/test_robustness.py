@@ -404,7 +404,7 @@ def test_read_image_errors_name_the_file(tmp_path, bad):
 
 @pytest.mark.parametrize("text,where,words", [
     ("[render]\nwidth = 8192\nheight = 8192\nsamples = 16\n", "render.samples",
-     ["8192x8192 with 16 samples per pixel is too large", "64.0 GiB"]),
+     ["8192x8192 with 16 samples per pixel is too large", "84.0 GiB"]),
     ('[camera]\nposition = [0, 0, 1e300]\n', "camera.position", ["at most 1e75"]),
     ('[camera]\nposition = [0, 0, 1e-200]\n', "camera.target", ["too close"]),
     ('[camera]\nup = [0, 1e-200, 0]\n', "camera.up", ["length between"]),

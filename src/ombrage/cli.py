@@ -122,9 +122,8 @@ def _render(args) -> None:
     overrides = {k: getattr(args, k) for k in ("width", "height", "shading", "reflection", "encoding", "threads",
                                                "samples") if getattr(args, k) is not None}
     try:                                          # before framing or allocating anything
-        settings = dataclasses.replace(scene.render, **overrides)
-        settings.check()
-        _check_memory(settings, aovs)
+        settings = dataclasses.replace(scene.render, **overrides).validated()
+        _check_memory(settings, aovs, out.suffix.lower(), scene_texels(scene))
     except SceneError as error:
         key = error.where.rpartition(".")[2]
         size = ("width", "height", "samples")
@@ -153,8 +152,20 @@ INPUT_KINDS = {"scene file": "the scene file", "mesh file": "a mesh", "material 
                "image file": "a texture", "glTF buffer": "a glTF buffer"}
 
 
-BYTES_PER_SAMPLE = 64      # colour, depth, fragments and shading buffers (as RenderSettings.check counts)
-BYTES_PER_AOV = 16
+# The pre-flight memory estimate: bytes per sample (width x height x samples), per output
+# pixel and per texture texel, each at least the peak resident memory measured for it
+# (ru_maxrss of a fresh process beyond a warm-up render; 2 threads; tests/test_robustness.py
+# checks the estimate against such measurements, within 2x):
+BYTES_PER_SAMPLE = 48        # colour, depth, fragments, shading (measured 44: 208 B a pixel at 4 samples)
+BYTES_PER_NORMAL_SAMPLE = 150  # --aov normal: interpolated normals (measured 121 at 1 sample, 145 at 4)
+BYTES_PER_COMPONENT_SAMPLE = 50  # any of emission, ambient, diffuse, specular: all four (measured 48)
+BYTES_PER_OUTPUT_PIXEL = {".png": 36, ".exr": 36, ".npy": 8}  # encoding (measured PNG 33, .npy 4)
+BYTES_PER_DEPTH_PIXEL = {".png": 14, ".exr": 14, ".npy": 4}   # --aov depth, normalised (measured 12)
+# Textures: every texel of every texture costs this much more while a frame is rendered
+# (RGBA float32 levels, packed for the kernels; measured 16-67 bytes a texel, 1000^2 and
+# 3000^2 PNG textures, grey to RGBA, nearest to trilinear). To be lowered when the kernels
+# store texels compactly.
+BYTES_PER_TEXEL = 70
 
 
 def _available_memory() -> int | None:
@@ -176,17 +187,44 @@ def _available_memory() -> int | None:
     return avail
 
 
-def _check_memory(settings, aovs) -> None:
+def memory_estimate(settings, aovs, suffix: str = ".png", texels: int = 0) -> int:
+    """Bytes a render of ``settings`` (checked) with ``aovs`` written as ``suffix`` needs
+    beyond what the loaded scene holds: at least its measured peak (see the constants)."""
+    samples = settings.width * settings.height * settings.samples
+    pixels = settings.width * settings.height
+    per_sample = BYTES_PER_SAMPLE
+    if "normal" in aovs:
+        per_sample += BYTES_PER_NORMAL_SAMPLE
+    if any(name in ("emission", "ambient", "diffuse", "specular") for name in aovs):
+        per_sample += BYTES_PER_COMPONENT_SAMPLE
+    per_pixel = BYTES_PER_OUTPUT_PIXEL.get(suffix, max(BYTES_PER_OUTPUT_PIXEL.values()))
+    if "depth" in aovs:
+        per_pixel += BYTES_PER_DEPTH_PIXEL.get(suffix, max(BYTES_PER_DEPTH_PIXEL.values()))
+    return samples * per_sample + pixels * per_pixel + texels * BYTES_PER_TEXEL
+
+
+def scene_texels(scene) -> int:
+    """The texels of every texture of the scene's materials (each texture counted once)."""
+    seen = {}
+    for obj in scene.objects:
+        for texture in obj.material.maps():
+            if texture is not None:
+                seen[id(texture)] = texture.data.shape[0] * texture.data.shape[1]
+    return sum(seen.values())
+
+
+def _check_memory(settings, aovs, suffix: str = ".png", texels: int = 0) -> None:
     """Refuse, before allocating anything, a render bigger than the memory left."""
     from .errors import SceneError
 
-    samples = settings.width * settings.height * settings.samples
-    need = samples * (BYTES_PER_SAMPLE + BYTES_PER_AOV * len(aovs))
+    need = memory_estimate(settings, aovs, suffix, texels)
     avail = _available_memory()
     if avail is not None and need > avail:
         size = f"{settings.width}x{settings.height}"
         if settings.samples > 1:
             size += f" with {settings.samples} samples per pixel"
+        if texels:
+            size += f" and {texels / 1e6:.1f} million texels of textures"
         raise SceneError(f"{size} would need about {need / 2**30:.1f} GiB of memory, but only "
                          f"{max(avail, 0) / 2**30:.1f} GiB is available", where="render.width")
 

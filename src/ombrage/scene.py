@@ -24,7 +24,7 @@ SHADINGS = ("flat", "gouraud", "phong")
 REFLECTIONS = ("lambert", "phong", "blinn-phong")
 ENCODINGS = ("linear", "srgb")
 MAX_PIXELS = 16384 * 16384
-BYTES_PER_PIXEL = 64        # the buffers of one pixel, for the MAX_PIXELS message (cli.py estimates memory)
+BYTES_PER_PIXEL = 84        # a pixel's buffers and its PNG, for the MAX_PIXELS message (cli.memory_estimate)
 
 
 @dataclass

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import SceneError
+from .errors import SceneError, cut
 
 __all__ = ["Texture", "checker", "uv_grid", "TexturePack", "pack_textures", "FILTERS", "WRAPS"]
 
@@ -41,10 +41,10 @@ class Texture:
 
     def check(self, where: str) -> None:
         if self.filter not in FILTERS:
-            raise SceneError(f"must be one of {', '.join(map(repr, FILTERS))}, got {self.filter!r}",
+            raise SceneError(f"must be one of {', '.join(map(repr, FILTERS))}, got {cut(self.filter)!r}",
                              where=f"{where}_filter")
         if self.wrap not in WRAPS:
-            raise SceneError(f"must be one of {', '.join(map(repr, WRAPS))}, got {self.wrap!r}",
+            raise SceneError(f"must be one of {', '.join(map(repr, WRAPS))}, got {cut(self.wrap)!r}",
                              where=f"{where}_wrap")
 
     @property

@@ -98,9 +98,18 @@ def _fsync(path, directory: bool = False) -> None:
         os.close(fd)
 
 
+class _Chunks:
+    """A file seen through ``write`` only: numpy then writes an array in chunks through
+    Python's file object, whose OSError says "No space left on device" on a full disk
+    (numpy's own writer for real files says "problem writing element 2048")."""
+
+    def __init__(self, fh) -> None:
+        self.write = fh.write
+
+
 def _save_npy(tmp, pixels) -> None:
     with open(tmp, "wb") as fh:
-        np.save(fh, pixels)
+        np.lib.format.write_array(_Chunks(fh), np.ascontiguousarray(pixels, dtype=np.float32))
 
 
 def _png16(rgb16: np.ndarray) -> bytes:

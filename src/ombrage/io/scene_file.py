@@ -107,9 +107,9 @@ class _Where:
         out = {}
         for key, item in value.items():
             if key not in schema:
-                near = difflib.get_close_matches(str(key), list(schema), n=1, cutoff=0.5)
-                hint = f"; did you mean {near[0]!r}?" if near else f"; valid keys: {', '.join(sorted(schema))}"
-                self.fail(f"{where}.{key}" if where else key, f"unknown key {key!r}{hint}")
+                near = _close(key, schema, cutoff=0.5)
+                hint = f"; did you mean {near!r}?" if near else f"; valid keys: {', '.join(sorted(schema))}"
+                self.fail(f"{where}.{cut(key)}" if where else cut(key), f"unknown key {cut(key)!r}{hint}")
             out[key] = self.convert(f"{where}.{key}" if where else key, item, schema[key])
         return out
 
@@ -160,15 +160,24 @@ class _Where:
         raise AssertionError(kind)
 
 
+def _close(word, names, cutoff: float = 0.6) -> str | None:
+    """The name among ``names`` closest to ``word`` (a typo's correction), or None; a word
+    much longer than any name has none (and costs nothing: a 50 MB key is not compared)."""
+    if not isinstance(word, str) or len(word) > 2 * max(map(len, names), default=0) + 8:
+        return None
+    near = difflib.get_close_matches(word, list(names), n=1, cutoff=cutoff)
+    return near[0] if near else None
+
+
 def _kind(value) -> str:
     if value is None:
         return "null"
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, (int, float)):
-        return f"the number {value}"
+        return f"the number {cut(value)}"
     if isinstance(value, str):
-        return f"the string {value!r}"
+        return f"the string {cut(value)!r}"
     if isinstance(value, list):
         return f"an array of {len(value)}"
     if isinstance(value, dict):
@@ -261,8 +270,8 @@ def _light(w: _Where, where: str, item):
         w.fail(where, f"missing key 'type': one of {', '.join(map(repr, LIGHT_TYPES))}")
     kind = item["type"]
     if not isinstance(kind, str) or kind not in LIGHT_TYPES:
-        near = difflib.get_close_matches(kind, list(LIGHT_TYPES), n=1) if isinstance(kind, str) else []
-        hint = f"; did you mean {near[0]!r}?" if near else ""
+        near = _close(kind, LIGHT_TYPES)
+        hint = f"; did you mean {near!r}?" if near else ""
         w.fail(f"{where}.type", f"expected one of {', '.join(map(repr, LIGHT_TYPES))}, got {_kind(kind)}{hint}")
     values = w.table(where, item, {**COMMON_LIGHT_KEYS, **LIGHT_KEYS[kind]})
     values.pop("type")
@@ -282,9 +291,9 @@ def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[Sce
     name = w.convert(f"{where}.primitive", item["primitive"], str) if "primitive" in item else None
     if name is not None:
         if name not in PRIMITIVES:
-            near = difflib.get_close_matches(name, list(PRIMITIVES), n=1)
-            hint = f"did you mean {near[0]!r}?" if near else f"choose from {', '.join(PRIMITIVES)}"
-            w.fail(f"{where}.primitive", f"unknown primitive {name!r}; {hint}")
+            near = _close(name, PRIMITIVES)
+            hint = f"did you mean {near!r}?" if near else f"choose from {', '.join(PRIMITIVES)}"
+            w.fail(f"{where}.primitive", f"unknown primitive {cut(name)!r}; {hint}")
         schema.update(PRIMITIVE_KEYS[name])
     values = w.table(where, item, schema)
     if ("mesh" in values) == ("primitive" in values):

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ImageError, SceneError
+from ..errors import ImageError, SceneError, cut
 from ..texture import FILTERS, WRAPS, Texture, checker, uv_grid
 from .files import InputFiles
 from .images import read_image
@@ -56,10 +56,10 @@ def texture_from_spec(spec, folder: Path, srgb: bool, filter: str, wrap: str, wh
                       files: InputFiles | None = None) -> Texture:
     """A scene file's texture value: a path string or a procedural table."""
     if filter not in FILTERS:
-        raise SceneError(f"must be one of {', '.join(map(repr, FILTERS))}, got {filter!r}",
+        raise SceneError(f"must be one of {', '.join(map(repr, FILTERS))}, got {cut(filter)!r}",
                          where=where.rsplit(".", 1)[0] + ".texture_filter")
     if wrap not in WRAPS:
-        raise SceneError(f"must be one of {', '.join(map(repr, WRAPS))}, got {wrap!r}",
+        raise SceneError(f"must be one of {', '.join(map(repr, WRAPS))}, got {cut(wrap)!r}",
                          where=where.rsplit(".", 1)[0] + ".texture_wrap")
     if isinstance(spec, str):
         files = files or InputFiles()
@@ -75,19 +75,19 @@ def texture_from_spec(spec, folder: Path, srgb: bool, filter: str, wrap: str, wh
     if keys <= {"checker", "colors"} and "checker" in keys:
         n = spec["checker"]
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 1024:
-            raise SceneError(f"must be an integer in [1, 1024], got {n!r}", where=f"{where}.checker")
+            raise SceneError(f"must be an integer in [1, 1024], got {cut(n)}", where=f"{where}.checker")
         colors = spec.get("colors", [[1, 1, 1], [0, 0, 0]])
         ok = (isinstance(colors, list) and len(colors) == 2 and all(
             isinstance(c, list) and len(c) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
                                                         and 0 <= x for x in c) for c in colors))
         if not ok:
-            raise SceneError(f"expected two colours [[r, g, b], [r, g, b]] of numbers >= 0, got {colors!r}",
+            raise SceneError(f"expected two colours [[r, g, b], [r, g, b]] of numbers >= 0, got {cut(colors)}",
                              where=f"{where}.colors")
         return checker(n, colors, filter=filter, wrap=wrap)
     if keys == {"uv_grid"}:
         n = spec["uv_grid"]
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 256:
-            raise SceneError(f"must be an integer in [1, 256], got {n!r}", where=f"{where}.uv_grid")
+            raise SceneError(f"must be an integer in [1, 256], got {cut(n)}", where=f"{where}.uv_grid")
         return uv_grid(n, filter=filter, wrap=wrap)
-    raise SceneError(f"unknown procedural texture {sorted(keys)}; use {{ checker = N, colors = [...] }} "
+    raise SceneError(f"unknown procedural texture {cut(sorted(map(str, keys)))}; use {{ checker = N, colors = [...] }} "
                      f"or {{ uv_grid = N }}", where=where)
