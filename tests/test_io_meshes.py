@@ -556,3 +556,213 @@ def test_random_obj_text_gives_mesh_error_or_valid_parts(tmp_path, lines):
         else:
             for p in parts:
                 check_part(p)
+
+
+# ---------------------------------------------------------------- issue 16: formats, glTF, contents never shown
+
+def _lines_of(parts):
+    return [(p.positions.tolist(), p.faces.tolist(), None if p.normals is None else p.normals.tolist(),
+             None if p.uvs is None else p.uvs.tolist(), p.name) for p in parts]
+
+
+OBJ_LINE = st.one_of(
+    st.tuples(st.just("v"), st.lists(st.integers(-9, 9), min_size=3, max_size=3)),
+    st.tuples(st.just("vt"), st.lists(st.integers(0, 9), min_size=2, max_size=2)),
+    st.tuples(st.just("vn"), st.lists(st.integers(-9, 9), min_size=3, max_size=3)),
+    st.tuples(st.just("f"), st.lists(st.integers(1, 4), min_size=3, max_size=5)),
+)
+
+
+@settings(max_examples=80, derandomize=True, **FUZZ)
+@given(lines=st.lists(OBJ_LINE, min_size=1, max_size=12), data=st.data())
+def test_obj_line_continuations_and_trailing_comments_are_valid_obj(tmp_path, lines, data):
+    """A line ending with a backslash goes on on the next one, and '#' on a line of numbers
+    starts a comment: the file reads as the same file written plainly."""
+    plain = QUAD + "".join(f"{key} {' '.join(map(str, nums))}\n" for key, nums in lines) + "f 1 2 3\n"
+    fancy = QUAD
+    for key, nums in lines:
+        words = [key, *map(str, nums)]
+        cut_at = data.draw(st.integers(1, len(words) - 1))          # a backslash after this word
+        comment = data.draw(st.sampled_from(["", " # a comment", "# x\\y", "  #"]))
+        fancy += " ".join(words[:cut_at]) + " \\\n   " + " ".join(words[cut_at:]) + comment + "\n"
+    fancy += "f 1 2 3 # the last face\n"
+    def load(folder, text):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                return _lines_of(load_mesh(write(tmp_path / folder / "m.obj", text)))
+            except MeshError as e:
+                return e.what, e.where
+    assert load("fancy", fancy) == load("plain", plain)
+
+
+def test_obj_continuation_counts_lines_from_its_first_and_names_keep_their_hash(tmp_path):
+    bad(write(tmp_path / "c.obj", QUAD + "f 1 2 \\\n 9\n"), "line 5", "out of range")
+    write(tmp_path / "m#1.mtl", "newmtl a#b\nKd 1 0 0\n")
+    part = load_quiet(write(tmp_path / "h.obj", "mtllib m#1.mtl\nusemtl a#b\n" + TRI))[0]
+    assert part.material == {"diffuse": [1.0, 0.0, 0.0]} and part.name == "a#b"
+    part = load_quiet(write(tmp_path / "k.obj", "# a comment \\\n" + TRI))[0]      # a comment never goes on
+    assert part.faces.tolist() == [[0, 1, 2]]
+
+
+@pytest.mark.parametrize("index_type", ["float", "double"])
+def test_ply_face_index_must_be_a_whole_number(tmp_path, index_type):
+    ascii_ply = ply_ascii(XYZ, SQUARE[:3], [[0, 1, 2]]).replace("list uchar int", f"list uchar {index_type}")
+    bad(write(tmp_path / "a.ply", ascii_ply.replace("3 0 1 2\n", "3 0 1 2.5\n")), "face 0",
+        "vertex index 2.5 is not an integer")
+    assert load_quiet(write(tmp_path / "w.ply", ascii_ply.replace("3 0 1 2\n", "3 0 1 2.0\n")))[0].faces.tolist() \
+        == [[0, 1, 2]]
+    code = "f" if index_type == "float" else "d"
+    head = ply_binary(SQUARE[:3], []).split(b"end_header")[0].replace(b"element face 0", b"element face 1")
+    head = head.replace(b"list uchar int", f"list uchar {index_type}".encode())
+    body = b"".join(struct.pack("<3f", *v) for v in SQUARE[:3]) + struct.pack(f"<B3{code}", 3, 0, 1, 2.5)
+    bad(write(tmp_path / "b.ply", head + b"end_header\n" + body), "face 0", "vertex index 2.5 is not an integer")
+
+
+@pytest.mark.parametrize("fmt", ["binary_little_endian", "binary_big_endian", "ascii"])
+def test_ply_claiming_more_rows_than_its_bytes_ends_early(tmp_path, fmt):
+    """A 200-byte PLY claiming 10^12 faces: "file ends inside", never "not enough memory"."""
+    e = "<" if fmt == "binary_little_endian" else ">"
+    head = (f"ply\nformat {fmt} 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 1000000000000\nproperty list uchar int vertex_indices\nend_header\n").encode()
+    if fmt == "ascii":
+        body = b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+    else:
+        body = struct.pack(f"{e}9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack(f"{e}B3i", 3, 0, 1, 2)
+    assert len(head + body) < 300
+    bad(write(tmp_path / "big.ply", head + body), "", "file ends inside its 'face' element (1000000000000 promised")
+
+
+def _sparse_gltf(tmp_path, with_base: bool, uri=None) -> dict:
+    """A triangle whose POSITION accessor moves vertex 1 from (1, 0, 0) to (2, 0, 0) by a
+    sparse patch (and, without a base bufferView, is zeros plus that patch)."""
+    import base64
+    import json
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    blob = pos + np.array([0, 1, 2], np.uint16).tobytes() + b"\0\0" + np.array([1], np.uint16).tobytes() + \
+        b"\0\0" + np.array([[2, 0, 0]], np.float32).tobytes()
+    accessor = {"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [2, 1, 0],
+                "sparse": {"count": 1, "indices": {"bufferView": 2, "componentType": 5123},
+                           "values": {"bufferView": 3}}}
+    if with_base:
+        accessor["bufferView"] = 0
+    if uri is None:
+        uri = "data:application/octet-stream;base64," + base64.b64encode(blob).decode()
+    else:
+        write(tmp_path / uri, blob)
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+           "buffers": [{"uri": uri, "byteLength": len(blob)}],
+           "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                           {"buffer": 0, "byteOffset": 36, "byteLength": 6},
+                           {"buffer": 0, "byteOffset": 44, "byteLength": 2},
+                           {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+           "accessors": [accessor, {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]}
+    return write(tmp_path / "sparse.gltf", json.dumps(doc))
+
+
+@pytest.mark.parametrize("with_base", [True, False], ids=["over-a-bufferView", "over-zeros"])
+def test_gltf_sparse_accessors_apply(tmp_path, with_base):
+    part = load_quiet(_sparse_gltf(tmp_path, with_base))[0]
+    expected = [[0, 0, 0], [2, 0, 0], [0, 1, 0]] if with_base else [[0, 0, 0], [2, 0, 0], [0, 0, 0]]
+    assert part.positions.tolist() == expected and part.faces.tolist() == [[0, 1, 2]]
+
+
+def test_gltf_buffer_upwards_is_a_legal_relative_uri(tmp_path):
+    (tmp_path / "models").mkdir()
+    path = _sparse_gltf(tmp_path, True, uri="geometry.bin")
+    moved = write(tmp_path / "models" / "m.gltf", path.read_text().replace('"geometry.bin"', '"../geometry.bin"'))
+    assert load_quiet(moved)[0].positions.tolist() == [[0, 0, 0], [2, 0, 0], [0, 1, 0]]
+
+
+def _glb(image: bytes | None = None) -> bytes:
+    mesh = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], process=False)
+    if image is not None:
+        from PIL import Image
+        import io as _io
+        mesh.visual = trimesh.visual.TextureVisuals(uv=[[0, 0], [1, 0], [0, 1]],
+                                                    image=Image.open(_io.BytesIO(image)))
+    return mesh.export(file_type="glb")
+
+
+@pytest.mark.parametrize("cut,words", [
+    (lambda d: d[:60], ["not a valid GLB file", "truncated"]),
+    (lambda d: d[:12] + b"\xff" * 8 + d[20:], ["not a valid GLB file", "chunk"]),
+    (lambda d: d[:20] + b"\xff\xfe" + d[22:], ["not a valid GLB file", "invalid UTF-8"]),
+    (lambda d: d[:4] + b"\x01\0\0\0" + d[8:], ["not a valid GLB file", "version 1"]),
+    (lambda d: d[:8] + (len(d) + 100).to_bytes(4, "little") + d[12:], ["not a valid GLB file", "truncated"]),
+], ids=["truncated", "bad-chunk-length", "bad-json", "version", "length"])
+def test_broken_glb_says_what_is_wrong(tmp_path, cut, words):
+    err = bad(write(tmp_path / "b.glb", cut(_glb())), "", *words)
+    assert "module" not in err.what and "charset" not in err.what
+
+
+def test_gltf_images_get_the_decompression_bomb_check(tmp_path):
+    """A glTF's embedded image decoding to more than Pillow's pixel limit is left out with
+    a warning, as a texture named by an MTL file is (before: decoded, or silently dropped)."""
+    import io as _io
+    import json
+    from PIL import Image
+    small = _io.BytesIO()
+    Image.new("RGB", (4, 4), (255, 0, 0)).save(small, format="PNG")
+    assert "texture" in load_quiet(write(tmp_path / "ok.glb", _glb(small.getvalue())))[0].material
+    Image.new("1", (20000, 20000)).save(tmp_path / "bomb.png")         # 400 M pixels, a few KB
+    gltf = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], process=False)
+    gltf.visual = trimesh.visual.TextureVisuals(uv=[[0, 0], [1, 0], [0, 1]], image=Image.new("RGB", (4, 4)))
+    files = gltf.export(file_type="gltf")
+    doc = json.loads(files.pop("model.gltf"))
+    for name, blob in files.items():
+        write(tmp_path / name, blob)
+    doc["images"] = [{"uri": "bomb.png"}]
+    with pytest.warns(MeshWarning, match=r"texture 'bomb.png' is an image too large to decode safely \(.*400000000 pixels"):
+        part = load_mesh(write(tmp_path / "bomb.gltf", json.dumps(doc)))[0]
+    assert "texture" not in (part.material or {})
+
+
+SECRET = "hunter2-s3cr3t"
+
+
+@settings(max_examples=60, derandomize=True, **FUZZ)
+@given(kind=st.sampled_from(["mtl-colour", "mtl-map", "mtl-number", "obj-v", "obj-f", "obj-vt", "off", "ply-header",
+                             "ply-number"]),
+       spot=st.integers(0, 2))
+def test_messages_never_show_a_files_contents(tmp_path, kind, spot):
+    """Whatever line of whichever file holds a secret, no warning or error quotes it (a
+    file read as an MTL may be anything: ``mtllib secret.txt``)."""
+    words = ["1", "0", "0"]
+    words[spot] = SECRET
+    text = {"mtl-colour": None, "mtl-map": None, "mtl-number": None,
+            "obj-v": f"v {' '.join(words)}\n" + TRI, "obj-f": QUAD + f"f 1 2 {SECRET}\n",
+            "obj-vt": TRI + f"vt {SECRET} 0\n",
+            "off": f"OFF\n3 1 0\n0 0 0\n{' '.join(words)}\n0 1 0\n3 0 1 2\n",
+            "ply-header": ply_ascii(XYZ, SQUARE[:3], [[0, 1, 2]]).replace("property float y", f"property {SECRET} y"),
+            "ply-number": ply_ascii(XYZ, SQUARE[:3], [[0, 1, 2]]).replace("1 0 0\n", f"{' '.join(words)}\n")}[kind]
+    if kind.startswith("mtl"):
+        line = {"mtl-colour": f"Kd {' '.join(words)}", "mtl-map": f"map_Kd {SECRET}",
+                "mtl-number": f"Ns {SECRET}"}[kind]
+        write(tmp_path / "secret.txt", f"newmtl a\n{line}\n")
+        path = write(tmp_path / "m.obj", "mtllib secret.txt\nusemtl a\n" + TRI)
+    else:
+        path = write(tmp_path / f"m.{kind.split('-')[0]}", text)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            load_mesh(path)
+            said = ""
+        except MeshError as e:
+            said = e.line()
+    said += " ".join(str(w.message) for w in caught)
+    assert said and SECRET not in said and SECRET[:6] not in said, said
+
+
+@pytest.mark.parametrize("name", ["a" * 300 + ".mtl", "loop.mtl", "file.txt/sub.mtl", "missing.mtl", "dir.mtl"],
+                         ids=["name-too-long", "link-loop", "not-a-directory", "missing", "directory"])
+def test_a_missing_mtl_is_a_warning_whatever_the_reason(tmp_path, name):
+    import os
+    os.symlink(tmp_path / "loop.mtl", tmp_path / "loop.mtl")
+    write(tmp_path / "file.txt", "x")
+    (tmp_path / "dir.mtl").mkdir()
+    path = write(tmp_path / "m.obj", f"mtllib {name}\n" + TRI)
+    with pytest.warns(MeshWarning, match="material file .*: loaded without it"):
+        parts = load_mesh(path)
+    assert parts[0].faces.tolist() == [[0, 1, 2]]

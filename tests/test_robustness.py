@@ -405,11 +405,11 @@ def test_read_image_errors_name_the_file(tmp_path, bad):
 @pytest.mark.parametrize("text,where,words", [
     ("[render]\nwidth = 8192\nheight = 8192\nsamples = 16\n", "render.samples",
      ["8192x8192 with 16 samples per pixel is too large", "84.0 GiB"]),
-    ('[camera]\nposition = [0, 0, 1e300]\n', "camera.position", ["at most 1e75"]),
+    ('[camera]\nposition = [0, 0, 1e300]\n', "camera.position", ["at most 1e30"]),
     ('[camera]\nposition = [0, 0, 1e-200]\n', "camera.target", ["too close"]),
     ('[camera]\nup = [0, 1e-200, 0]\n', "camera.up", ["length between"]),
     ('[camera]\nup = [0, 1e200, 0]\n', "camera.up", ["length between"]),
-    ('[camera]\nposition = [1e70, 0, 0]\nup = [1, 0, 0]\n', "camera.up", ["parallel"]),
+    ('[camera]\nposition = [1e20, 0, 0]\nup = [1, 0, 0]\n', "camera.up", ["parallel"]),
     ('[camera]\nfov_y = -10\n', "camera.fov_y", ["(0, 180)"]),
     ('[[lights]]\ntype = "point"\nintensity = 1e20\ncolor = [1e20, 1, 1]\n', "lights[0].intensity",
      ["at most 1e30"]),

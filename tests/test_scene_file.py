@@ -568,7 +568,7 @@ def test_coordinates_too_large_to_fit(tmp_path):
     _, e = error(tmp_path, '[[objects]]\nmesh = "huge.obj"\nfit = true\n')
     assert e.where == "objects[0]" and "too large" in e.what
     _, e = error(tmp_path, '[[objects]]\nmesh = "huge.obj"\n')             # unfitted: beyond the world's range
-    assert e.where == "objects[0]" and "world coordinates reach 1e+308: at most 1e+75" in e.what
+    assert e.where == "objects[0]" and "world coordinates reach 1e+308: at most 1e+30" in e.what
     two = write(tmp_path / "two.obj", "mtllib m.mtl\n" + HUGE_OBJ + "usemtl red\nf 1 2 3\nusemtl blue\nf 1 2 4\n")
     write(tmp_path / "m.mtl", MTL)
     _, e = error(tmp_path, '[[objects]]\nmesh = "two.obj"\nfit = true\n', kind=MeshError)
@@ -594,3 +594,297 @@ def test_huge_integers(tmp_path, text, where):
 def test_pathological_documents(tmp_path, name, text):
     path, e = error(tmp_path, text, name)
     assert e.file == str(path) and e.what.startswith("invalid ") and len(str(e)) < 300
+
+
+# ---------------------------------------------------------------- issue 16: every number a Python number first
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+import ombrage  # noqa: E402
+from ombrage import primitives  # noqa: E402
+from ombrage.lights import LightHalo  # noqa: E402
+from ombrage.material import Halo  # noqa: E402
+from ombrage.scene import MAX_PIXELS, SceneObject  # noqa: E402
+
+QUICK = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                      HealthCheck.too_slow])
+INT_DTYPES = [np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32, np.uint64]
+FLOAT_DTYPES = [np.float16, np.float32, np.float64]
+
+
+def small_scene(**camera) -> Scene:
+    glass = Material(diffuse=(0.2, 0.6, 0.9), opacity=0.5)
+    return Scene([SceneObject(primitives.sphere(0.5, 10, 5)),
+                  SceneObject(primitives.sphere(0.4, 10, 5), glass, translate=(0.3, 0.1, 0.4))],
+                 [AmbientLight(intensity=0.2), PointLight(position=(2, 2, 3)),
+                  SpotLight(position=(0, 2, 1), direction=(0, -1, -0.5), cutoff=40)],
+                 Camera(**camera))
+
+
+def same_frame(a, b) -> bool:
+    return np.array_equal(a.color, b.color) and np.array_equal(a.depth, b.depth)
+
+
+@settings(max_examples=30, **QUICK)
+@given(dtype=st.sampled_from(INT_DTYPES), width=st.integers(1, 24), height=st.integers(1, 24),
+       threads=st.integers(1, 2), layers=st.integers(1, 64), samples=st.sampled_from([1, 4]))
+def test_numpy_integers_are_taken_as_python_integers(dtype, width, height, threads, layers, samples):
+    """width, height, threads, max_layers, samples: a numpy integer renders what the same
+    Python integer does (before: threads and max_layers refused them)."""
+    scene = small_scene()
+    typed = ombrage.render(scene, width=dtype(width), height=dtype(height), threads=dtype(threads),
+                           max_layers=dtype(layers), samples=dtype(samples))
+    plain = ombrage.render(scene, width=width, height=height, threads=threads, max_layers=layers, samples=samples)
+    assert same_frame(typed, plain)
+
+
+@settings(max_examples=25, **QUICK)
+@given(dtype=st.sampled_from([np.int32, np.int64, np.uint16, np.uint32, np.uint64]), data=st.data())
+def test_sizes_are_multiplied_as_python_integers(dtype, data):
+    """np.uint16(20000) squared wraps around in uint16 (and np.int32(50000) squared in int32):
+    the size check multiplies Python integers, so a size too large is always refused."""
+    top = min(int(np.iinfo(dtype).max), 2**40)
+    width = data.draw(st.integers(16385, top))
+    height = data.draw(st.integers(max(1, MAX_PIXELS // width + 1), top))
+    with pytest.raises(SceneError) as info:
+        ombrage.render(small_scene(), width=dtype(width), height=dtype(height))
+    assert info.value.where == "render.width" and "is too large" in info.value.what
+
+
+def test_a_uint8_size_renders_and_does_not_crash(tmp_path):
+    """np.uint8(200) * np.uint8(200) wrapped to 64 and the render died with SIGSEGV (in a
+    subprocess: a crash here would end the test run)."""
+    import subprocess
+    code = ("import numpy as np, ombrage; from ombrage import primitives\n"
+            "s = ombrage.Scene([ombrage.SceneObject(primitives.sphere(0.5, 12, 6))])\n"
+            "f = ombrage.render(s, width=np.uint8(200), height=np.uint8(150), samples=np.uint8(4))\n"
+            "print(f.color.shape, int((f.color[..., 3] > 0).sum()))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    shape, covered = done.stdout.split(")")
+    assert shape == "(150, 200, 4" and int(covered) > 1000
+
+
+WILD = [None, "red", "", b"x", {"a": 1}, [1, 2], [1, 2, 3, 4], ["a", "b", "c"], (1, "x", 3), np.array(["1", "2", "3"]),
+        True, np.bool_(False), float("nan"), float("inf"), -1, -1e300, 10**400, np.float32("nan"), 1 + 2j, object(),
+        0, 1e300, np.int8(-5), [float("nan")] * 3, [1e300] * 3, [True, False, True]]
+FIELDS = [
+    ("render", key) for key in ("width", "height", "threads", "samples", "max_layers", "background", "shading",
+                                "reflection", "encoding", "cull_backfaces", "two_sided", "perspective_correct")
+] + [("camera", key) for key in ("position", "target", "up", "fov_y", "height", "near", "far", "projection")
+     ] + [("point", key) for key in ("color", "intensity", "position", "attenuation", "direction", "exponent")
+          ] + [("spot", key) for key in ("direction", "cutoff", "exponent")
+               ] + [("area", key) for key in ("samples", "radius", "u", "v")
+                    ] + [("directional", "direction"), ("light halo", "radius"), ("light halo", "intensity")
+                         ] + [("material", key) for key in ("ambient", "diffuse", "specular", "emission", "shininess",
+                                                            "opacity", "alpha_cutoff", "alpha_mode")
+                              ] + [("halo", "color"), ("halo", "density")
+                                   ] + [("object", key) for key in ("translate", "rotate", "scale", "fit")]
+
+
+# a bad value may show in the key it is checked against: near > far is far's error
+PARTNERS = {"camera.near": ["camera.far"], "camera.position": ["camera.target", "camera.up"],
+            "camera.target": ["camera.up"], "render.height": ["render.width"], "render.samples": ["render.width"],
+            "lights[1].color": ["lights[1].intensity"], "objects[0].translate": ["objects[0]"],
+            "objects[0].scale": ["objects[0]"], "objects[0].rotate": ["objects[0]"]}
+
+
+def _scene_with(part: str, key: str, value):
+    """The small scene with ``value`` as ``key`` of one of its parts; the ``where`` it must have."""
+    objects = [SceneObject(primitives.sphere(0.5, 8, 4))]
+    lights = [AmbientLight(intensity=0.2)]
+    camera, overrides = Camera(), {}
+    if part == "render":
+        overrides = {key: value}
+        where = f"render.{key}"
+    elif part == "camera":
+        setattr(camera, key, value)
+        camera.projection = value if key == "projection" else ("orthographic" if key == "height" else "perspective")
+        where = f"camera.{key}"
+    elif part in ("point", "spot", "area", "directional"):
+        light = {"point": PointLight, "spot": SpotLight, "area": AreaLight, "directional": DirectionalLight}[part]()
+        setattr(light, key, value)
+        lights.append(light)
+        where = f"lights[1].{key}"
+    elif part == "light halo":
+        halo = LightHalo()
+        setattr(halo, key, value)
+        lights.append(PointLight(halo=halo))
+        where = f"lights[1].halo.{key}"
+    elif part in ("material", "halo"):
+        material = Material(halo=Halo()) if part == "halo" else Material()
+        setattr(material.halo if part == "halo" else material, key, value)
+        objects[0].material = material
+        where = f"objects[0].material.{'halo.' if part == 'halo' else ''}{key}"
+    else:
+        setattr(objects[0], key, value)
+        where = f"objects[0].{key}"
+    return Scene(objects, lights, camera), overrides, where
+
+
+@settings(max_examples=200, **QUICK)
+@given(field=st.sampled_from(FIELDS), value=st.sampled_from(WILD))
+def test_every_value_is_checked_as_a_number_and_named(field, value):
+    """Any value for any setting of the API (RenderSettings, Camera, lights, materials,
+    placement): it renders, or it is a SceneError naming exactly that key; never a
+    TypeError, a ValueError, an OverflowError or a NaN image."""
+    scene, overrides, where = _scene_with(*field, value)
+    try:
+        frame = ombrage.render(scene, **{"width": 8, "height": 6, **overrides})
+    except SceneError as error:
+        allowed = {where, *PARTNERS.get(where, ())}
+        assert error.where in allowed or error.where.startswith(where + "["), (error.where, where, error.what)
+        assert "\n" not in error.line() and len(error.line()) < 400
+    else:
+        assert np.all(np.isfinite(frame.color))
+
+
+@settings(max_examples=30, **QUICK)
+@given(dtype=st.sampled_from(INT_DTYPES + FLOAT_DTYPES))
+def test_numpy_numbers_in_camera_lights_and_materials_render_as_python_numbers(dtype):
+    """np.uint8 near and far used to be subtracted in uint8 (1 - 200 = 57), np.float16 angles
+    converted in float16: every value is a Python number before any arithmetic."""
+    def build(t):
+        material = Material(ambient=(t(0), t(0), t(0)), diffuse=(t(1), t(0), t(1)), shininess=t(16), opacity=t(1))
+        return Scene([SceneObject(primitives.sphere(0.5, 12, 6), material, translate=(t(0), t(0), t(0)),
+                                  rotate=(t(0), t(30), t(0)), scale=t(1))],
+                     [AmbientLight(intensity=t(0)), SpotLight(position=(t(0), t(2), t(2)), direction=(t(0), -1.0, -1.0),
+                                                              cutoff=t(30), exponent=t(2), intensity=t(1)),
+                      PointLight(position=(t(2), t(2), t(3)), attenuation=(t(1), t(0), t(0)))],
+                     Camera(position=(t(0), t(0), t(3)), fov_y=t(45), near=t(1), far=t(100)))
+    typed = ombrage.render(build(dtype), width=24, height=18)
+    plain = ombrage.render(build(lambda x: float(np.asarray(x, dtype=dtype))), width=24, height=18)
+    assert same_frame(typed, plain)
+    assert typed.color[..., 3].any()
+
+
+@pytest.mark.parametrize("color,intensity,where,words", [
+    ([1e38, 1, 1], 1.0, "lights[1].color", ["at most 1e30"]),
+    ([1, 1, 1], 1e31, "lights[1].intensity", ["at most 1e30"]),
+    ([1e20, 1, 1], 1e20, "lights[1].intensity", ["color * intensity must be at most 1e30"]),
+    ([1, -1, 1], 1.0, "lights[1].color", [">= 0"]),
+])
+def test_a_light_value_out_of_range_is_blamed_on_its_own_key(color, intensity, where, words):
+    scene = Scene([SceneObject(primitives.sphere(0.5, 8, 4))],
+                  [AmbientLight(), PointLight(color=color, intensity=intensity)])
+    with pytest.raises(SceneError) as info:
+        ombrage.render(scene, width=8, height=8)
+    assert info.value.where == where and all(w in info.value.what for w in words), info.value.line()
+
+
+def test_aovs_given_as_one_string_are_one_aov():
+    scene = small_scene()
+    assert set(ombrage.render(scene, aovs="normal", width=8, height=8).aovs) == {"normal"}
+    assert set(ombrage.render(scene, aovs=("diffuse", "depth"), width=8, height=8).aovs) == {"diffuse"}
+    ombrage.render(scene, aovs="depth", width=8, height=8)
+    with pytest.raises(SceneError, match="unknown AOV 'dept'"):
+        ombrage.render(scene, aovs="dept", width=8, height=8)
+    with pytest.raises(SceneError, match="expected AOV names, got"):
+        ombrage.render(scene, aovs=3, width=8, height=8)
+
+
+@pytest.mark.parametrize("make,where,words", [
+    (lambda m: Scene([m]), "objects[0]", ["expected a SceneObject, got a Mesh"]),
+    (lambda m: Scene(SceneObject(m)), "objects", ["expected a list of SceneObjects"]),
+    (lambda m: Scene([SceneObject(m)], [Material()]), "lights[0]", ["expected a light", "got a Material"]),
+    (lambda m: Scene([SceneObject(m)], camera="front"), "camera", ["expected a Camera", "the string 'front'"]),
+    (lambda m: Scene([SceneObject(m)], render={"width": 8}), "render", ["expected a RenderSettings"]),
+    (lambda m: Scene([SceneObject("bunny.obj")]), "objects[0].mesh", ["expected a Mesh"]),
+    (lambda m: Scene([SceneObject(m, "red")]), "objects[0].material", ["expected a Material"]),
+    (lambda m: Scene([SceneObject(m, Material(texture="wood.png"))]), "objects[0].material.texture",
+     ["expected a Texture"]),
+    (lambda m: Scene([SceneObject(m)], [PointLight(halo=0.5)]), "lights[0].halo", ["expected a LightHalo"]),
+])
+def test_a_wrong_object_in_a_scene_is_a_scene_error_naming_the_field(make, where, words):
+    with pytest.raises(SceneError) as info:
+        ombrage.render(make(primitives.sphere(0.5, 8, 4)), width=8, height=8)
+    assert info.value.where == where and all(w in info.value.what for w in words), info.value.line()
+    with pytest.raises(SceneError, match="expected a Scene"):
+        ombrage.render(primitives.sphere(0.5, 8, 4))
+
+
+def test_long_values_are_cut_in_messages(tmp_path):
+    """An unknown key of 5 MB (or a value, a render setting, an AOV): the message quotes at
+    most 80 characters of it, with an ellipsis (before: the whole key, twice)."""
+    key = "k" * 5_000_000
+    for text, where in ((f'[render]\n{key} = 1\n', "render." + "k" * 79 + "…"),
+                        (f'[render]\nshading = "{key}"\n', "render.shading"),
+                        (f'[[lights]]\ntype = "{key}"\n', "lights[0].type"),
+                        (SPHERE.replace('"sphere"', f'"{key}"'), "objects[0].primitive")):
+        _, e = error(tmp_path, text)
+        assert e.where == where and len(e.line()) < 600 and "…" in e.line(), e.line()[:700]
+    with pytest.raises(SceneError) as info:
+        ombrage.render(small_scene(), **{key: 1})
+    assert len(info.value.line()) < 400 and "…" in info.value.line()
+    with pytest.raises(SceneError) as info:
+        ombrage.render(small_scene(), aovs=[key])
+    assert len(info.value.line()) < 400 and "…" in info.value.line()
+
+
+# ---------------------------------------------------------------- issue 16: ranges where float64 cannot be right
+
+def flat_view(**camera):
+    """A plane facing +Z and a cube turned 45 degrees in front of it, under a light along
+    -Z, Lambert: the narrow view along the cube's vertical edge sees its two side faces,
+    each 45 degrees from the light: ambient + diffuse cos 45 = 0.1 + 0.5 / sqrt(2)."""
+    plane = SceneObject(primitives.plane(2.0), Material(ambient=(0.1,) * 3, diffuse=(0.5,) * 3, specular=(0, 0, 0)))
+    cube = SceneObject(primitives.cube(0.5), Material(ambient=(0.1,) * 3, diffuse=(0.5,) * 3, specular=(0, 0, 0)),
+                       translate=(0, 0, 0.25), rotate=(0, 45, 0))     # its edge on the view axis
+    return Scene([plane, cube], [AmbientLight(intensity=1.0), DirectionalLight(direction=(0, 0, -1))],
+                 Camera(position=(0, 0.0, 2.5), target=(0, 0.0, 0), **camera))
+
+
+@pytest.mark.parametrize("camera,where,words", [
+    (dict(fov_y=1e-15), "camera.fov_y", ["at least 1e-06 degrees"]),
+    (dict(fov_y=1e-40), "camera.fov_y", ["at least 1e-06 degrees"]),
+    (dict(projection="orthographic", height=1e-300), "camera.height", ["at least 1e-09 times the size"]),
+    (dict(projection="orthographic", height=1e-12), "camera.height", ["at least 1e-09 times the size"]),
+])
+def test_views_too_narrow_for_float64_are_errors_with_their_reason(camera, where, words):
+    with pytest.raises(SceneError) as info:
+        ombrage.render(flat_view(**camera), width=32, height=24)
+    assert info.value.where == where and all(w in info.value.what for w in words), info.value.line()
+
+
+@pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
+@pytest.mark.parametrize("camera", [dict(fov_y=1e-6), dict(fov_y=1e-3), dict(projection="orthographic", height=3e-9)],
+                         ids=["narrowest", "narrow", "orthographic"])
+def test_the_narrowest_views_accepted_are_right(camera, shading):
+    """At the limits, the view on the axis through the cube's edge is lit the same at
+    every pixel, the exact Lambert value for flat shading (beyond the limits, pixels
+    showed the wrong face, unlit: 0.1)."""
+    frame = ombrage.render(flat_view(**camera), width=64, height=48, shading=shading, reflection="lambert")
+    assert frame.color[..., 3].min() == 1.0
+    colour = frame.color[..., :3]
+    if shading == "flat":
+        np.testing.assert_allclose(colour, 0.1 + 0.5 * np.sqrt(0.5), atol=1e-6)
+    else:                     # the vertex normals, averaged at the cube's corners, seen at one point
+        assert colour.min() > 0.2 and colour.max() - colour.min() < 1e-4
+
+
+def _sphere_world(k: int) -> Scene:
+    """A sphere, its camera and its light, all scaled by 2**k (exact in float64)."""
+    s = 2.0 ** k
+    m = primitives.sphere(0.5, 16, 8)
+    return Scene([SceneObject(ombrage.Mesh(m.positions * s, m.faces))],
+                 [AmbientLight(intensity=0.1), PointLight(position=(2 * s, 2 * s, 3 * s))],
+                 Camera(position=(0, 0, 2.5 * s), near=0.1 * s, far=100 * s))
+
+
+@settings(max_examples=20, **QUICK)
+@given(k=st.integers(-95, 95), shading=st.sampled_from(["flat", "gouraud", "phong"]))
+def test_world_coordinates_in_range_render_the_same_and_beyond_are_refused(k, shading):
+    """Inside the documented range (objects 1e-30 across .. coordinates 1e30) a scene scaled
+    by a power of two renders bit for bit the same; beyond it, a clear error (before: at 1e77
+    unlit, at 1e39 a depth of inf, read as empty)."""
+    scaled = ombrage.render(_sphere_world(k), width=24, height=24, shading=shading)
+    plain = ombrage.render(_sphere_world(0), width=24, height=24, shading=shading)
+    assert np.array_equal(scaled.color, plain.color) and plain.color[..., 3].any()
+    assert np.array_equal(np.ldexp(scaled.depth.astype(np.float64), -k).astype(np.float32), plain.depth)
+    for far_k, where, words in ((110, "objects[0]", "world coordinates reach"), (-110, "objects[0]", "across")):
+        scene = _sphere_world(far_k)
+        with pytest.raises(SceneError) as info:
+            ombrage.render(scene, width=8, height=8)
+        assert info.value.where.startswith(("objects[0]", "camera", "lights")) and (
+            words in info.value.what or "at most 1e30" in info.value.what), info.value.line()

@@ -148,12 +148,10 @@ class SceneObject:
             size = float(np.max(box[1] - box[0]))
         if not reach <= WORLD_LIMIT:
             raise SceneError(f"its world coordinates reach {reach:.3g}: at most {WORLD_LIMIT:g} are supported "
-                             "(lighting squares lengths, which overflow beyond); scale the scene down",
-                             where=where)
+                             "(depths are float32, lighting squares lengths); scale the scene down", where=where)
         if 0 < size < WORLD_MIN_SIZE:
             raise SceneError(f"it is {size:.3g} across in the world: at least {WORLD_MIN_SIZE:g} is supported "
-                             "(lighting squares lengths, which underflow below); scale the scene up",
-                             where=where)
+                             "(depths are float32, lighting squares lengths); scale the scene up", where=where)
 
 
 @dataclass

@@ -19,13 +19,14 @@ from .errors import SceneError, cut
 
 __all__ = ["integer", "number", "vec3", "boolean", "choice", "kind_of", "WORLD_LIMIT", "WORLD_MIN_SIZE"]
 
-# World coordinates (vertices once placed, the camera, lights) are at most 1e75 in
-# magnitude, and an object is at least 1e-75 across: the kernels square cross products of
-# edges (flat shading, which side a face shows) and distances to lights, which overflow
-# float64 beyond about 1e77 and underflow below about 1e-77 (measured: a sphere scaled by
-# 10^k, camera and light with it, renders the same image for |k| <= 77, unlit beyond).
-WORLD_LIMIT = 1e75
-WORLD_MIN_SIZE = 1e-75
+# World coordinates (vertices once placed, the camera, lights) are at most 1e30 in
+# magnitude, and an object is at least 1e-30 across: a frame's depth is float32 (its
+# largest value is 3.4e38, its smallest normal one 1.2e-38), and the kernels square cross
+# products of edges and distances to lights (float64 overflows beyond about 1e77).
+# Measured: a sphere scaled by 2**k with its camera and light renders the same colours for
+# |k| <= 95, and its depth is inf (taken for empty) from k = 127.
+WORLD_LIMIT = 1e30
+WORLD_MIN_SIZE = 1e-30
 
 
 def _g(x: float) -> str:
@@ -85,7 +86,7 @@ def number(value, where: str, lo: float | None = None, hi: float | None = None,
         right = ")" if open_hi else "]"
         bounds = (f"in {left}{_g(lo)}, {_g(hi)}{right}" if lo is not None and hi is not None else
                   f"{'>' if open_lo else '>='} {_g(lo)}" if lo is not None else
-                  f"{'<' if open_hi else '<='} {_g(hi)}")
+                  f"{'below' if open_hi else 'at most'} {_g(hi)}")
         raise SceneError(f"must be {bounds}{' ' + unit if unit else ''}, got {x!r}", where=where)
     return x
 

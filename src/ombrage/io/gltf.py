@@ -54,7 +54,7 @@ def prepare_gltf(src, warning) -> tuple[bytes, dict]:
     return json.dumps(doc).encode(), resolver
 
 
-def _glb_chunks(data: bytes) -> tuple[bytes, memoryview | None]:
+def _glb_chunks(data: bytes) -> tuple[bytes, bytes | None]:
     """The JSON chunk and the binary chunk (or None) of a GLB file, every length checked."""
     if len(data) < 20 or data[:4] != GLB_MAGIC:
         raise _Bad("it does not start with the 'glTF' magic and a 12-byte header")
@@ -78,7 +78,7 @@ def _glb_chunks(data: bytes) -> tuple[bytes, memoryview | None]:
     binary = [c for k, c in chunks[1:] if k == BIN_CHUNK]
     if len(binary) > 1:
         raise _Bad("it has more than one binary chunk")
-    return bytes(chunks[0][1]), (binary[0] if binary else None)
+    return bytes(chunks[0][1]), (bytes(binary[0]) if binary else None)     # trimesh needs bytes
 
 
 def _parse_json(text: bytes) -> dict:
@@ -196,8 +196,12 @@ def _check_image(data, name: str) -> None:
     from PIL import Image
 
     try:
-        with Image.open(io.BytesIO(data)) as image:         # the header only: nothing decoded
-            size = image.size
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(io.BytesIO(data)) as image:     # the header only: nothing decoded
+                size = image.size
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
+        raise ImageError(f"is an image too large to decode safely ({e})", name) from None
     except Exception as e:
         raise ImageError(f"is not a readable image ({type(e).__name__})", name) from None
     check_image_size(size, name)
