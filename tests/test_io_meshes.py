@@ -619,18 +619,19 @@ def test_ply_face_index_must_be_a_whole_number(tmp_path, index_type):
     bad(write(tmp_path / "b.ply", head + b"end_header\n" + body), "face 0", "vertex index 2.5 is not an integer")
 
 
-@pytest.mark.parametrize("fmt", ["binary_little_endian", "binary_big_endian", "ascii"])
-def test_ply_claiming_more_rows_than_its_bytes_ends_early(tmp_path, fmt):
+def test_ply_claiming_more_rows_than_its_bytes_ends_early(tmp_path):
     """A 200-byte PLY claiming 10^12 faces: "file ends inside", never "not enough memory"."""
-    e = "<" if fmt == "binary_little_endian" else ">"
-    head = (f"ply\nformat {fmt} 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-            "element face 1000000000000\nproperty list uchar int vertex_indices\nend_header\n").encode()
-    if fmt == "ascii":
-        body = b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
-    else:
-        body = struct.pack(f"{e}9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack(f"{e}B3i", 3, 0, 1, 2)
-    assert len(head + body) < 300
-    bad(write(tmp_path / "big.ply", head + body), "", "file ends inside its 'face' element (1000000000000 promised")
+    for fmt in ("binary_little_endian", "binary_big_endian", "ascii"):
+        e = "<" if fmt == "binary_little_endian" else ">"
+        head = (f"ply\nformat {fmt} 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                "element face 1000000000000\nproperty list uchar int vertex_indices\nend_header\n").encode()
+        if fmt == "ascii":
+            body = b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+        else:
+            body = struct.pack(f"{e}9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack(f"{e}B3i", 3, 0, 1, 2)
+        assert len(head + body) < 300
+        bad(write(tmp_path / f"{fmt}.ply", head + body), "",
+            "file ends inside its 'face' element (1000000000000 promised")
 
 
 def _sparse_gltf(tmp_path, with_base: bool, uri=None) -> dict:
@@ -755,14 +756,15 @@ def test_messages_never_show_a_files_contents(tmp_path, kind, spot):
     assert said and SECRET not in said and SECRET[:6] not in said, said
 
 
-@pytest.mark.parametrize("name", ["a" * 300 + ".mtl", "loop.mtl", "file.txt/sub.mtl", "missing.mtl", "dir.mtl"],
-                         ids=["name-too-long", "link-loop", "not-a-directory", "missing", "directory"])
-def test_a_missing_mtl_is_a_warning_whatever_the_reason(tmp_path, name):
+def test_a_missing_mtl_is_a_warning_whatever_the_reason(tmp_path):
+    """A name too long for the file system raised OSError out of the loader: like a missing
+    file, a link loop, a name under a file, a folder, it is one warning, and the mesh loads."""
     import os
     os.symlink(tmp_path / "loop.mtl", tmp_path / "loop.mtl")
     write(tmp_path / "file.txt", "x")
     (tmp_path / "dir.mtl").mkdir()
-    path = write(tmp_path / "m.obj", f"mtllib {name}\n" + TRI)
-    with pytest.warns(MeshWarning, match="material file .*: loaded without it"):
-        parts = load_mesh(path)
-    assert parts[0].faces.tolist() == [[0, 1, 2]]
+    for name in ("a" * 300 + ".mtl", "loop.mtl", "file.txt/sub.mtl", "missing.mtl", "dir.mtl"):
+        path = write(tmp_path / "m.obj", f"mtllib {name}\n" + TRI)
+        with pytest.warns(MeshWarning, match="material file .*: loaded without it"):
+            parts = load_mesh(path)
+        assert parts[0].faces.tolist() == [[0, 1, 2]]

@@ -873,3 +873,434 @@ def test_ten_million_triangles(tmp_path):
     assert (proc.returncode, err) == (0, ""), err
     img = finite_npy(tmp_path / "big.npy")
     assert img.shape == (768, 1024, 3) and (img.sum(axis=2) > 0).mean() > 0.3
+
+
+# ---------------------------------------------------------------- issue 16: one policy for every file an input names
+
+import json  # noqa: E402
+import shutil  # noqa: E402
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from ombrage.errors import MeshError, SceneError  # noqa: E402
+from ombrage.io.scene_file import load_scene  # noqa: E402
+
+
+@pytest.fixture
+def never_blocks():
+    """Fails the test instead of hanging (a FIFO opened for reading waits for a writer)."""
+    def timeout(signum, frame):
+        raise TimeoutError("blocked: a reader waited on a file")
+    previous = signal.signal(signal.SIGALRM, timeout)
+    signal.alarm(60)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+def _gltf_files(folder: Path, image: str = "albedo.png", buffer: str = "geometry.bin") -> Path:
+    """A textured triangle as .gltf + its buffer file + its image file."""
+    import trimesh
+    mesh = trimesh.Trimesh(GOOD_TRI, [[0, 1, 2]], process=False)
+    mesh.visual = trimesh.visual.TextureVisuals(uv=[[0, 0], [1, 0], [0, 1]], image=Image.new("RGB", (4, 4), "red"))
+    files = mesh.export(file_type="gltf")
+    doc = json.loads(files.pop("model.gltf"))
+    for item in doc["buffers"]:
+        write(folder / item["uri"], files[item["uri"]])
+    os.replace(folder / doc["buffers"][0]["uri"], folder / buffer)
+    doc["buffers"][0]["uri"] = buffer
+    png(folder / image, colour=(255, 0, 0))
+    doc["images"] = [{"uri": image}]
+    return write(folder / "m.gltf", json.dumps(doc))
+
+
+def _special(tmp_path: Path, kind: str, name: str) -> Path:
+    """A file ``name`` that is not a regular file: a FIFO, a link to /dev/zero, a folder."""
+    path = tmp_path / name
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "zero":
+        os.symlink("/dev/zero", path)
+    else:
+        path.mkdir()
+    return path
+
+
+SPECIAL = {"fifo": "is a named pipe (FIFO), not a", "zero": "is a character device, not a", "dir": "is a directory, not a"}
+# (what names the file, its name, how the CLI ends: an error or a warning, the kind in the message)
+NAMED = [
+    ("command line", "s.toml", "error", "scene file"),
+    ("command line", "m.obj", "error", "mesh file"),
+    ("scene", "m.obj", "error", "mesh file"),
+    ("scene", "t.png", "error", "texture file"),
+    ("obj", "m.mtl", "warning", "material file"),
+    ("mtl", "t.png", "warning", "image file"),
+    ("ply", "t.png", "warning", "image file"),
+    ("gltf buffer", "g.bin", "error", "glTF buffer"),
+    ("gltf image", "t.png", "warning", "image file"),
+]
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo") or not Path("/dev/zero").exists(), reason="POSIX special files")
+@pytest.mark.parametrize("kind", sorted(SPECIAL))
+@pytest.mark.parametrize("named_by,name,outcome,noun", NAMED, ids=[f"{n[0]}:{n[1]}" for n in NAMED])
+def test_every_reader_refuses_what_is_not_a_regular_file(tmp_path, capsys, old_output, never_blocks,
+                                                         kind, named_by, name, outcome, noun):
+    """A FIFO (blocked for ever), a link to /dev/zero (read until memory ran out), a folder
+    ("no such file", "empty file"): named by whatever, each is refused by what it is, an
+    error or a warning as a missing file would be, and nothing hangs."""
+    special = _special(tmp_path, kind, name)
+    if named_by == "command line":
+        source = special
+    elif named_by == "scene":
+        key = "mesh" if noun == "mesh file" else None
+        text = f'[[objects]]\nmesh = "{name}"\n' if key else SPHERE + f'[objects.material]\ntexture = "{name}"\n'
+        source = write(tmp_path / "scene.toml", text)
+    elif named_by in ("obj", "mtl"):
+        mtl = name if named_by == "obj" else "real.mtl"
+        if named_by == "mtl":
+            write(tmp_path / mtl, f"newmtl a\nmap_Kd {name}\n")
+        source = write(tmp_path / "mesh.obj", f"mtllib {mtl}\nusemtl a\n" + TRI + "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+    elif named_by == "ply":
+        source = write(tmp_path / "mesh.ply", ply_header("ascii", 3, 1).replace(
+            b"format ascii 1.0\n", f"format ascii 1.0\ncomment TextureFile {name}\n".encode()) +
+            b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    else:
+        shutil.rmtree(special) if special.is_dir() and not special.is_symlink() else special.unlink()
+        source = _gltf_files(tmp_path, image=name if "image" in named_by else "albedo.png",
+                             buffer=name if "buffer" in named_by else "geometry.bin")
+        (tmp_path / name).unlink()
+        _special(tmp_path, kind, name)
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", source, "-o", old_output, *SMALL)
+    said = SPECIAL[kind]
+    if outcome == "error":
+        line = assert_failed(tmp_path, before, old_output, status, err)
+        assert said in line and noun in line, line
+    else:
+        assert status == 0 and old_output.read_bytes() != b"precious"
+        (line,) = warning_lines(err)
+        assert said in line and ("loaded without it" in line or "rendering without this texture" in line), line
+
+
+def test_a_scene_file_too_large_is_refused_before_it_is_read(tmp_path, capsys, old_output, monkeypatch):
+    from ombrage.io import files
+    monkeypatch.setitem(files.LIMITS, "scene file", 100)
+    scene = write(tmp_path / "s.toml", SPHERE * 3)
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    assert assert_failed(tmp_path, before, old_output, status, err) == \
+        f"error: {scene}: is too large ({len(SPHERE * 3)} bytes; the limit for a scene file is 100 bytes)"
+
+
+OVERWRITES = [("albedo.png", "a texture"), ("geometry.npy", "a glTF buffer")]
+
+
+@pytest.mark.parametrize("target,kind", OVERWRITES, ids=[o[0] for o in OVERWRITES])
+def test_no_output_overwrites_a_file_the_input_names(tmp_path, capsys, target, kind):
+    """`ombrage render m.gltf -o albedo.png` overwrote the glTF's own texture: every file the
+    scene was read from (Scene.inputs) is protected, as the outputs and their AOVs."""
+    gltf = _gltf_files(tmp_path, buffer="geometry.npy")
+    scene = write(tmp_path / "s.toml", '[[objects]]\nmesh = "m.gltf"\n')
+    saved = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    stem = Path(target).stem
+    for source in (gltf, scene):
+        for flags in (["-o", tmp_path / target], ["-o", tmp_path / f"x{Path(target).suffix}", "--aov", "depth"]):
+            if "--aov" in flags:
+                os.replace(tmp_path / target, tmp_path / f"x.depth{Path(target).suffix}")
+                gltf.write_text(gltf.read_text().replace(target, f"x.depth{Path(target).suffix}"))
+            status, err = run(capsys, "render", source, *flags, *SMALL)
+            assert status == 2 and f"a file of the scene" not in err and f"{kind} of the scene" in error_line(err)
+            if "--aov" in flags:
+                os.replace(tmp_path / f"x.depth{Path(target).suffix}", tmp_path / target)
+                gltf.write_text(gltf.read_text().replace(f"x.depth{Path(target).suffix}", target))
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == saved and stem
+
+
+def test_no_output_overwrites_an_mtl_file_or_a_link_to_an_input(tmp_path, capsys):
+    write(tmp_path / "odd.png", "newmtl a\nKd 1 0 0\n")                 # an MTL file with a .png name
+    mesh = write(tmp_path / "m.obj", "mtllib odd.png\nusemtl a\n" + TRI_OBJ)
+    os.symlink(tmp_path / "odd.png", tmp_path / "link.png")
+    for target in ("odd.png", "link.png"):
+        status, err = run(capsys, "render", mesh, "-o", tmp_path / target, *SMALL)
+        assert status == 2 and "a material (MTL) file of the scene" in error_line(err)
+    assert (tmp_path / "odd.png").read_text() == "newmtl a\nKd 1 0 0\n"
+
+
+def test_a_server_confines_every_file_to_the_scene_folder(tmp_path):
+    """load_scene(path, confine=folder): a name that leads outside (upwards, absolute, or
+    through a link) is refused as a missing file would be: an error for what the scene
+    names and for glTF buffers, a warning for a mesh's MTL files and textures."""
+    inside, outside = tmp_path / "scene", tmp_path / "elsewhere"
+    inside.mkdir()
+    outside.mkdir()
+    write(outside / "m.obj", TRI_OBJ)
+    png(outside / "t.png")
+    write(outside / "o.mtl", "newmtl a\nKd 1 0 0\n")
+    os.symlink(outside / "m.obj", inside / "link.obj")
+    for text, where in ((f'[[objects]]\nmesh = "../elsewhere/m.obj"\n', "objects[0].mesh"),
+                        (f'[[objects]]\nmesh = "{outside / "m.obj"}"\n', "objects[0].mesh"),
+                        ('[[objects]]\nmesh = "link.obj"\n', "objects[0].mesh"),
+                        (SPHERE + '[objects.material]\ntexture = "../elsewhere/t.png"\n', "objects[0].material.texture")):
+        scene = write(inside / "s.toml", text)
+        assert load_scene(scene).objects                                  # the command line reads them
+        with pytest.raises(SceneError) as info:
+            load_scene(scene, confine=inside)
+        assert info.value.where == where and "is outside the folder" in info.value.what, info.value.line()
+    with pytest.raises(SceneError, match="is outside the folder"):
+        load_scene(write(outside / "s.toml", SPHERE), confine=inside)
+    write(inside / "m.mtl", f"newmtl a\nmap_Kd {outside / 't.png'}\n")
+    for obj in ("mtllib ../elsewhere/o.mtl\nusemtl a\n", "mtllib m.mtl\nusemtl a\n"):
+        write(inside / "m.obj", obj + TRI + "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+        scene = write(inside / "s.toml", '[[objects]]\nmesh = "m.obj"\n')
+        with pytest.warns(UserWarning, match="is outside the folder .* loaded without it"):
+            confined = load_scene(scene, confine=inside)
+        assert confined.objects[0].material.texture is None
+    gltf = _gltf_files(outside)
+
+    def gltf_inside(buffers_outside: bool, image_outside: bool) -> None:
+        doc = json.loads(gltf.read_text())
+        for item in doc["buffers"]:
+            if buffers_outside:
+                item["uri"] = "../elsewhere/" + item["uri"]
+            else:
+                shutil.copy(outside / item["uri"], inside / item["uri"])
+        doc["images"][0]["uri"] = ("../elsewhere/" if image_outside else "") + doc["images"][0]["uri"]
+        write(inside / "m.gltf", json.dumps(doc))
+    scene = write(inside / "s.toml", '[[objects]]\nmesh = "m.gltf"\n')
+    gltf_inside(True, True)
+    assert load_scene(scene).objects[0].material.texture is not None     # upwards: fine for the command line
+    with pytest.raises(MeshError, match="is outside the folder"):
+        load_scene(scene, confine=inside)
+    gltf_inside(False, True)
+    with pytest.warns(UserWarning, match="is outside the folder"):
+        assert load_scene(scene, confine=inside).objects[0].material.texture is None
+    assert {Path(f.path).name for f in load_scene(scene).inputs} >= {"s.toml", "m.gltf", "geometry.bin", "albedo.png"}
+
+
+def test_a_name_too_long_is_blamed_on_that_file_not_the_output(tmp_path, capsys, old_output):
+    long = "n" * 300 + ".png"
+    scene = write(tmp_path / "s.toml", SPHERE + f'[objects.material]\ntexture = "{long}"\n')
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    line = assert_failed(tmp_path, before, old_output, status, err)
+    assert line.startswith(f"error: {scene}: objects[0].material.texture: ") and "name too long" in line, line
+    assert f"{old_output}" not in line
+    mesh = write(tmp_path / "m.obj", f"mtllib {'m' * 300}.mtl\n" + TRI_OBJ)
+    status, err = run(capsys, "render", mesh, "-o", tmp_path / "o.png", *SMALL)
+    assert status == 0 and "has a name too long for the file system: loaded without it" in warning_lines(err)[0]
+    status, err = run(capsys, "render", tmp_path / ("x" * 300 + ".obj"), "-o", old_output)
+    assert status == 2 and error_line(err).endswith("has a name too long for the file system")
+
+
+def test_a_full_disk_while_writing_npy_says_why(tmp_path):
+    """numpy's writer said "750000 requested and 24968 written": the OS's reason now, in a
+    real subprocess whose file size limit plays the full disk (EFBIG, as ENOSPC would be)."""
+    write(tmp_path / "s.toml", SPHERE)
+    (tmp_path / "out.npy").write_bytes(b"precious")
+    code = ("import resource, signal, sys\nsignal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
+            "resource.setrlimit(resource.RLIMIT_FSIZE, (20000, 20000))\n"
+            "from ombrage.cli import main\nsys.exit(main(sys.argv[1:]))\n")
+    env = {**os.environ, "PYTHONPATH": str(SRC)}
+    done = subprocess.run([sys.executable, "-c", code, "render", "s.toml", "-o", "out.npy", "--width", "200",
+                           "--height", "150"], cwd=tmp_path, capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 2 and done.stderr == "error: out.npy: cannot write: File too large\n", done.stderr
+    assert (tmp_path / "out.npy").read_bytes() == b"precious" and sorted(p.name for p in tmp_path.iterdir()) == \
+        ["out.npy", "s.toml"]
+
+
+# ---------------------------------------------------------------- issue 16: signals that end the process
+
+SLOW_WRITE = """
+import os, sys, time
+from pathlib import Path
+from ombrage.cli import main
+from ombrage.frame import Frame
+real = Frame.save_aovs
+def slow(self, path, names, *args, **kwargs):
+    out = real(self, path, names, *args, **kwargs)
+    Path(os.environ["READY"]).write_text(str(path))     # the staging folder holds the image and its AOVs
+    time.sleep(120)
+    return out
+Frame.save_aovs = slow
+sys.exit(main(sys.argv[1:]))
+"""
+STOPS = ["SIGHUP", "SIGQUIT", "SIGALRM", "SIGUSR1", "SIGUSR2", "SIGXCPU"]
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
+@pytest.mark.parametrize("name,stderr_closed", [(s, False) for s in STOPS] + [("SIGHUP", True)],
+                         ids=STOPS + ["SIGHUP-terminal-gone"])
+def test_a_signal_during_the_write_removes_the_staging_folder(tmp_path, name, stderr_closed):
+    """SIGHUP (a closed terminal, a dropped ssh session) and every other signal that ends a
+    process left the hidden .part folder behind; each is now handled as SIGINT and SIGTERM
+    are: nothing written, the old outputs kept, nothing left, status 130."""
+    write(tmp_path / "s.toml", SPHERE)
+    (tmp_path / "out.png").write_bytes(b"precious")
+    (tmp_path / "out.depth.png").write_bytes(b"old depth")
+    ready = tmp_path.parent / f"{tmp_path.name}-ready"
+    env = {**os.environ, "PYTHONPATH": str(SRC), "READY": str(ready)}
+    proc = subprocess.Popen([sys.executable, "-c", SLOW_WRITE, "render", "s.toml", "-o", "out.png", "--aov",
+                             "depth,normal", *SMALL], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        start = time.monotonic()
+        while not ready.exists() and proc.poll() is None and time.monotonic() - start < 120:
+            time.sleep(0.05)
+        assert ready.exists(), proc.communicate()[1]
+        staging = tmp_path / Path(ready.read_text()).parent
+        assert staging.name.endswith(".part") and len(list(staging.iterdir())) == 3
+        if stderr_closed:
+            proc.stderr.close()
+        proc.send_signal(getattr(signal, name))
+        proc.wait(timeout=60)
+        err = "" if stderr_closed else proc.stderr.read()
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert stderr_closed or err == "error: interrupted; nothing was written\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.depth.png", "out.png", "s.toml"]
+    assert (tmp_path / "out.png").read_bytes() == b"precious"
+    assert (tmp_path / "out.depth.png").read_bytes() == b"old depth"
+
+
+# ---------------------------------------------------------------- issue 16: a read-only install without a home
+
+def test_a_read_only_install_without_a_writable_home_falls_back_to_a_private_cache(tmp_path):
+    """numba's "cannot cache function ... no locator available" failed every render of a
+    read-only install for a user without a writable home: now one warning, and the kernels
+    cached in a private temporary folder. The package is copied where its folders cannot
+    be written (read-only, and a file named __pycache__ in each: root can write anywhere
+    else); HOME is a path under a file; NUMBA_CACHE_DIR is unset."""
+    package = tmp_path / "install" / "ombrage"
+    shutil.copytree(SRC / "ombrage", package, ignore=shutil.ignore_patterns("__pycache__"))
+    for folder in [package, *[p for p in package.rglob("*") if p.is_dir()]]:
+        (folder / "__pycache__").write_text("")
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    code = ("import warnings\nwith warnings.catch_warnings(record=True) as caught:\n"
+            "    warnings.simplefilter('always')\n    import ombrage, ombrage.renderer\n"
+            "    from ombrage import primitives\n    box = primitives.sphere(0.5, 8, 4).bounds()\n"
+            "print(ombrage.__file__)\nprint(box.tolist())\n"
+            "print('|'.join(str(w.message) for w in caught if issubclass(w.category, UserWarning)))\n")
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_CACHE_DIR", "XDG_CACHE"))}
+    env.update(PYTHONPATH=str(package.parent), HOME="/dev/null/home", TMPDIR=str(temporary))
+    for mode in (0o555, 0o555):                                             # twice: the second run reads the cache
+        for path in [package, *package.rglob("*")]:
+            path.chmod(mode if path.is_dir() else 0o444)
+        try:
+            done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+        finally:
+            for path in [package, *package.rglob("*")]:
+                path.chmod(0o755 if path.is_dir() else 0o644)
+        assert done.returncode == 0, done.stderr[-3000:]
+        where, box, warned = done.stdout.splitlines()
+        assert where == str(package / "__init__.py") and box == "[[-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]]"
+        cache = temporary / f"ombrage-numba-cache-{os.getuid()}"
+        assert warned == (f"numba cannot cache ombrage's kernels beside them nor in your home folder (neither is "
+                          f"writable): they are cached in {cache} (set NUMBA_CACHE_DIR to choose)")
+        assert any(cache.rglob("*.nbi")) and (cache.stat().st_mode & 0o777) == 0o700
+
+
+# ---------------------------------------------------------------- issue 16: the pre-flight memory estimate
+
+MEASURE = """
+import gc, json, sys
+from pathlib import Path
+from ombrage import cli
+from ombrage.io.scene_file import load_scene
+def status(key):
+    return next(int(line.split()[1]) * 1024 for line in open("/proc/self/status") if line.startswith(key))
+folder, width, height, samples, aovs, suffix = sys.argv[1:7]
+scene, args = Path(folder) / "s.toml", (["--aov", aovs] if aovs else []) + ["--samples", samples]
+assert cli.main(["render", str(scene), "-o", f"{folder}/warm{suffix}", "--width", "16", "--height", "16"] + args) == 0
+gc.collect()
+with open("/proc/self/clear_refs", "w") as fh:          # the peak (VmHWM) starts again from here
+    fh.write("5")
+before = status("VmRSS:")
+assert cli.main(["render", str(scene), "-o", f"{folder}/out{suffix}", "--width", width, "--height", height] + args) == 0
+peak = status("VmHWM:") - before
+settings = load_scene(scene).render
+settings.width, settings.height, settings.samples = int(width), int(height), int(samples)
+print(json.dumps({"peak": peak, "estimate": cli.memory_estimate(settings, aovs.split(",") if aovs else [], suffix)}))
+"""
+ALL_AOVS = "depth,normal,emission,ambient,diffuse,specular"
+
+
+@pytest.mark.skipif(not Path("/proc/self/clear_refs").exists(), reason="Linux: /proc/self/status VmHWM")
+@pytest.mark.parametrize("width,height,samples,aovs,suffix", [
+    (1000, 800, 1, "", ".png"), (1000, 800, 1, "normal", ".png"), (1000, 800, 1, ALL_AOVS, ".png"),
+    (1000, 800, 1, "diffuse", ".npy"), (500, 400, 4, "depth", ".png"), (500, 400, 4, "normal,specular", ".png"),
+], ids=["plain", "normal", "all-six", "diffuse-npy", "4-samples-depth", "4-samples-normal"])
+def test_the_memory_estimate_bounds_the_measured_peak(tmp_path, width, height, samples, aovs, suffix):
+    """The estimate the command line checks before allocating anything is at least the peak
+    resident memory a fresh process measures for the render beyond a warm-up (and at most
+    twice it): 16384x16384 with --aov normal passed the old check (80 bytes a pixel against
+    201 measured) and was killed later."""
+    write(tmp_path / "s.toml", '[[objects]]\nprimitive = "sphere"\nsegments = 32\nrings = 16\n'
+          '[[objects]]\nprimitive = "plane"\nsize = 8\ntranslate = [0, 0, -1]\n')
+    env = {**os.environ, "PYTHONPATH": str(SRC), "OMBRAGE_THREADS": "2"}
+    done = subprocess.run([sys.executable, "-c", MEASURE, str(tmp_path), str(width), str(height), str(samples), aovs,
+                           suffix], capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    result = json.loads(done.stdout.splitlines()[-1])
+    assert result["peak"] <= result["estimate"] <= 2 * result["peak"], result
+
+
+def test_the_memory_check_counts_the_textures(tmp_path, capsys, old_output, monkeypatch):
+    png(tmp_path / "big.png", size=(1000, 1000))
+    scene = write(tmp_path / "s.toml", "[render]\nwidth = 64\nheight = 48\n" + SPHERE
+                  + '[objects.material]\ntexture = "big.png"\n')
+    frame_only = cli.memory_estimate(load_scene(scene).render, [], ".png")
+    monkeypatch.setattr(cli, "_available_memory", lambda: frame_only + 1000 * 1000 * cli.BYTES_PER_TEXEL // 2)
+    before = sorted(tmp_path.iterdir())
+    status, err = run(capsys, "render", scene, "-o", old_output)
+    assert "64x48 and 1.0 million texels of textures would need about" in assert_failed(tmp_path, before, old_output,
+                                                                                         status, err)
+
+
+# ---------------------------------------------------------------- issue 16: extreme coordinates in mesh files
+
+def _sphere_obj(scale_exp: int = 0, normals_exp: int | None = None) -> str:
+    from ombrage import primitives
+    m = primitives.sphere(0.5, 16, 8)
+    text = "".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in np.ldexp(m.positions, scale_exp).tolist())
+    if normals_exp is None:
+        return text + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in m.faces.tolist())
+    text += "".join(f"vn {x!r} {y!r} {z!r}\n" for x, y, z in np.ldexp(m.vertex_normals, normals_exp).tolist())
+    return text + "".join(f"f {a + 1}//{a + 1} {b + 1}//{b + 1} {c + 1}//{c + 1}\n" for a, b, c in m.faces.tolist())
+
+
+def _bare(tmp_path, name, text, shading="phong"):
+    from ombrage.renderer import render
+    return render(load_scene(write(tmp_path / name, text)), width=32, height=32, shading=shading).color
+
+
+@settings(max_examples=12, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(k=st.integers(-500, 500), shading=st.sampled_from(["flat", "gouraud", "phong"]))
+def test_a_mesh_at_any_scale_keeps_its_normals(tmp_path, k, shading):
+    """A bare mesh is fitted to the unit box: at 2**k (1e77: unlit; 1e155: black; 1e-100:
+    unlit before) it renders bit for bit as at scale 1. Normals are computed after a
+    power-of-two scaling of the coordinates (exact), never from overflowing cross products."""
+    assert np.array_equal(_bare(tmp_path, "k.obj", _sphere_obj(k), shading),
+                          _bare(tmp_path, "one.obj", _sphere_obj(0), shading))
+
+
+@pytest.mark.xfail(strict=True, reason="needs kernel change: pipeline/vertex.py must scale the normal matrix "
+                   "inv(M)^T by a power of two (np.ldexp by -frexp of its largest entry) before transform_vertices "
+                   "squares the transformed normal: a fit scale of 2**-515 gives a normal matrix of 2**515")
+@pytest.mark.parametrize("k", [515, 800, -600, -800])
+def test_a_mesh_fitted_from_beyond_2_to_the_512_keeps_its_normals(tmp_path, k):
+    assert np.array_equal(_bare(tmp_path, "k.obj", _sphere_obj(k)), _bare(tmp_path, "one.obj", _sphere_obj(0)))
+
+
+@settings(max_examples=12, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(k=st.integers(-1070, 1023), shading=st.sampled_from(["gouraud", "phong"]))
+def test_file_normals_of_any_length_are_unit_normals(tmp_path, k, shading):
+    """`vn 1e308 1e308 1e308` (and 1e-320) was unlit: each file normal is scaled by a power
+    of two before its length is taken, so it is the unit normal it points along."""
+    assert np.array_equal(_bare(tmp_path, "n.obj", _sphere_obj(0, k), shading),
+                          _bare(tmp_path, "n1.obj", _sphere_obj(0, 0), shading))

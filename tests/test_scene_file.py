@@ -626,6 +626,7 @@ def same_frame(a, b) -> bool:
     return np.array_equal(a.color, b.color) and np.array_equal(a.depth, b.depth)
 
 
+@pytest.mark.filterwarnings("ignore:.*transparent layers")
 @settings(max_examples=30, **QUICK)
 @given(dtype=st.sampled_from(INT_DTYPES), width=st.integers(1, 24), height=st.integers(1, 24),
        threads=st.integers(1, 2), layers=st.integers(1, 64), samples=st.sampled_from([1, 4]))
@@ -759,18 +760,18 @@ def test_numpy_numbers_in_camera_lights_and_materials_render_as_python_numbers(d
     assert typed.color[..., 3].any()
 
 
-@pytest.mark.parametrize("color,intensity,where,words", [
-    ([1e38, 1, 1], 1.0, "lights[1].color", ["at most 1e30"]),
-    ([1, 1, 1], 1e31, "lights[1].intensity", ["at most 1e30"]),
-    ([1e20, 1, 1], 1e20, "lights[1].intensity", ["color * intensity must be at most 1e30"]),
-    ([1, -1, 1], 1.0, "lights[1].color", [">= 0"]),
-])
-def test_a_light_value_out_of_range_is_blamed_on_its_own_key(color, intensity, where, words):
-    scene = Scene([SceneObject(primitives.sphere(0.5, 8, 4))],
-                  [AmbientLight(), PointLight(color=color, intensity=intensity)])
-    with pytest.raises(SceneError) as info:
-        ombrage.render(scene, width=8, height=8)
-    assert info.value.where == where and all(w in info.value.what for w in words), info.value.line()
+def test_a_light_value_out_of_range_is_blamed_on_its_own_key():
+    """color = [1e38, 1, 1] was blamed on intensity."""
+    for color, intensity, where, words in (
+            ([1e38, 1, 1], 1.0, "lights[1].color", ["at most 1e30"]),
+            ([1, 1, 1], 1e31, "lights[1].intensity", ["at most 1e30"]),
+            ([1e20, 1, 1], 1e20, "lights[1].intensity", ["color * intensity must be at most 1e30"]),
+            ([1, -1, 1], 1.0, "lights[1].color", [">= 0"])):
+        scene = Scene([SceneObject(primitives.sphere(0.5, 8, 4))],
+                      [AmbientLight(), PointLight(color=color, intensity=intensity)])
+        with pytest.raises(SceneError) as info:
+            ombrage.render(scene, width=8, height=8)
+        assert info.value.where == where and all(w in info.value.what for w in words), info.value.line()
 
 
 def test_aovs_given_as_one_string_are_one_aov():
@@ -835,32 +836,31 @@ def flat_view(**camera):
                  Camera(position=(0, 0.0, 2.5), target=(0, 0.0, 0), **camera))
 
 
-@pytest.mark.parametrize("camera,where,words", [
-    (dict(fov_y=1e-15), "camera.fov_y", ["at least 1e-06 degrees"]),
-    (dict(fov_y=1e-40), "camera.fov_y", ["at least 1e-06 degrees"]),
-    (dict(projection="orthographic", height=1e-300), "camera.height", ["at least 1e-09 times the size"]),
-    (dict(projection="orthographic", height=1e-12), "camera.height", ["at least 1e-09 times the size"]),
-])
-def test_views_too_narrow_for_float64_are_errors_with_their_reason(camera, where, words):
-    with pytest.raises(SceneError) as info:
-        ombrage.render(flat_view(**camera), width=32, height=24)
-    assert info.value.where == where and all(w in info.value.what for w in words), info.value.line()
+NARROW = [(dict(fov_y=1e-15), "camera.fov_y", "at least 1e-06 degrees"),
+          (dict(fov_y=1e-40), "camera.fov_y", "at least 1e-06 degrees"),
+          (dict(projection="orthographic", height=1e-300), "camera.height", "at least 1e-09 times the size"),
+          (dict(projection="orthographic", height=1e-12), "camera.height", "at least 1e-09 times the size")]
+NARROWEST = [dict(fov_y=1e-6), dict(fov_y=1e-3), dict(projection="orthographic", height=3e-9)]
 
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
-@pytest.mark.parametrize("camera", [dict(fov_y=1e-6), dict(fov_y=1e-3), dict(projection="orthographic", height=3e-9)],
-                         ids=["narrowest", "narrow", "orthographic"])
-def test_the_narrowest_views_accepted_are_right(camera, shading):
-    """At the limits, the view on the axis through the cube's edge is lit the same at
-    every pixel, the exact Lambert value for flat shading (beyond the limits, pixels
-    showed the wrong face, unlit: 0.1)."""
-    frame = ombrage.render(flat_view(**camera), width=64, height=48, shading=shading, reflection="lambert")
-    assert frame.color[..., 3].min() == 1.0
-    colour = frame.color[..., :3]
-    if shading == "flat":
-        np.testing.assert_allclose(colour, 0.1 + 0.5 * np.sqrt(0.5), atol=1e-6)
-    else:                     # the vertex normals, averaged at the cube's corners, seen at one point
-        assert colour.min() > 0.2 and colour.max() - colour.min() < 1e-4
+def test_views_too_narrow_for_float64_are_errors_and_the_narrowest_accepted_are_right(shading):
+    """fov_y = 1e-15 was partly unlit, 1e-40 three-quarters black, an orthographic height of
+    1e-300 too: below the documented limits, an error with its reason; at the limits, the
+    view on the axis through the cube's edge is lit the same at every pixel (the exact
+    Lambert value with flat shading), where narrower views showed the wrong face, unlit."""
+    for camera, where, words in NARROW:
+        with pytest.raises(SceneError) as info:
+            ombrage.render(flat_view(**camera), width=32, height=24, shading=shading)
+        assert info.value.where == where and words in info.value.what, info.value.line()
+    for camera in NARROWEST:
+        frame = ombrage.render(flat_view(**camera), width=64, height=48, shading=shading, reflection="lambert")
+        assert frame.color[..., 3].min() == 1.0
+        colour = frame.color[..., :3]
+        if shading == "flat":
+            np.testing.assert_allclose(colour, 0.1 + 0.5 * np.sqrt(0.5), atol=1e-6)
+        else:                     # the vertex normals, averaged at the cube's corners, seen at one point
+            assert colour.min() > 0.2 and colour.max() - colour.min() < 1e-4
 
 
 def _sphere_world(k: int) -> Scene:

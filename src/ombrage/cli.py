@@ -153,14 +153,18 @@ INPUT_KINDS = {"scene file": "the scene file", "mesh file": "a mesh", "material 
 
 
 # The pre-flight memory estimate: bytes per sample (width x height x samples), per output
-# pixel and per texture texel, each at least the peak resident memory measured for it
-# (ru_maxrss of a fresh process beyond a warm-up render; 2 threads; tests/test_robustness.py
-# checks the estimate against such measurements, within 2x):
-BYTES_PER_SAMPLE = 48        # colour, depth, fragments, shading (measured 44: 208 B a pixel at 4 samples)
-BYTES_PER_NORMAL_SAMPLE = 150  # --aov normal: interpolated normals (measured 121 at 1 sample, 145 at 4)
-BYTES_PER_COMPONENT_SAMPLE = 50  # any of emission, ambient, diffuse, specular: all four (measured 48)
-BYTES_PER_OUTPUT_PIXEL = {".png": 36, ".exr": 36, ".npy": 8}  # encoding (measured PNG 33, .npy 4)
-BYTES_PER_DEPTH_PIXEL = {".png": 14, ".exr": 14, ".npy": 4}   # --aov depth, normalised (measured 12)
+# pixel and per texture texel, each at least the peak resident memory measured for it (the
+# peak beyond the resident memory after a warm-up render of the same kind, in a fresh
+# process: /proc/self/status VmHWM after clear_refs; 2 threads; a sphere and a plane;
+# 500x400 to 2000x2000, 1 to 9 samples). tests/test_robustness.py checks the estimate
+# against such measurements, within 2x. Measured, bytes a sample: 76 without AOVs as PNG,
+# 56 as .npy, 45 at 4 samples; 88 with depth; 124 with a lighting component (106-112 as
+# .npy); 197 with normal; 245 with normal and a component, or all six.
+BYTES_PER_SAMPLE = 48        # colour, depth, fragments, shading (45 a sample at 4 samples)
+BYTES_PER_NORMAL_SAMPLE = 150  # --aov normal: interpolated normals (197 - 45 at 4 samples)
+BYTES_PER_COMPONENT_SAMPLE = 56  # any of emission, ambient, diffuse, specular: all four at once
+BYTES_PER_OUTPUT_PIXEL = {".png": 36, ".exr": 36, ".npy": 12}  # encoding the image (PNG 31, .npy 11)
+BYTES_PER_DEPTH_PIXEL = {".png": 14, ".exr": 14, ".npy": 4}   # --aov depth, normalised for a PNG (12)
 # Textures: every texel of every texture costs this much more while a frame is rendered
 # (RGBA float32 levels, packed for the kernels; measured 16-67 bytes a texel, 1000^2 and
 # 3000^2 PNG textures, grey to RGBA, nearest to trilinear). To be lowered when the kernels

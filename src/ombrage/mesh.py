@@ -30,7 +30,7 @@ def unit_vectors(v: np.ndarray) -> np.ndarray:
         big = np.max(np.abs(v), axis=1, keepdims=True)
         exponent = np.frexp(np.where(np.isfinite(big) & (big > 0), big, 1.0))[1]
         scaled = np.ldexp(v, -exponent)                       # largest component in [0.5, 1)
-        length = np.sqrt(np.einsum("ij,ij->i", scaled, scaled))[:, None]
+        length = np.linalg.norm(scaled, axis=1, keepdims=True)   # as transforms.normalize: the same bits
         out = np.divide(scaled, length, out=np.zeros_like(v), where=length > 0)
     return np.where(np.isfinite(out), out, 0.0)
 

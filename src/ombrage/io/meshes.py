@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeshError, cut
-from .files import LIMITS, InputFiles, os_reason
+from .files import LIMITS, InputFiles, not_regular, os_reason
 
 __all__ = ["MeshPart", "MeshWarning", "load_mesh", "SUPPORTED_EXTENSIONS", "MAX_FILE_BYTES"]
 
@@ -433,6 +433,18 @@ def _read_mtls(src: _Source, libs) -> tuple[dict, bool]:
     return materials, loaded
 
 
+def _why_not(path: Path, kind: str = "image file") -> str:
+    """Why ``path`` cannot be read as a ``kind``, for a warning: "not found", "is a
+    directory, not an image file", "has a name too long for the file system", ..."""
+    try:
+        return not_regular(os.stat(path).st_mode, kind) or "not found"
+    except OSError as e:
+        reason = os_reason(e)
+        return "not found" if reason == "no such file" else reason
+    except ValueError:
+        return "not found"
+
+
 def _is_file(path: Path) -> bool:
     """Whether ``path`` names an existing regular file (False for a name too long, too)."""
     try:
@@ -505,7 +517,8 @@ def _mtl_map(material: dict, key: str, args: list, mtl: Path, src: _Source, no: 
     elif _is_file(mtl.parent / name):
         material[_MTL_MAPS[key]] = str((mtl.parent / name).resolve())
     else:
-        warnings.warn(f"{src.file}: {texture_name(rel, origin)} not found: loaded without it", MeshWarning)
+        warnings.warn(f"{src.file}: {texture_name(rel, origin)} {_why_not(mtl.parent / name)}: loaded without it",
+                      MeshWarning)
 
 
 def _ply_lists(a, file, elem: str) -> tuple[np.ndarray, np.ndarray]:
@@ -866,7 +879,8 @@ def _read_ply(src: _Source) -> list[MeshPart]:
     elif texture and _is_file(p.parent / texture):
         material = {"texture": str((p.parent / texture).resolve())}
     elif texture:
-        warnings.warn(f"{file}: {texture_name(texture)} not found: loaded without it", MeshWarning)
+        warnings.warn(f"{file}: {texture_name(texture)} {_why_not(p.parent / texture)}: loaded without it",
+                      MeshWarning)
     return [_part(file, p.stem, positions, faces, normals, uvs, colors, material)]
 
 

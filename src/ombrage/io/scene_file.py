@@ -27,6 +27,12 @@ number), shininess, opacity, halo (a table: color, density: a glowing volume), t
 file or a procedural table, see io/textures.py), texture_filter ("nearest", "bilinear",
 "trilinear"), texture_wrap ("repeat", "clamp", "mirror"); keys given override those of the
 mesh's own MTL/glTF material.
+
+Ranges where float64 and float32 cannot be right are errors with their reason: world
+coordinates (placed vertices, the camera, lights) at most 1e30 in magnitude and objects at
+least 1e-30 across (values.WORLD_LIMIT), fov_y at least 1e-6 degrees (camera.MIN_FOV_Y),
+an orthographic height at least 1e-9 of the scene's size around the camera. The files a
+scene names follow one policy (docs/files.md): ``load_scene(path, confine=folder)``.
 """
 
 from __future__ import annotations
