@@ -88,28 +88,14 @@ def _figures(args) -> None:
 
 def _render(args) -> None:
     from .errors import SceneError
-    from .frame import AOVS
     from .io.files import os_reason
-    from .io.images import IMAGE_SUFFIXES
     from .io.scene_file import load_scene
     from .renderer import render
 
     out, source = Path(args.output), Path(args.input)
     aovs = list(dict.fromkeys(a.strip() for a in args.aov.split(",") if a.strip()))
     targets = [out] + [out.with_name(f"{out.stem}.{name}{out.suffix}") for name in aovs]
-    for target in targets:
-        if _same_file(target, source):
-            raise SceneError("refusing to overwrite the input file", str(target))
-        if target.is_dir():
-            raise SceneError("is a directory, not an image file", str(target))
-    if not out.parent.is_dir():
-        raise SceneError(f"the output folder {str(out.parent)!r} does not exist", str(out))
-    if out.suffix.lower() not in IMAGE_SUFFIXES:
-        raise SceneError(f"unknown image format {cut(out.suffix or '(none)')!r}; use one of {', '.join(IMAGE_SUFFIXES)}",
-                         str(out))
-    for name in aovs:
-        if name not in AOVS:
-            raise SceneError(f"unknown AOV {cut(name)!r}; choose from {', '.join(AOVS)}", where="--aov")
+    _check_outputs(targets, source, aovs)
     try:
         scene = load_scene(source)
     except OSError as e:                          # a last net: every reader names the file it cannot read
@@ -137,6 +123,29 @@ def _render(args) -> None:
     frame = render(scene, aovs=aovs, **overrides)
     _check_finite(frame, out)
     _write_all(frame, out, aovs, args.bits, args.alpha)
+
+
+def _check_outputs(targets: list, source: Path, aovs: list) -> None:
+    """SceneError for an output that cannot be written: the input itself, a folder, a
+    missing folder, an unknown format or AOV (before the scene is even read)."""
+    from .errors import SceneError
+    from .frame import AOVS
+    from .io.images import IMAGE_SUFFIXES
+
+    out = targets[0]
+    for target in targets:
+        if _same_file(target, source):
+            raise SceneError("refusing to overwrite the input file", str(target))
+        if target.is_dir():
+            raise SceneError("is a directory, not an image file", str(target))
+    if not out.parent.is_dir():
+        raise SceneError(f"the output folder {str(out.parent)!r} does not exist", str(out))
+    if out.suffix.lower() not in IMAGE_SUFFIXES:
+        raise SceneError(f"unknown image format {cut(out.suffix or '(none)')!r}; use one of {', '.join(IMAGE_SUFFIXES)}",
+                         str(out))
+    for name in aovs:
+        if name not in AOVS:
+            raise SceneError(f"unknown AOV {cut(name)!r}; choose from {', '.join(AOVS)}", where="--aov")
 
 
 def _same_file(a: Path, b: Path) -> bool:

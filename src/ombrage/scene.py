@@ -51,7 +51,7 @@ class RenderSettings:
         width, height = (integer(getattr(self, key), f"{where}.{key}", 1) for key in ("width", "height"))
         if width * height > MAX_PIXELS:
             raise SceneError(f"{width}x{height} is too large: its buffers would need "
-                             f"{width * height * BYTES_PER_PIXEL / 2**30:.1f} GiB (at most {MAX_PIXELS} pixels)",
+                             f"{_gib(width * height * BYTES_PER_PIXEL)} GiB (at most {MAX_PIXELS} pixels)",
                              where=f"{where}.width")
         names = {key: choice(getattr(self, key), f"{where}.{key}", allowed)
                  for key, allowed in (("shading", SHADINGS), ("reflection", REFLECTIONS), ("encoding", ENCODINGS))}
@@ -64,7 +64,7 @@ class RenderSettings:
             raise SceneError(f"must be 1, 4, 9 or 16, got {samples}", where=f"{where}.samples")
         if width * height * samples > MAX_PIXELS:     # supersampling renders samples x pixels
             raise SceneError(f"{width}x{height} with {samples} samples per pixel is too large: its "
-                             f"buffers would need {width * height * samples * BYTES_PER_PIXEL / 2**30:.1f} GiB "
+                             f"buffers would need {_gib(width * height * samples * BYTES_PER_PIXEL)} GiB "
                              f"(at most {MAX_PIXELS} samples in all)", where=f"{where}.samples")
         threads = None if self.threads is None else integer(self.threads, f"{where}.threads", 1)
         return RenderSettings(width=width, height=height, background=background, threads=threads, samples=samples,
@@ -73,6 +73,11 @@ class RenderSettings:
     def check(self, where: str = "render") -> None:
         """Raise SceneError naming the first bad setting."""
         self.validated(where)
+
+
+def _gib(n: int) -> str:
+    """``n`` bytes in GiB for a message (a Python int of any size: never an OverflowError)."""
+    return f"{n / 2**30:.1f}" if n < 2**1000 else f"about 10^{len(str(n >> 30)) - 1}"
 
 
 @dataclass
