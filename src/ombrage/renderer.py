@@ -52,7 +52,7 @@ def render(scene: Scene, aovs=(), **overrides) -> Frame:
     names = [f.name for f in dataclasses.fields(RenderSettings)]
     unknown = sorted(set(overrides) - set(names))
     if unknown:
-        near = difflib.get_close_matches(unknown[0], names, n=1)
+        near = difflib.get_close_matches(unknown[0], names, n=1) if len(unknown[0]) < 64 else []
         hint = f"; did you mean {near[0]!r}?" if near else f"; valid settings: {', '.join(names)}"
         raise SceneError(f"unknown render setting {cut(unknown[0])!r}{hint}", file=scene.source, where="render")
     aovs = (aovs,) if isinstance(aovs, str) else aovs
