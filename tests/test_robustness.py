@@ -1288,9 +1288,6 @@ def test_a_mesh_at_any_scale_keeps_its_normals(tmp_path, k, shading):
                           _bare(tmp_path, "one.obj", _sphere_obj(0), shading))
 
 
-@pytest.mark.xfail(strict=True, reason="needs kernel change: pipeline/vertex.py must scale the normal matrix "
-                   "inv(M)^T by a power of two (np.ldexp by -frexp of its largest entry) before transform_vertices "
-                   "squares the transformed normal: a fit scale of 2**-515 gives a normal matrix of 2**515")
 @pytest.mark.parametrize("k", [515, 800, -600, -800])
 def test_a_mesh_fitted_from_beyond_2_to_the_512_keeps_its_normals(tmp_path, k):
     assert np.array_equal(_bare(tmp_path, "k.obj", _sphere_obj(k)), _bare(tmp_path, "one.obj", _sphere_obj(0)))

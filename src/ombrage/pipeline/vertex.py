@@ -94,7 +94,7 @@ def gather(objects, view: View) -> Geometry:
         mesh = obj.mesh
         _check_mesh(mesh, f"objects[{index}]")
         m = obj.world_from_object()
-        normal_matrix = np.ascontiguousarray(np.linalg.inv(m[:3, :3]).T)
+        normal_matrix = _scaled(np.linalg.inv(m[:3, :3]).T)
         parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), m,
                      normal_matrix, view.clip_from_world, eye_forward, v0, p_world, n_world, clip, view_depth,
                      grain=20_000)
@@ -114,6 +114,16 @@ def gather(objects, view: View) -> Geometry:
     opacity = np.where(materials[:, M_ALPHA_MODE] == ALPHA_MASK, 1.0, materials[:, M_OPACITY])
     return Geometry(p_world, n_world, clip, view_depth, faces, face_material, vertex_material, materials,
                     uv, vcolor, maps, textures, layered, halo, alpha_q(opacity, halo[:, H_DENSITY] > 0))
+
+
+def _scaled(matrix: np.ndarray) -> np.ndarray:
+    """matrix times the power of two that brings its largest entry into [0.5, 1): exact, and
+    the kernel renormalises the normals it transforms, so only overflow changes (a mesh fitted
+    from 2**515 has a normal matrix of 2**515, whose products would square to inf)."""
+    largest = np.abs(matrix).max()
+    if not np.isfinite(largest) or largest == 0:
+        return np.ascontiguousarray(matrix)
+    return np.ascontiguousarray(np.ldexp(matrix, -np.frexp(largest)[1]))
 
 
 def _check_mesh(mesh, where: str) -> None:
