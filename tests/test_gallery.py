@@ -20,12 +20,12 @@ except ImportError:  # not installed: use the source tree
 from ombrage.cli import main  # noqa: E402
 from ombrage.errors import SceneError  # noqa: E402
 from ombrage.gallery import FIGURES, build_gallery, checks, plots  # noqa: E402
-from ombrage.gallery.build import figures_folder  # noqa: E402
+from ombrage.gallery.build import _assets, figures_folder  # noqa: E402
 from ombrage.gallery.compose import GAP, read_png  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENES = ROOT / "examples" / "figures"
-BUNNY = ROOT.parent / "shared" / "data" / "meshes" / "stanford-bunny.obj"
+SCENES = ROOT / "src" / "ombrage" / "gallery" / "scenes"
+COURSE = ROOT.parent / "shared" / "course" / "illumination.md"
 WIDTH = 96                      # CI size: every panel 96 pixels wide
 
 
@@ -43,6 +43,34 @@ def test_the_scene_files_are_where_the_gallery_looks():
     assert figures_folder().resolve() == SCENES.resolve()
 
 
+def test_the_scene_files_are_package_data():
+    """pyproject.toml ships gallery/scenes/ (its .toml files and meshes/) with the package."""
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    data = project["tool"]["setuptools"]["package-data"]
+    assert "py.typed" in data["ombrage"] and (ROOT / "src" / "ombrage" / "py.typed").is_file()
+    patterns = data["ombrage.gallery"]
+    for path in SCENES.rglob("*"):
+        if path.is_file():
+            rel = path.relative_to(SCENES.parent).as_posix()
+            assert any(Path(rel).match(p) for p in patterns), rel
+
+
+def test_shipped_scenes_read_only_shipped_files():
+    """The gallery's scenes and examples/*.toml read files of their own folder only (no
+    ../shared), and every file they name is there."""
+    for scene in sorted(SCENES.glob("*.toml")) + sorted((ROOT / "examples").glob("*.toml")):
+        for asset in _assets(scene):
+            assert asset.is_file(), (scene.name, asset)
+            assert asset.is_relative_to(scene.parent.resolve()), (scene.name, asset)
+
+
+def test_the_package_s_copy_of_spot_is_the_examples_one():
+    for name in ("spot.obj", "spot_texture.png", "spot_README.txt"):
+        assert (SCENES / "meshes" / name).read_bytes() == (ROOT / "examples" / "meshes" / name).read_bytes(), name
+
+
 def test_every_scene_file_is_in_a_figure_and_every_figure_scene_exists():
     used = {s for f in FIGURES for s in f.scenes}
     on_disk = {p.stem for p in SCENES.glob("*.toml")}
@@ -53,9 +81,6 @@ def test_every_scene_file_is_in_a_figure_and_every_figure_scene_exists():
 def test_every_figure_is_rendered(gallery):
     for result in gallery.figures:
         fig = result.figure
-        if fig.id == "shading" and not BUNNY.exists():
-            assert result.skipped and "no such mesh file" in result.skipped
-            continue
         if any(p.plot for p in fig.panels) and not plots.available():
             continue
         assert result.skipped is None, (fig.id, result.skipped)
@@ -68,18 +93,21 @@ def test_every_figure_is_rendered(gallery):
                 assert read_png(gallery.folder / panel.image).shape[:2] == (WIDTH * 3 // 4, WIDTH)
 
 
-def test_the_course_figures_issue_6_asks_for_are_there():
+def test_every_figure_of_the_course_is_in_the_gallery():
     ids = {f.id for f in FIGURES}
-    assert {"fig02", "fig04", "fig05", "fig07", "fig08", "fig09", "fig10", "fig12", "fig13", "fig14", "fig15",
-            "fig16", "shading", "colour", "transparency", "halo", "perspective", "spot", "attenuation"} <= ids
+    assert {f"fig{n:02d}" for n in range(1, 17)} | {"shading", "colour", "transparency", "halo", "perspective",
+                                                    "spot", "attenuation"} <= ids
+    if COURSE.is_file():                        # the course itself (beside the repository): every "Figure N:"
+        numbers = {int(n) for n in re.findall(r"^Figure (\d+):", COURSE.read_text(encoding="utf-8"), re.M)}
+        assert numbers and {f"fig{n:02d}" for n in numbers} <= ids, sorted(numbers)
 
 
 def test_the_numeric_checks_pass(gallery):
     results = gallery.checks
     names = {c.figure for c in results}
-    assert {"fig05", "fig07", "fig10", "fig16", "fig14", "fig09", "fig12", "attenuation", "transparency",
-            "perspective"} <= names
-    assert len(results) >= 20
+    assert {"fig01", "fig03", "fig05", "fig06", "fig07", "fig10", "fig11", "fig16", "fig14", "fig09", "fig12",
+            "attenuation", "transparency", "perspective"} <= names
+    assert len(results) >= 30
     failed = [f"{c.figure}: {c.name}: {c.message}" for c in results if not c.passed]
     assert not failed, "\n".join(failed)
 
@@ -92,8 +120,8 @@ def test_figure_5_7_10_numbers_are_the_course_s(gallery):
     assert by_name["fig10_components: ambient + diffuse + specular = total"].passed
 
 
-def test_no_warning_but_the_missing_bunny(gallery):
-    expected = [] if BUNNY.exists() else ["figure shading skipped"]
+def test_no_warning(gallery):
+    expected = []
     try:
         import matplotlib  # noqa: F401
     except ImportError:                      # an optional dependency: its plot panels are skipped
@@ -120,17 +148,19 @@ def test_index_has_captions_sections_and_scene_links(gallery):
         assert escape(fig.caption_fr) in html and escape(fig.caption_en) in html
         assert f"section {fig.section}" in html
         for scene in fig.scenes if not result.skipped else ():
-            assert f'href="scenes/figures/{scene}.toml"' in html, scene
+            assert f'href="scenes/{scene}.toml"' in html, scene
     assert "numeric checks" in html
 
 
 def test_copied_scene_files_render_where_they_are(gallery, tmp_path):
     """scenes/ holds the scene files and what they read, so they render from there."""
-    copy = gallery.folder / "scenes" / "figures" / "fig02_shaded_textured.toml"
+    copy = gallery.folder / "scenes" / "fig02_shaded_textured.toml"
     assert copy.read_bytes() == (SCENES / "fig02_shaded_textured.toml").read_bytes()
     assert (gallery.folder / "scenes" / "meshes" / "spot.obj").is_file()
     assert (gallery.folder / "scenes" / "meshes" / "spot_texture.png").is_file()
-    assert (gallery.folder / "scenes" / "figures" / "meshes" / "triangle_rgb.obj").is_file()
+    assert (gallery.folder / "scenes" / "meshes" / "triangle_rgb.obj").is_file()
+    copied = {p.stem for p in (gallery.folder / "scenes").glob("*.toml")}
+    assert copied == {s for f in FIGURES for s in f.scenes}
     out = tmp_path / "cow.png"
     assert main(["render", str(copy), "-o", str(out), "--width", str(WIDTH), "--height", str(WIDTH * 3 // 4)]) == 0
     assert np.array_equal(read_png(out), read_png(gallery.folder / "panels" / "fig02_shaded_textured.png"))
@@ -139,7 +169,11 @@ def test_copied_scene_files_render_where_they_are(gallery, tmp_path):
 @pytest.mark.parametrize("scene, aov", [("fig05_pa_0.25", None), ("fig10_components", "specular"),
                                         ("fig10_components", None), ("fig04_spot", None),
                                         ("transparency_t_0.50", None), ("halo_light", None),
-                                        ("fig13_coarse_vertex", None), ("perspective_affine", None)])
+                                        ("fig13_coarse_vertex", None), ("perspective_affine", None),
+                                        ("fig01_pipeline", None), ("fig01_pipeline", "depth"),
+                                        ("fig03_arriving", None), ("fig03_shaded", "specular"),
+                                        ("fig06_theta_45", None), ("fig11_coarse_gouraud", None),
+                                        ("fig11_local_sphere", None), ("shading_spot_flat_closeup", None)])
 def test_ombrage_render_of_the_scene_file_gives_the_panel(gallery, tmp_path, capsys, scene, aov):
     out = tmp_path / f"{scene}.png"
     argv = ["render", str(SCENES / f"{scene}.toml"), "-o", str(out), "--width", str(WIDTH),
@@ -329,3 +363,138 @@ def test_perceived_profile_overshoots_at_edges_only():
     seen = plots.perceived_profile(step, surround=5.0)
     assert np.allclose(seen[:20], 0.2) and np.allclose(seen[-20:], 0.8)
     assert seen[:50].min() < 0.2 - 0.05 and seen[50:].max() > 0.8 + 0.05            # the Mach bands
+
+
+# ----------------------------------------------------------------------------- figure 1: the stages
+
+def test_pipeline_stages_are_the_render_s(tmp_path):
+    """The stages' vertices are the scene's vertices projected by the camera's matrices,
+    their triangles are the faces kept plus clipping's pieces, and the fragments and depth
+    are those of the frame ombrage.render gives."""
+    from ombrage import load_scene, transforms
+    from ombrage.gallery.stages import pipeline_stages
+
+    scene = load_scene(SCENES / "fig01_pipeline.toml")
+    st = pipeline_stages(scene, 120, 90)
+    assert st.face.shape == st.depth.shape == (90, 120) and st.color.shape == (90, 120, 4)
+    world = np.concatenate([transforms.transform_points(o.world_from_object(), o.mesh.positions)
+                            for o in scene.objects])
+    m = scene.camera.clip_from_view(120 / 90) @ scene.camera.view_from_world()
+    clip = np.concatenate([world, np.ones((len(world), 1))], axis=1) @ m.T
+    ndc = clip[:, :3] / clip[:, 3:4]
+    expected = np.stack([(ndc[:, 0] + 1) * 60, (1 - ndc[:, 1]) * 45], axis=1)
+    assert np.allclose(st.vertices, expected, rtol=0, atol=1e-6)
+    assert np.array_equal(st.vertex_inside, np.all(np.abs(ndc) <= 1, axis=1) & (clip[:, 3] > 0))
+    assert (~st.vertex_inside).any() and st.vertex_inside.any()            # some beyond the far plane
+    n_faces = sum(len(o.mesh.faces) for o in scene.objects)
+    assert st.faces_cut > 0 and st.is_piece.sum() >= st.faces_cut
+    assert len(st.triangles) == n_faces - st.faces_cut - st.faces_dropped + st.is_piece.sum()
+    assert np.array_equal(st.depth, st.frame_depth)
+    assert np.array_equal(st.face >= 0, st.color[..., 3] > 0)
+    assert st.triangle_depth[st.is_piece].max() == pytest.approx(scene.camera.far)   # cut at the far plane
+
+
+def test_stage_images_show_the_stages():
+    from ombrage import load_scene
+    from ombrage.gallery import stage_images
+    from ombrage.gallery.stages import pipeline_stages
+
+    scene = load_scene(SCENES / "fig01_pipeline.toml")
+    st = pipeline_stages(scene, 160, 120)
+    bg = np.round(255 * np.asarray(scene.render.background)).astype(np.uint8)
+    for name, draw in stage_images.STAGE_IMAGES.items():
+        img = draw(st, scene.render.background)
+        assert img.shape == (120, 160, 3) and img.dtype == np.uint8, name
+        assert np.any(img != bg, axis=2).any(), name
+    wire = stage_images.triangles_image(st, scene.render.background)
+    assert np.all(wire == stage_images.PIECE, axis=2).any()                  # the pieces are drawn, orange
+    frags = stage_images.fragments_image(st, scene.render.background)
+    assert np.array_equal(np.all(frags == bg, axis=2), st.face < 0)          # background exactly where no fragment
+    colors = stage_images.triangle_colors(st.face)
+    same_face = st.face[:, 1:] == st.face[:, :-1]
+    same_color = np.all(colors[:, 1:] == colors[:, :-1], axis=2)
+    assert np.array_equal(same_color[same_face], np.ones(same_face.sum(), bool))   # one colour per triangle
+    assert len(np.unique(colors[st.face >= 0].reshape(-1, 3), axis=0)) > 50
+
+
+# ----------------------------------------------------------------------------- new checks fail when wrong
+
+def test_figure_1_3_6_11_checks_fail_on_wrong_arrays():
+    a = np.arange(12.0).reshape(3, 4)
+    assert checks.check_identical(a, a.copy()).passed
+    b = a.copy()
+    b[1, 2] = np.nextafter(b[1, 2], 99)
+    assert not checks.check_identical(a, b).passed
+    assert not checks.check_identical(a, a[:2]).passed
+
+    assert checks.check_between_planes(np.array([[0.1, 2.0, 3.4]]), 0.1, 3.4).passed
+    assert not checks.check_between_planes(np.array([[0.1, 2.0, 3.41]]), 0.1, 3.4).passed
+    assert not checks.check_between_planes(np.zeros((0, 3)), 0.1, 3.4).passed       # nothing was clipped
+
+    arriving = np.full((4, 4, 3), 0.5)
+    factors = [(0.8, 0.1, 0.1), (0.2, 0.2, 0.9)]
+    leaving = arriving * np.array(factors[0])
+    leaving[2:] = arriving[2:] * np.array(factors[1])
+    lit = np.ones((4, 4), bool)
+    assert checks.check_ratio_in_set(leaving, arriving, factors, lit).passed
+    leaving[0, 0] *= 1.01                                                   # one pixel is not p_d E
+    assert not checks.check_ratio_in_set(leaving, arriving, factors, lit).passed
+    assert not checks.check_ratio_in_set(leaving, arriving, factors, np.zeros((4, 4), bool)).passed
+
+    assert checks.check_matches(a, a + 1e-7, a > 3).passed
+    assert not checks.check_matches(a, a * np.cos(0.1), a > 3).passed
+
+    assert checks.check_same_energy([1.0, 1.004, 0.997], 1.0, 0.01, ["0", "30", "60"]).passed
+    assert not checks.check_same_energy([1.0, 1.004, 0.5], 1.0, 0.01, ["0", "30", "60"]).passed   # no cos law
+
+    assert checks.check_decreasing([0.08, 0.06, 0.04], "abc").passed
+    assert not checks.check_decreasing([0.08, 0.04, 0.06], "abc").passed
+
+    floor = np.full((6, 6, 4), 0.6, np.float32)
+    with_sphere = floor.copy()
+    with_sphere[:2, :2] = 0.1                                               # the sphere
+    same = np.ones((6, 6), bool)
+    same[:2, :2] = False
+    shadow = np.zeros((6, 6), bool)
+    shadow[2:4, 2:4] = True
+    assert checks.check_unlit_shadow(floor, with_sphere, same, shadow).passed
+    shaded = with_sphere.copy()
+    shaded[3, 3, :3] = 0.3                                                  # a shadow: not a local model
+    assert not checks.check_unlit_shadow(floor, shaded, same, shadow).passed
+    assert not checks.check_unlit_shadow(floor, with_sphere, same, np.zeros((6, 6), bool)).passed
+
+
+def _edited_copies(tmp_path, names, edit):
+    source = tmp_path / "scenes"
+    source.mkdir()
+    for name in names:
+        text = (SCENES / f"{name}.toml").read_text(encoding="utf-8")
+        (source / f"{name}.toml").write_text(edit(name, text), encoding="utf-8")
+    return source
+
+
+def test_figure_6_check_fails_without_the_cosine(tmp_path):
+    """Half the light at 60 degrees (F_a doubled there) breaks the energy check, and only
+    it: the pixel-by-pixel check reads F_a from the scene and still holds."""
+    names = FIGURES[[f.id for f in FIGURES].index("fig06")].scenes
+
+    def edit(name, text):
+        return text.replace("attenuation = [0.0, 0.0, 1.0]", "attenuation = [0.0, 0.0, 2.0]") \
+            if name.endswith("60") else text
+
+    with pytest.warns(UserWarning, match="numeric check"):
+        result = build_gallery(tmp_path / "g", only=["fig06"], width=64, source=_edited_copies(tmp_path, names, edit))
+    failed = [c.name for c in result.checks if not c.passed]
+    assert failed == ["fig06: the energy on the patch is the same at every angle"], failed
+
+
+def test_figure_11_check_fails_when_no_shadow_would_show(tmp_path):
+    names = FIGURES[[f.id for f in FIGURES].index("fig11")].scenes
+
+    def edit(name, text):                       # the light below the floor: nothing to shadow
+        return text.replace("position = [-1.0, 0.45, 0.75]", "position = [-1.0, -2.0, 0.75]")
+
+    with pytest.warns(UserWarning, match="numeric check"):
+        result = build_gallery(tmp_path / "g", only=["fig11"], width=48, source=_edited_copies(tmp_path, names, edit))
+    failed = [c for c in result.checks if not c.passed]
+    assert len(failed) == 1 and "no visible floor pixel lies where the shadow would be" in failed[0].message

@@ -67,7 +67,7 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--samples", type=int, choices=(1, 4, 9, 16), help="supersampling: samples per pixel")
     figures = commands.add_parser("figures", help="render the course's figures into a gallery (PNG + index.html)",
                                   description="Render every figure of the course that can be rendered, each from "
-                                  "its scene file under examples/figures/, into DIR with an index.html.")
+                                  "its scene file (shipped with ombrage), into DIR with an index.html.")
     figures.add_argument("-o", "--output", required=True, metavar="DIR", help="folder to write (created if needed)")
     figures.add_argument("--only", default="", metavar="LIST", help="comma-separated figure ids, e.g. fig10,fig14")
     figures.add_argument("--width", type=_positive_int, help="override every figure's width (height keeps the aspect)")

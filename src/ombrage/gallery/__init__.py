@@ -1,10 +1,11 @@
 """The course as a gallery: every figure that can be rendered, from scene files.
 
 ``ombrage figures -o DIR [--only fig10,fig14] [--width W] [--list]`` calls
-``build_gallery``. Each rendered panel is one scene file under ``examples/figures/``
-(``ombrage render`` of it gives the same image); catalogue.py lists the figures,
-checks.py the course's numbers checked on the renders, plots.py the matplotlib plots
-(optional), compose.py the layout, html.py the index page.
+``build_gallery``. Each rendered panel is one scene file of ``scenes/`` (package data,
+installed with ombrage; ``ombrage render`` of it gives the same image); catalogue.py
+lists the figures, checks.py the course's numbers checked on the renders, plots.py the
+matplotlib plots (optional), stages.py and stage_images.py figure 1's pipeline stages,
+compose.py the layout, html.py the index page.
 """
 
 from __future__ import annotations

@@ -8,12 +8,14 @@ import shutil
 import time
 import warnings
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 
 from ..errors import MeshError, OmbrageError, SceneError
 from . import checks as _checks
 from . import compose, plots
 from .catalogue import FIGURES, Figure, Panel
+from .stage_images import STAGE_IMAGES
 
 __all__ = ["build_gallery", "figures_folder", "Renders", "Rendered", "Gallery", "FigureResult", "PanelResult",
            "LIGHTING_AOVS", "THUMB_WIDTH"]
@@ -24,11 +26,12 @@ TEXTURE_KEYS = ("texture", "specular_map", "emission_map", "opacity_map")
 
 
 def figures_folder() -> Path:
-    """examples/figures/ of the source tree (or $OMBRAGE_FIGURES)."""
+    """The figures' scene files: the package's ``gallery/scenes/`` (installed with it), or
+    $OMBRAGE_FIGURES when set (a folder of edited copies)."""
     env = os.environ.get("OMBRAGE_FIGURES", "").strip()
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[3] / "examples" / "figures"
+    return Path(str(resources.files(__package__) / "scenes"))
 
 
 @dataclass
@@ -46,7 +49,7 @@ class Renders:
     def __init__(self, folder: Path, width: int | None = None) -> None:
         self.folder = Path(folder)
         self.width = width
-        self._scenes, self._renders = {}, {}
+        self._scenes, self._renders, self._stages = {}, {}, {}
 
     def path(self, name: str) -> Path:
         return self.folder / f"{name}.toml"
@@ -76,6 +79,15 @@ class Renders:
             frame = render(scene, aovs=LIGHTING_AOVS, **overrides)
             self._renders[name] = Rendered(name, scene, frame, time.perf_counter() - start)
         return self._renders[name]
+
+    def stages(self, name: str):
+        """The pipeline's stages on scene ``name`` (figure 1), at the same size as its render."""
+        if name not in self._stages:
+            from .stages import pipeline_stages
+
+            size = self.size(name)
+            self._stages[name] = pipeline_stages(self.scene(name), *(size or (None, None)))
+        return self._stages[name]
 
     def __contains__(self, name: str) -> bool:
         return name in self._renders
@@ -187,74 +199,95 @@ def _copy(src: Path, dst: Path) -> None:
 
 
 def _copy_scene(source: Path, name: str, scenes_out: Path, notes: list) -> str:
-    """Copies examples/figures/NAME.toml to DIR/scenes/figures/ with the files it names
-    that lie under examples/ (so relative paths keep working); returns the link."""
-    root = source.parent.resolve()                          # examples/
-    scene_file = source / f"{name}.toml"
-    rel = scene_file.resolve().relative_to(root)
-    _copy(scene_file, scenes_out / rel)
+    """Copies SOURCE/NAME.toml to DIR/scenes/ with the files it names that lie under SOURCE
+    (so its relative paths keep working there); returns the link."""
+    root = source.resolve()
+    scene_file = root / f"{name}.toml"
+    _copy(scene_file, scenes_out / scene_file.name)
     for asset in _assets(scene_file):
         try:
             asset_rel = asset.relative_to(root)
         except ValueError:
-            note = f"{name}.toml reads {asset.name} from outside examples/ (not copied)"
+            note = f"{name}.toml reads {asset.name} from outside the scenes' folder (not copied)"
             if note not in notes:
                 notes.append(note)
             continue
         if asset.is_file() and not (scenes_out / asset_rel).exists():
             _copy(asset, scenes_out / asset_rel)
-    return f"scenes/{rel.as_posix()}"
+    return f"scenes/{scene_file.name}"
 
 
 def _font_size(height: int) -> int:
     return max(8, int(round(height * 0.055)))
 
 
-def _build_figure(fig: Figure, renders: Renders, source: Path, out: Path, can_plot: bool) -> FigureResult:
+@dataclass
+class _Build:
+    """What every panel of a build reads: the renders, the scene files' folder, the output."""
+
+    renders: Renders
+    source: Path
+    out: Path
+    can_plot: bool
+    saved: set = field(default_factory=set)      # panel keys written by this build
+
+
+def _plot_panel(fig: Figure, panel: Panel, b: _Build):
+    """(image, PanelResult) for a matplotlib panel, sized like the figure's first render."""
+    renders = b.renders
+    ref = next((p for p in fig.panels if p.scene), None)
+    if ref is not None:
+        w0, h0 = renders.size(ref.scene) or (renders.scene(ref.scene).render.width,
+                                             renders.scene(ref.scene).render.height)
+    else:
+        w0, h0 = (renders.width, int(round(renders.width * 0.75))) if renders.width else (320, 240)
+    img = plots.draw(panel.plot, renders, max(1, int(round(w0 * panel.width))), h0)
+    rel = f"panels/{fig.id}_{panel.plot}.png"
+    compose.save_png(b.out / rel, img)
+    return img, PanelResult(panel, rel, None, None)
+
+
+def _scene_panel(panel: Panel, b: _Build, notes: list):
+    """(image, PanelResult) for a render (or one of its AOVs) or a pipeline stage of a scene."""
+    rel = f"panels/{panel.key}.png"
+    target = b.out / rel
+    if panel.key not in b.saved:
+        b.saved.add(panel.key)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if panel.stage:
+            scene = b.renders.scene(panel.scene)
+            image = STAGE_IMAGES[panel.stage](b.renders.stages(panel.scene), scene.render.background)
+            compose.save_png(target, image)
+        elif panel.aov:
+            b.renders[panel.scene].frame.save_aovs(b.out / "panels" / f"{panel.scene}.png", [panel.aov])
+        else:
+            b.renders[panel.scene].frame.save(target)
+    link = _copy_scene(b.source, panel.scene, b.out / "scenes", notes)
+    command = None if panel.stage else _command(b.renders, panel, link)
+    return compose.read_png(target), PanelResult(panel, rel, link, command)
+
+
+def _build_figure(fig: Figure, b: _Build) -> FigureResult:
     result = FigureResult(fig)
     start = time.perf_counter()
-    rows, tiles, saved = [], [], {}
-    panels_out = out / "panels"
+    rows, tiles = [], []
     for row in fig.rows:
         row_tiles = []
         for panel in row:
-            if panel.plot:
-                if not can_plot:
-                    result.notes.append(f"plot '{panel.label}' skipped: matplotlib is not installed")
-                    continue
-                ref = next((p for p in fig.panels if p.scene), None)
-                if ref is not None:
-                    w0, h0 = renders.size(ref.scene) or (renders.scene(ref.scene).render.width,
-                                                         renders.scene(ref.scene).render.height)
-                else:
-                    w0, h0 = (renders.width, int(round(renders.width * 0.75))) if renders.width else (320, 240)
-                img = plots.draw(panel.plot, renders, max(1, int(round(w0 * panel.width))), h0)
-                rel = f"panels/{fig.id}_{panel.plot}.png"
-                compose.save_png(out / rel, img)
-                result.panels.append(PanelResult(panel, rel, None, None))
-            else:
-                r = renders[panel.scene]
-                base = panels_out / f"{panel.scene}.png"
-                if panel.key not in saved:
-                    panels_out.mkdir(parents=True, exist_ok=True)
-                    if panel.aov:
-                        r.frame.save_aovs(base, [panel.aov])
-                    else:
-                        r.frame.save(base)
-                    saved[panel.key] = True
-                rel = f"panels/{panel.key}.png"
-                img = compose.read_png(out / rel)
-                link = _copy_scene(source, panel.scene, out / "scenes", result.notes)
-                result.panels.append(PanelResult(panel, rel, link, _command(renders, panel, link)))
+            if panel.plot and not b.can_plot:
+                result.notes.append(f"plot '{panel.label}' skipped: matplotlib is not installed")
+                continue
+            img, panel_result = _plot_panel(fig, panel, b) if panel.plot else _scene_panel(panel, b, result.notes)
+            result.panels.append(panel_result)
             tiles.append(img)
             row_tiles.append(compose.labelled(img, panel.label, _font_size(img.shape[0])))
         rows.append(row_tiles)
-    result.checks = _checks.run_checks(fig, renders)
+    result.checks = _checks.run_checks(fig, b.renders)
     if tiles:
-        compose.save_png(out / f"{fig.id}.png", compose.compose(rows))
+        compose.save_png(b.out / f"{fig.id}.png", compose.compose(rows))
         result.image = f"{fig.id}.png"
-        (out / "thumbs").mkdir(exist_ok=True)
-        compose.save_png(out / "thumbs" / f"{fig.id}.png", compose.thumbnail(tiles, THUMB_WIDTH), optimize=True)
+        (b.out / "thumbs").mkdir(exist_ok=True)
+        compose.save_png(b.out / "thumbs" / f"{fig.id}.png", compose.thumbnail(tiles, THUMB_WIDTH), optimize=True)
         result.thumbnail = f"thumbs/{fig.id}.png"
     else:
         result.skipped = "; ".join(result.notes) or "nothing to draw"
@@ -270,7 +303,7 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
 
     only: figure ids (``--only``); width: every panel this wide, heights keeping their
     aspect (``--width``); list_only: only return the figure list (lines to print).
-    source: the folder of the figure scenes (default: examples/figures of the checkout).
+    source: the folder of the figure scenes (default: ``figures_folder()``, the package's).
     Returns a Gallery (its figures' results and checks). Raises SceneError for an
     unknown figure id or a scene file that cannot be rendered; a figure whose scene needs
     a key this version lacks, or a mesh that is not there, is skipped with a warning.
@@ -282,8 +315,8 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
         raise SceneError(f"must be a positive integer, got {width!r}", where="--width")
     source = Path(source) if source is not None else figures_folder()
     if not source.is_dir():
-        raise SceneError("the figures' scene files are not there (the gallery needs the source tree's "
-                         "examples/figures/, or OMBRAGE_FIGURES set to it)", str(source))
+        raise SceneError("the figures' scene files are not there (a folder of scene files is needed: "
+                         "the package's gallery/scenes/, or OMBRAGE_FIGURES set to one)", str(source))
     out = Path(folder)
     if out.exists() and not out.is_dir():
         raise SceneError("exists and is not a folder", str(out))
@@ -293,11 +326,11 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
         warnings.warn("matplotlib is not installed: the plot panels are skipped "
                       "(pip install matplotlib)", UserWarning)
     start = time.perf_counter()
-    renders = Renders(source, width)
+    build = _Build(Renders(source, width), source, out, can_plot)
     results = []
     for fig in figures:
         try:
-            results.append(_build_figure(fig, renders, source, out, can_plot))
+            results.append(_build_figure(fig, build))
         except OmbrageError as error:
             if not _skippable(error):
                 raise

@@ -1,11 +1,12 @@
 """The figures of the course the gallery reproduces: what each shows, in French and
-English, the section it illustrates, and the scene files (under ``examples/figures/``)
-of its panels.
+English, the section it illustrates, and the scene files (``gallery/scenes/`` of the
+package, installed with it) of its panels.
 
-Every rendered panel is one scene file: ``ombrage render examples/figures/NAME.toml``
-gives that panel, pixel for pixel (with ``--aov NAME`` for a lighting-component panel).
-Plot panels are drawn with matplotlib (optional) from the course's formulas or from the
-renders of the same figure.
+Every rendered panel is one scene file: ``ombrage render NAME.toml`` gives that panel,
+pixel for pixel (with ``--aov NAME`` for a lighting-component or depth panel). Plot
+panels are drawn with matplotlib (optional) from the course's formulas or from the
+renders of the same figure; stage panels (figure 1) from the pipeline's intermediate
+arrays (stages.py).
 """
 
 from __future__ import annotations
@@ -17,21 +18,24 @@ __all__ = ["Panel", "Figure", "FIGURES", "figure_ids", "scene_names"]
 
 @dataclass(frozen=True)
 class Panel:
-    """One image of a figure: a render of ``scene`` (a file stem under examples/figures/),
-    optionally one of its AOVs, or a ``plot`` (a function of plots.py), ``width`` panels wide."""
+    """One image of a figure: a render of ``scene`` (a scene file's stem), optionally one of
+    its AOVs or one of the pipeline's stages on it (``stage``: a name of
+    stage_images.STAGE_IMAGES), or a ``plot`` (a function of plots.py), ``width`` panels wide."""
 
     label: str
     scene: str | None = None
     aov: str | None = None
     plot: str | None = None
     width: float = 1.0
+    stage: str | None = None
 
     @property
     def key(self) -> str:
         """A file-name stem for this panel, unique within the gallery."""
         if self.plot:
             return f"plot_{self.plot}"
-        return f"{self.scene}.{self.aov}" if self.aov else self.scene
+        extra = self.aov or self.stage
+        return f"{self.scene}.{extra}" if extra else self.scene
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,29 @@ def _sweep(prefix: str, values, label, **kw) -> tuple:
 
 FIGURES: tuple[Figure, ...] = (
     Figure(
+        "fig01", "1", "Introduction à l'illumination", "Introduction to illumination",
+        "Les étapes du pipeline graphique", "The stages of the graphics pipeline",
+        "Les étapes d'un même rendu (Spot sur un sol), dans l'ordre : les sommets transformés (en blanc ; en rouge "
+        "ceux qui sont hors du volume de vue, ici au-delà du plan lointain) ; les triangles après le découpage "
+        "(clipping) : en bleu ceux qui passent tels quels, en orange les morceaux des triangles du sol coupés par le "
+        "plan lointain (et, hors de l'image, par le plan proche) ; les fragments que garde le z-buffer, colorés par "
+        "triangle ; leur profondeur (proche = blanc) ; l'image ombrée. ombrage évalue l'éclairage après la "
+        "rastérisation, par pixel (par sommet en ombrage de Gouraud). Vérifié : la profondeur et la couverture des "
+        "fragments sont celles de l'image rendue, et aucun morceau ne dépasse le plan lointain.",
+        "The stages of one render (Spot on a floor), in order: the transformed vertices (white; red those outside the "
+        "view volume, here beyond the far plane); the triangles after clipping: blue those passed on whole, orange the "
+        "pieces of the floor's triangles cut by the far plane (and, out of sight, by the near plane); the fragments "
+        "the z-buffer keeps, coloured by triangle; their depth (near = white); the shaded image. ombrage evaluates the "
+        "lighting after rasterization, per pixel (per vertex with Gouraud shading). Checked: the fragments' depth and "
+        "coverage are the rendered image's, and no piece reaches beyond the far plane.",
+        ((Panel("sommets / vertices", "fig01_pipeline", stage="vertices"),
+          Panel("triangles découpés / clipped", "fig01_pipeline", stage="triangles"),
+          Panel("fragments par triangle / by triangle", "fig01_pipeline", stage="fragments"),
+          Panel("profondeur / depth", "fig01_pipeline", aov="depth"),
+          Panel("image ombrée / shaded", "fig01_pipeline")),),
+        checks="fig01",
+    ),
+    Figure(
         "fig02", "1", "Introduction à l'illumination", "Introduction to illumination",
         "Ombrage et texture", "Shading and texture",
         "Le même objet (Spot, la vache de Keenan Crane) : ombré par le seul modèle d'éclairage, puis la "
@@ -78,6 +105,28 @@ FIGURES: tuple[Figure, ...] = (
         "alone (the image pasted on, no lighting), then both: the texture modulates p_a and p_d.",
         ((Panel("ombrage / shading", "fig02_shaded"), Panel("texture seule / texture only", "fig02_texture"),
           Panel("ombrage + texture / both", "fig02_shaded_textured")),),
+    ),
+    Figure(
+        "fig03", "2", "Définitions fondamentales", "Fundamental definitions",
+        "Illumination, éclairement et ombrage", "Illumination, irradiance (éclairement) and shading",
+        "L'illumination transporte la lumière des sources (les petites sphères) vers les objets. À gauche, "
+        "l'éclairement : la lumière qui arrive en chaque point, E = I_a + Σ F_a S I_l max(0, N.L), rendue "
+        "sur des surfaces blanches (p_a = p_d = 1, p_s = 0) ; il dépend des sources, de la position et de la "
+        "normale, pas du matériau. Au milieu, l'ombrage : la lumière que chaque point renvoie vers l'œil, "
+        "I = p_a I_a + p_d Σ(...) + p_s Σ(...), avec les vrais matériaux. À droite, sa part spéculaire, la "
+        "seule qui dépend de la position de l'œil. Vérifié : en chaque pixel éclairé, ambiant + diffus = "
+        "p_d E, avec le p_d d'un des matériaux.",
+        "Illumination carries the light from the sources (the small spheres) to the objects. Left: the "
+        "irradiance (éclairement), the light arriving at each point, E = I_a + Σ F_a S I_l max(0, N.L), "
+        "rendered on white surfaces (p_a = p_d = 1, p_s = 0); it depends on the lights, the position and the "
+        "normal, not on the material. Middle: the shading, the light each point sends back to the eye, "
+        "I = p_a I_a + p_d Σ(...) + p_s Σ(...), with the real materials. Right: its specular part, the only "
+        "one that depends on where the eye is. Checked: at every lit pixel, ambient + diffuse = p_d E, with "
+        "the p_d of one of the materials.",
+        ((Panel("éclairement E / arriving light", "fig03_arriving"),
+          Panel("ombrage / light leaving", "fig03_shaded"),
+          Panel("part spéculaire / specular part", "fig03_shaded", aov="specular")),),
+        checks="fig03",
     ),
     Figure(
         "fig04", "3", "Sources de lumière", "Light sources",
@@ -104,7 +153,8 @@ FIGURES: tuple[Figure, ...] = (
         "Top: the cone's half-angle (cutoff) from 10 to 45 degrees, exponent 2. Bottom: the concentration "
         "S = max(0, -L.D)^e from 0 to 100, a 40 degree cone. The white sphere marks the spot.",
         (_sweep("spot_cutoff_", [(10, "10"), (20, "20"), (30, "30"), (45, "45")], lambda v: f"cutoff = {v}°"),
-         _sweep("spot_exponent_", [(0, "000"), (5, "005"), (20, "020"), (100, "100")], lambda v: f"exposant / exponent = {v}")),
+         _sweep("spot_exponent_", [(0, "000"), (5, "005"), (20, "020"), (100, "100")],
+                lambda v: f"exposant / exponent = {v}")),
     ),
     Figure(
         "attenuation", "3", "Sources de lumière : atténuation", "Light sources: attenuation",
@@ -130,6 +180,23 @@ FIGURES: tuple[Figure, ...] = (
         "sphere is a uniform disc that brightens with p_a; no 3D shape shows.",
         (_sweep("fig05_pa_", [(v, f"{v:.2f}") for v in (0.0, 0.25, 0.5, 0.75, 1.0)], lambda v: f"p_a = {v:g}"),),
         checks="fig05",
+    ),
+    Figure(
+        "fig06", "4.3", "Réflexion diffuse (Lambert)", "Diffuse reflection (Lambert)",
+        "La loi du cosinus : l'énergie répartie", "The cosine law: the energy spread out",
+        "Un faisceau étroit (des rayons presque parallèles) éclaire un sol vu de dessus, sous une incidence θ "
+        "de 0 à 60 degrés. Le même flux couvre une tache 1 / cos θ fois plus grande, donc chaque point reçoit "
+        "cos θ fois la lumière : I_p = p_d I_l cos θ. À droite, mesurées sur les rendus, la luminosité au "
+        "centre de la tache et sa surface, contre cos θ et 1 / cos θ. Vérifié : chaque pixel de la tache vaut "
+        "p_d F_a S I_l cos θ, et la somme sur la tache (l'énergie reçue) est la même à chaque angle.",
+        "A narrow beam (nearly parallel rays) lights a floor seen from above, at an incidence θ from 0 to 60 "
+        "degrees. The same flux covers a patch 1 / cos θ times larger, so each point gets cos θ times the "
+        "light: I_p = p_d I_l cos θ. Right: measured on the renders, the brightness at the patch's centre "
+        "and its area, against cos θ and 1 / cos θ. Checked: every pixel of the patch is p_d F_a S I_l "
+        "cos θ, and the sum over the patch (the energy received) is the same at every angle.",
+        (_sweep("fig06_theta_", [(v, f"{v:02d}") for v in (0, 30, 45, 60)], lambda v: f"θ = {v}°")
+         + (Panel("cos θ", plot="cosine_law", width=1.5),),),
+        checks="fig06",
     ),
     Figure(
         "fig07", "4.3", "Réflexion diffuse (Lambert)", "Diffuse reflection (Lambert)",
@@ -227,6 +294,30 @@ FIGURES: tuple[Figure, ...] = (
           Panel("densité / density 4", "halo_object_4")),),
     ),
     Figure(
+        "fig11", "5", "Modèles d'ombrage", "Shading models",
+        "Les familles de modèles d'ombrage", "The families of shading models",
+        "Les modèles locaux, ceux que rend ombrage : plat, Gouraud et Phong sur un même tore, grossier (12 x 6, en "
+        "haut) puis fin (96 x 48, au milieu). Sur le maillage grossier, l'ombrage plat montre les facettes, Gouraud "
+        "lisse les couleurs mais déforme les reflets, Phong les place bien ; sur le maillage fin, les trois se "
+        "rapprochent (vérifié : l'écart moyen au maillage fin diminue de plat à Gouraud à Phong). En bas, ce que « "
+        "local » veut dire : chaque objet est éclairé comme s'il était seul, et la sphère ne projette aucune ombre "
+        "(vérifié : le sol est le même, pixel pour pixel, avec et sans elle). Les modèles globaux (lancer de rayons, "
+        "radiosité), qui calculent les ombres portées et les réflexions entre objets, ne sont pas rendus ici.",
+        "The local models, the ones ombrage renders: flat, Gouraud and Phong on the same torus, coarse (12 x 6, top) "
+        "then fine (96 x 48, middle). On the coarse mesh, flat shading shows the facets, Gouraud smooths the colours "
+        "but distorts the highlights, Phong puts them where they belong; on the fine mesh the three come close "
+        "(checked: the mean difference to the fine mesh shrinks from flat to Gouraud to Phong). Bottom: what \"local\" "
+        "means: each object is lit as if it were alone, and the sphere casts no shadow (checked: the floor is the "
+        "same, pixel for pixel, with and without it). The global models (ray tracing, radiosity), which compute cast "
+        "shadows and reflections between objects, are not rendered here.",
+        tuple(tuple(Panel(f"{label}, {size}", f"fig11_{mesh}_{shading}")
+                    for shading, label in (("flat", "plat / flat"), ("gouraud", "Gouraud"), ("phong", "Phong")))
+              for mesh, size in (("coarse", "12 x 6"), ("fine", "96 x 48")))
+        + ((Panel("local : le sol seul / the floor alone", "fig11_local_floor"),
+          Panel("avec une sphère : pas d'ombre / no shadow", "fig11_local_sphere")),),
+        checks="fig11",
+    ),
+    Figure(
         "fig12", "5.1", "Ombrage plat (Lambert)", "Flat (Lambert) shading",
         "Ombrage plat et bandes de Mach", "Flat shading and Mach bands",
         "À gauche, une sphère en ombrage plat : une seule valeur par facette. Au milieu, un escalier de "
@@ -274,18 +365,16 @@ FIGURES: tuple[Figure, ...] = (
     Figure(
         "shading", "5", "Modèles d'ombrage", "Shading models",
         "Plat, Gouraud et Phong sur un même maillage", "Flat, Gouraud and Phong on one mesh",
-        "Le lapin de Stanford (69 451 triangles) en ombrage plat, de Gouraud et de Phong ; en bas, la tête "
-        "de près, où les triangles font plusieurs pixels : facettes de l'ombrage plat, reflets flous de "
-        "Gouraud, reflets nets de Phong. (Maillage : Stanford 3D Scanning Repository, lu dans les données "
-        "du cours à côté du dépôt, non distribué.)",
-        "The Stanford bunny (69,451 triangles) with flat, Gouraud and Phong shading; bottom: the head close "
-        "up, where triangles are several pixels wide: the facets of flat shading, Gouraud's blurred "
-        "highlights, Phong's sharp ones. (Mesh: Stanford 3D Scanning Repository, read from the course data "
-        "beside the repository, not shipped.)",
-        ((Panel("plat / flat", "shading_bunny_flat"), Panel("Gouraud", "shading_bunny_gouraud"),
-          Panel("Phong", "shading_bunny_phong")),
-         (Panel("plat / flat", "shading_bunny_flat_closeup"), Panel("Gouraud", "shading_bunny_gouraud_closeup"),
-          Panel("Phong", "shading_bunny_phong_closeup"))),
+        "Spot (5 856 triangles) en ombrage plat, de Gouraud et de Phong ; en bas, la tête de près, où les "
+        "triangles font plusieurs pixels : facettes de l'ombrage plat, reflets flous et irréguliers de Gouraud, "
+        "reflets nets de Phong.",
+        "Spot (5,856 triangles) with flat, Gouraud and Phong shading; bottom: the head close up, where "
+        "triangles are several pixels wide: the facets of flat shading, Gouraud's blurred, uneven "
+        "highlights, Phong's sharp ones.",
+        ((Panel("plat / flat", "shading_spot_flat"), Panel("Gouraud", "shading_spot_gouraud"),
+          Panel("Phong", "shading_spot_phong")),
+         (Panel("plat / flat", "shading_spot_flat_closeup"), Panel("Gouraud", "shading_spot_gouraud_closeup"),
+          Panel("Phong", "shading_spot_phong_closeup"))),
     ),
     Figure(
         "fig15", "6.1", "Interpolation linéaire 1D", "1D linear interpolation",

@@ -17,7 +17,9 @@ from .. import transforms
 
 __all__ = ["CheckResult", "check_uniform_disc", "check_peak", "check_components_sum", "check_staircase",
            "check_highlight_area", "check_highlight_kept", "check_barycentric", "check_scaled",
-           "check_blend", "check_checker_lookup", "FIGURE_CHECKS", "run_checks"]
+           "check_blend", "check_checker_lookup", "check_identical", "check_between_planes",
+           "check_ratio_in_set", "check_matches", "check_same_energy", "check_decreasing", "check_unlit_shadow",
+           "FIGURE_CHECKS", "run_checks"]
 
 
 @dataclass(frozen=True)
@@ -205,6 +207,80 @@ def check_checker_lookup(color, parity, valid, colors, name="texture lookup", mi
                    f"intersection gives (expected {want})")
 
 
+def check_identical(a, b, name="identical") -> CheckResult:
+    """a and b are the same array, bit for bit (figure 1: a stage's output against the frame)."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        return _result(name, False, f"shapes differ: {a.shape} against {b.shape}")
+    same = (a == b) | (np.isnan(a) & np.isnan(b)) if a.dtype.kind == "f" else a == b
+    return _result(name, bool(np.all(same)), f"{int(np.count_nonzero(~same))} of {a.size} values differ")
+
+
+def check_between_planes(depths, near, far, name="clipped between the planes", rel=1e-9) -> CheckResult:
+    """Figure 1: every corner of the pieces clipping made lies between the near and far
+    planes (view-space depth in [near, far], to a rounding); and there are pieces."""
+    d = np.asarray(depths, np.float64).ravel()
+    if d.size == 0:
+        return _result(name, False, "clipping made no piece: nothing crosses a plane")
+    ok = d.min() >= near * (1 - rel) and d.max() <= far * (1 + rel)
+    return _result(name, ok, f"{d.size // 3} pieces, corners' depth {d.min():.4f} to {d.max():.4f} "
+                   f"(near {near:g}, far {far:g})")
+
+
+def check_ratio_in_set(leaving, arriving, factors, where, name="leaving = p_d x arriving", tol=1e-4) -> CheckResult:
+    """Figure 3: at every pixel of ``where``, leaving / arriving (per channel) is one of the
+    ``factors`` (RGB rows: the materials' p_d), within ``tol``."""
+    where = np.asarray(where, bool)
+    if not where.any():
+        return _result(name, False, "no lit pixel to compare")
+    ratio = np.asarray(leaving, np.float64)[where] / np.asarray(arriving, np.float64)[where]
+    f = np.asarray(factors, np.float64).reshape(-1, 3)
+    dev = np.abs(ratio[:, None, :] - f[None, :, :]).max(axis=2)          # (P, materials)
+    best = dev.argmin(axis=1)
+    worst = float(dev.min(axis=1).max())
+    counts = ", ".join(f"{_v(f[k])}: {int(np.count_nonzero(best == k))} px" for k in range(len(f)))
+    return _result(name, worst <= tol, f"{where.sum()} lit pixels, each a material's p_d times E (largest "
+                   f"deviation {worst:.1e}): {counts}")
+
+
+def check_matches(image, expected, where, name="matches", tol=1e-5) -> CheckResult:
+    """image == expected on the pixels of ``where`` (figure 6: the cosine law, pixel by pixel)."""
+    where = np.asarray(where, bool)
+    if not where.any():
+        return _result(name, False, "no pixel to compare")
+    dev = float(np.abs(np.asarray(image, np.float64) - np.asarray(expected, np.float64))[where].max())
+    return _result(name, dev <= tol, f"{where.sum()} pixels: max |pixel - p_d F_a S I_l cos(theta)| = {dev:.1e}")
+
+
+def check_same_energy(totals, expected, tol, labels, name="the same energy at every angle") -> CheckResult:
+    """Figure 6: each sum over the lit patch (``totals``) equals ``expected`` within the
+    relative ``tol``."""
+    totals = np.asarray(totals, np.float64)
+    dev = np.abs(totals / expected - 1.0)
+    shown = ", ".join(f"{lab}: {t / expected:.4f}" for lab, t in zip(labels, totals))
+    return _result(name, bool(np.all(dev <= tol)), f"sum over the patch / (p_d I Omega) = {shown} "
+                   f"(tolerance {tol:.1%}: the patch's edge pixels)")
+
+
+def check_decreasing(values, labels, name="decreasing") -> CheckResult:
+    """Figure 11: ``values`` (one per label) decrease strictly, in order."""
+    values = [float(v) for v in values]
+    ok = all(a > b for a, b in zip(values, values[1:]))
+    return _result(name, ok, " > ".join(f"{lab} {v:.4f}" for lab, v in zip(labels, values))
+                   + ("" if ok else " (not decreasing)"))
+
+
+def check_unlit_shadow(without, with_, same_surface, shadow, name="no shadow") -> CheckResult:
+    """Figure 11: where the floor shows in both renders (``same_surface``), the colour is the
+    same bit for bit, the pixels of ``shadow`` (where a shadow would fall) among them."""
+    same_surface, shadow = np.asarray(same_surface, bool), np.asarray(shadow, bool) & same_surface
+    if not shadow.any():
+        return _result(name, False, "no visible floor pixel lies where the shadow would be")
+    differ = np.any(np.asarray(without)[..., :3] != np.asarray(with_)[..., :3], axis=-1) & same_surface
+    return _result(name, not differ.any(), f"{same_surface.sum()} floor pixels in both, {shadow.sum()} of them "
+                   f"in the sphere's shadow: {differ.sum()} differ")
+
+
 # ----------------------------------------------------------------------------- scene helpers
 
 def _ambient_sum(scene) -> np.ndarray:
@@ -227,6 +303,70 @@ def _pixels(scene, points, width, height) -> np.ndarray:
     p = np.concatenate([np.asarray(points, np.float64), np.ones((len(points), 1))], axis=1) @ m.T
     ndc = p[:, :2] / p[:, 3:4]
     return np.stack([(ndc[:, 0] + 1) / 2 * width, (1 - ndc[:, 1]) / 2 * height], axis=1)
+
+
+def _named(scene, name):
+    return next(o for o in scene.objects if o.name == name)
+
+
+def _view_rays(scene, width, height):
+    """(origins, directions) (H, W, 3) world-space rays through the pixel centres."""
+    cam = scene.camera
+    world_from_view = np.linalg.inv(cam.view_from_world())
+    j, i = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    x_ndc, y_ndc = j / width * 2 - 1, 1 - i / height * 2
+    aspect = width / height
+    if cam.is_orthographic:
+        half = cam.height / 2
+        o_view = np.stack([x_ndc * half * aspect, y_ndc * half, np.zeros_like(x_ndc)], axis=-1)
+        d_view = np.broadcast_to(np.array([0.0, 0.0, -1.0]), o_view.shape)
+    else:
+        tan_y = np.tan(np.radians(cam.fov_y) / 2)
+        o_view = np.zeros(x_ndc.shape + (3,))
+        d_view = np.stack([x_ndc * tan_y * aspect, y_ndc * tan_y, -np.ones_like(x_ndc)], axis=-1)
+    origins = o_view @ world_from_view[:3, :3].T + world_from_view[:3, 3]
+    return origins, d_view @ world_from_view[:3, :3].T
+
+
+def _plane_points(scene, plane, width, height):
+    """(points (H, W, 3), unit normal (3,)) world: where each pixel's ray meets the plane of a
+    ``plane`` primitive (z = 0 in its object space, facing +Z); NaN where it does not."""
+    m = plane.world_from_object()
+    normal = np.linalg.inv(m[:3, :3]).T @ np.array([0.0, 0.0, 1.0])
+    normal /= np.linalg.norm(normal)
+    origins, dirs = _view_rays(scene, width, height)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((m[:3, 3] - origins) @ normal) / (dirs @ normal)
+    points = origins + t[..., None] * dirs
+    points[~(t > 0)] = np.nan
+    return points, normal
+
+
+def _spot_diffuse(spot, material, points, normal):
+    """(diffuse (H, W, 3), angle to the axis (H, W) degrees): p_d F_a S I_l max(0, N.L) of a
+    spot light at ``points`` of a surface with that normal, written out from the course."""
+    to_light = np.asarray(spot.position, np.float64) - points
+    d = np.linalg.norm(to_light, axis=-1)
+    L = to_light / d[..., None]
+    axis = np.asarray(spot.direction, np.float64) / np.linalg.norm(spot.direction)
+    cos_axis = -(L @ axis)
+    S = np.where(cos_axis >= np.cos(np.radians(spot.cutoff)), np.maximum(cos_axis, 0.0) ** spot.exponent, 0.0)
+    c, lin, q = spot.attenuation
+    energy = S / (c + lin * d + q * d * d) * np.maximum(L @ normal, 0.0)
+    diffuse = np.asarray(material.diffuse, np.float64) * spot.radiance() * energy[..., None]
+    return diffuse, np.degrees(np.arccos(np.clip(cos_axis, -1.0, 1.0)))
+
+
+def _in_shadow(points, light_position, centre, radius):
+    """(H, W) bool: the segment from each point to the light passes through the sphere."""
+    d = np.asarray(light_position, np.float64) - points
+    f = points - np.asarray(centre, np.float64)
+    a, b, c = (d * d).sum(-1), 2 * (f * d).sum(-1), (f * f).sum(-1) - radius * radius
+    disc = b * b - 4 * a * c
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(disc)
+        t0, t1 = (-b - root) / (2 * a), (-b + root) / (2 * a)
+    return (disc >= 0) & (t1 > 0) & (t0 < 1)
 
 
 def _floor_parity(scene, width, height, n_squares):
@@ -375,9 +515,80 @@ def _perspective(r):
     return out
 
 
-FIGURE_CHECKS = {"fig05": _fig05, "fig07": _fig07, "fig09": _fig09, "fig10": _fig10, "fig12": _fig12,
-                 "fig14": _fig14, "fig16": _fig16, "attenuation": _attenuation, "transparency": _transparency,
-                 "perspective": _perspective}
+def _fig01(r):
+    st = r.stages("fig01_pipeline")
+    return [check_identical(st.depth, st.frame_depth, name="fig01_pipeline: the fragments' depth is the frame's"),
+            check_identical(st.face >= 0, st.color[..., 3] > 0,
+                            name="fig01_pipeline: the fragments cover the pixels the frame covers"),
+            check_between_planes(st.triangle_depth[st.is_piece], st.near, st.far,
+                                 name="fig01_pipeline: the clipped pieces lie between near and far")]
+
+
+def _fig03(r):
+    a, s = r["fig03_arriving"], r["fig03_shaded"]
+    arriving = a.frame.aovs["ambient"] + a.frame.aovs["diffuse"]                 # E (p_a = p_d = 1)
+    leaving = s.frame.aovs["ambient"] + s.frame.aovs["diffuse"]                  # p_a I_a + p_d sum(...)
+    lit = (arriving.min(axis=2) > 0.02) & (a.frame.aovs["emission"].max(axis=2) == 0) & _covered(a.frame.color)
+    factors = [o.material.diffuse for o in s.scene.objects if not np.any(o.material.emission)]
+    return [check_ratio_in_set(leaving, arriving, factors, lit,
+                               name="fig03_shaded: ambient + diffuse = p_d x the arriving light E")]
+
+
+def _fig06(r):
+    from ..lights import SpotLight
+
+    out, totals, labels, expected_total, radius_px = [], [], [], None, None
+    for name in r.figure_scenes("fig06"):
+        x = r[name]
+        spot, floor = _the(x.scene, SpotLight), _named(x.scene, "floor")
+        h, w = x.frame.color.shape[:2]
+        points, normal = _plane_points(x.scene, floor, w, h)
+        expected, angle = _spot_diffuse(spot, floor.material, points, normal)
+        valid = np.isfinite(angle) & (np.abs(angle - spot.cutoff) > 0.02 * spot.cutoff)   # off the cone's edge
+        out.append(check_matches(x.frame.aovs["diffuse"], expected, valid,
+                                 name=f"{name}: pixel = p_d F_a S I_l cos(theta)"))
+        pixel_area = float(np.linalg.norm(np.cross(points[0, 1] - points[0, 0], points[1, 0] - points[0, 0])))
+        totals.append(float(x.frame.aovs["diffuse"][..., 0].sum(dtype=np.float64)) * pixel_area)
+        labels.append(name.rsplit("_", 1)[-1] + " deg")
+        c, lin, q = spot.attenuation
+        if c or lin or spot.exponent:
+            raise ValueError(f"{x.scene.source}: the energy check needs F_a = 1 / (q d^2) and exponent 0")
+        omega = 2 * np.pi * (1 - np.cos(np.radians(spot.cutoff)))                # the cone's solid angle
+        expected_total = float(np.asarray(floor.material.diffuse, np.float64)[0] * spot.radiance()[0]) * omega / q
+        if radius_px is None:
+            radius_px = float(np.sqrt(np.count_nonzero(x.frame.aovs["diffuse"][..., 0] > 0) / np.pi))
+    # centre sampling counts each edge pixel of the patch in or out: about r^(-4/3) of the sum
+    # for a patch r pixels wide (the lattice points of a disc, Gauss's circle problem)
+    tol = max(0.005, max(radius_px, 1.0) ** (-4 / 3))
+    out.append(check_same_energy(totals, expected_total, tol, labels,
+                                 name="fig06: the energy on the patch is the same at every angle"))
+    return out
+
+
+def _fig11(r):
+    a, b = r["fig11_local_floor"], r["fig11_local_sphere"]
+    h, w = a.frame.color.shape[:2]
+    same = np.isfinite(a.frame.depth) & (a.frame.depth == b.frame.depth)        # the floor shows in both
+    sphere = _named(b.scene, "sphere")
+    centre = transforms.transform_points(sphere.world_from_object(), np.zeros((1, 3)))[0]
+    world = transforms.transform_points(sphere.world_from_object(), sphere.mesh.positions)
+    radius = 0.98 * float(np.linalg.norm(world - centre, axis=1).min())        # inside the polygonal sphere
+    points, _ = _plane_points(a.scene, _named(a.scene, "floor"), w, h)
+    shadow = _in_shadow(points, _point(b.scene).position, centre, radius)
+    errors = []
+    for shading in ("flat", "gouraud", "phong"):
+        coarse, fine = r[f"fig11_coarse_{shading}"].frame.color, r[f"fig11_fine_{shading}"].frame.color
+        both = _covered(coarse) & _covered(fine)
+        errors.append(float(np.abs(coarse[..., :3] - fine[..., :3])[both].mean(dtype=np.float64)))
+    return [check_decreasing(errors, ("flat", "Gouraud", "Phong"),
+                             name="fig11_coarse: mean |coarse - fine| shrinks from flat to Gouraud to Phong"),
+            check_unlit_shadow(a.frame.color, b.frame.color, same, shadow,
+                               name="fig11_local_sphere: the floor is lit as if the sphere were not there")]
+
+
+FIGURE_CHECKS = {"fig01": _fig01, "fig03": _fig03, "fig05": _fig05, "fig06": _fig06, "fig07": _fig07,
+                 "fig09": _fig09, "fig10": _fig10, "fig11": _fig11, "fig12": _fig12, "fig14": _fig14, "fig16": _fig16,
+                 "attenuation": _attenuation, "transparency": _transparency, "perspective": _perspective}
 
 
 def run_checks(figure, renders) -> list[CheckResult]:

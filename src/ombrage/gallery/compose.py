@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections import Counter
 import unicodedata
+from collections import Counter
 from pathlib import Path
 
 import numpy as np

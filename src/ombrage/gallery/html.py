@@ -42,12 +42,12 @@ def page(gallery) -> str:
     h.append("<h1>Les figures du cours, rendues par ombrage<br><small>The course's figures, rendered by ombrage"
              "</small></h1>\n")
     size = f" à / at {gallery.width} px de large / wide" if gallery.width else ""
-    h.append(f"<p class=\"fr\">Chaque image vient d'un fichier de scène (lien sous la figure), que l'on peut "
-             f"ouvrir, modifier et rendre à nouveau avec <code>ombrage render</code> : l'image obtenue est "
-             f"identique, pixel pour pixel. Galerie régénérée par <code>ombrage figures -o DOSSIER</code>.</p>\n"
-             f"<p class=\"en\">Every image comes from a scene file (linked under its figure) that you can open, "
-             f"change and render again with <code>ombrage render</code>: the image you get is the same, pixel "
-             f"for pixel. Rebuild the gallery with <code>ombrage figures -o DIR</code>.</p>\n")
+    h.append("<p class=\"fr\">Chaque image vient d'un fichier de scène (lien sous la figure), que l'on peut "
+             "ouvrir, modifier et rendre à nouveau avec <code>ombrage render</code> : l'image obtenue est "
+             "identique, pixel pour pixel. Galerie régénérée par <code>ombrage figures -o DOSSIER</code>.</p>\n"
+             "<p class=\"en\">Every image comes from a scene file (linked under its figure) that you can open, "
+             "change and render again with <code>ombrage render</code>: the image you get is the same, pixel "
+             "for pixel. Rebuild the gallery with <code>ombrage figures -o DIR</code>.</p>\n")
     h.append(f"<p>{len(rendered)} figure(s){size} en / in {gallery.seconds:.1f} s ; "
              f"contrôles numériques / numeric checks : {passed} / {len(checks)} OK.</p>\n")
     h.append("<nav>" + " ".join(f'<a href="#{escape(f.figure.id)}">{escape(f.figure.id)}</a>' for f in figs)
@@ -81,7 +81,9 @@ def page(gallery) -> str:
             for p in f.panels:
                 scene = (f"<a href=\"{escape(p.scene_link)}\">{escape(p.scene_link.rsplit('/', 1)[-1])}</a>"
                          if p.scene_link else "graphique matplotlib / matplotlib plot")
-                cmd = f"<code>{escape(p.command)}</code>" if p.command else ""
+                cmd = (f"<code>{escape(p.command)}</code>" if p.command else
+                       "étape interne du rendu / an internal stage of the render: "
+                       "<code>ombrage.gallery.stages.pipeline_stages</code>" if p.panel.stage else "")
                 h.append(f"<tr><td>{escape(p.panel.label)}</td><td>{scene}</td>"
                          f"<td><a href=\"{escape(p.image)}\">{escape(p.image.rsplit('/', 1)[-1])}</a></td>"
                          f"<td>{cmd}</td></tr>\n")
@@ -91,10 +93,9 @@ def page(gallery) -> str:
         for c in f.checks:
             h.append(f"<p>{_status(c.status)} {escape(c.name)} : {escape(c.message)}</p>\n")
     h.append("<p class=\"section\">Les commandes se lancent depuis ce dossier : <code>scenes/</code> contient les "
-             "fichiers de scène et ce qu'ils lisent sous <code>examples/</code> (le lapin de Stanford est lu dans "
-             "les données du cours, à côté du dépôt). / Run the commands from this folder: <code>scenes/</code> "
-             "holds the scene files and what they read under <code>examples/</code> (the Stanford bunny is read "
-             "from the course data beside the repository).</p>\n</body>\n</html>\n")
+             "fichiers de scène et ce qu'ils lisent (maillages, textures). / Run the commands from this folder: "
+             "<code>scenes/</code> holds the scene files and what they read (meshes, textures).</p>\n"
+             "</body>\n</html>\n")
     return "".join(h)
 
 

@@ -1,5 +1,6 @@
-"""The gallery's plots (matplotlib, an optional dependency): figure 8's lobes cos^n,
-figure 12's measured and perceived Mach-band profiles, figure 15's basis functions.
+"""The gallery's plots (matplotlib, an optional dependency): figure 6's cosine law
+measured on the renders, figure 8's lobes cos^n, figure 12's measured and perceived
+Mach-band profiles, figure 15's basis functions.
 
 Each plot function takes the gallery's renders (scene name -> render, on demand) and a
 matplotlib Figure to draw on; ``draw`` sizes the figure in pixels and returns the image.
@@ -66,8 +67,8 @@ def phong_lobes(renders, fig) -> None:
     ax.set_thetagrids([-90, -60, -30, 0, 30, 60, 90])
     ax.tick_params(labelsize=6, pad=1)
     fig.text(0.05 + 0.55 * aspect, 0.9, r"$\cos(\theta')^n$ autour de / around $R$", fontsize=8, ha="center")
-    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="center left", bbox_to_anchor=(0.08 + 1.1 * aspect, 0.45),
-               frameon=False)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="center left",
+               bbox_to_anchor=(0.08 + 1.1 * aspect, 0.45), frameon=False)
 
 
 def perceived_profile(profile: np.ndarray, surround: float, gain: float = 0.8) -> np.ndarray:
@@ -132,4 +133,32 @@ def lerp_basis(renders, fig) -> None:
     fig.subplots_adjust(left=0.06, right=0.98, top=0.95, bottom=0.18, wspace=0.25)
 
 
-PLOTS = {"phong_lobes": phong_lobes, "mach_profile": mach_profile, "lerp_basis": lerp_basis}
+def cosine_law(renders, fig) -> None:
+    """Figure 6: measured on each render, the brightness at the patch's centre and the patch's
+    area, both relative to normal incidence, against cos(theta) and 1 / cos(theta)."""
+    names = renders.figure_scenes("fig06")
+    thetas, centre, area = [], [], []
+    for name in names:
+        diffuse = renders[name].frame.aovs["diffuse"][..., 0].astype(np.float64)
+        h, w = diffuse.shape
+        thetas.append(float(name.rsplit("_", 1)[-1]))
+        centre.append(diffuse[h // 2 - 1:h // 2 + 1, w // 2 - 1:w // 2 + 1].mean())   # the pixels round the centre
+        area.append(np.count_nonzero(diffuse > 0))
+    centre, area = np.array(centre) / centre[0], np.array(area) / area[0]
+    t = np.linspace(0.0, 72.0, 200)
+    ax = fig.add_subplot()
+    ax.plot(t, np.cos(np.radians(t)), color="tab:blue", lw=1.4, label=r"$\cos\theta$")
+    ax.plot(t, 1 / np.cos(np.radians(t)), color="tab:orange", lw=1.4, label=r"$1 / \cos\theta$")
+    ax.plot(thetas, centre, "o", color="tab:blue", ms=4, label="luminosité au centre / centre brightness")
+    ax.plot(thetas, area, "s", color="tab:orange", ms=4, label="surface de la tache / patch area")
+    ax.set_xlim(0, 72)
+    ax.set_ylim(0, 3.2)
+    ax.set_xticks([0, 30, 45, 60])
+    ax.set_xlabel(r"incidence $\theta$ (degrés / degrees)", fontsize=7)
+    ax.set_ylabel("rapport à / ratio to " + r"$\theta = 0$", fontsize=7)
+    ax.legend(fontsize=6, loc="upper left", frameon=False)
+    _style(ax)
+    fig.subplots_adjust(left=0.13, right=0.98, top=0.96, bottom=0.17)
+
+
+PLOTS = {"cosine_law": cosine_law, "phong_lobes": phong_lobes, "mach_profile": mach_profile, "lerp_basis": lerp_basis}
