@@ -498,3 +498,73 @@ def test_figure_11_check_fails_when_no_shadow_would_show(tmp_path):
         result = build_gallery(tmp_path / "g", only=["fig11"], width=48, source=_edited_copies(tmp_path, names, edit))
     failed = [c for c in result.checks if not c.passed]
     assert len(failed) == 1 and "no visible floor pixel lies where the shadow would be" in failed[0].message
+
+
+# ----------------------------------------------------------------------------- the documentation
+
+DOCS = sorted((ROOT / "docs").glob("*.md")) + [ROOT / "README.md"]
+LATER = {"docs/architecture.md"}      # written on the main branch; the link is meant
+
+
+def test_every_link_of_the_readme_and_docs_resolves():
+    checked = 0
+    for page in DOCS:
+        text = page.read_text(encoding="utf-8")
+        links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text) + re.findall(r'<img src="([^"]+)"', text)
+        for link in links:
+            if re.match(r"[a-z]+://", link):
+                continue
+            target = (page.parent / link).resolve()
+            if target.relative_to(ROOT.resolve()).as_posix() in LATER and not target.exists():
+                continue
+            assert target.exists(), f"{page.relative_to(ROOT)}: {link}"
+            checked += 1
+    assert checked > 40
+
+
+def test_no_issue_numbers_in_the_readme_or_the_reference():
+    for page in DOCS:
+        if page.name == "performance.md":          # the speed section, moved as it was: rewritten later
+            continue
+        assert not re.search(r"\bissues? \d+|#\d+\b", page.read_text(encoding="utf-8"), re.I), page.name
+
+
+def test_the_readme_keeps_the_two_set_up_commands():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "python3 -m pip install . && ombrage render examples/spot.toml -o spot.png" in readme
+    test_command = 'python3 -m pip install -e ".[test]" && python3 -m pytest'
+    assert test_command in readme
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    assert ci[-1] == test_command                                      # CI runs exactly the README's command
+
+
+def test_the_scene_file_page_names_every_key():
+    from ombrage.io import scene_file as sf
+
+    text = (ROOT / "docs" / "scene-file.md").read_text(encoding="utf-8")
+    keys = set(sf.RENDER_KEYS) | set(sf.CAMERA_KEYS) | set(sf.MATERIAL_KEYS) | set(sf.HALO_KEYS)
+    keys |= set(sf.LIGHT_HALO_KEYS) | set(sf.COMMON_LIGHT_KEYS) | set(sf.OBJECT_KEYS) | set(sf.LIGHT_KEYS)
+    keys |= {k for kind in sf.LIGHT_KEYS.values() for k in kind} | {k for p in sf.PRIMITIVE_KEYS.values() for k in p}
+    keys |= set(sf.PRIMITIVE_KEYS)
+    missing = sorted(k for k in keys if not re.search(rf"\b{re.escape(k)}\b", text))
+    assert not missing, missing
+
+
+def test_the_readme_examples_run(tmp_path, monkeypatch):
+    """The README's TOML scene loads and renders; its Python block runs (from the repository)."""
+    import tomllib
+
+    import ombrage
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    toml_block = re.search(r"```toml\n(.*?)```", readme, re.S).group(1)
+    tomllib.loads(toml_block)
+    (tmp_path / "readme.toml").write_text(toml_block, encoding="utf-8")
+    frame = ombrage.render(ombrage.load_scene(tmp_path / "readme.toml"), width=64, height=48)
+    assert frame.color[..., 3].any()
+    python_block = re.search(r"```python\n(.*?)```", readme, re.S).group(1)
+    python_block = python_block.replace('"examples/spot.toml"', repr(str(ROOT / "examples" / "spot.toml")))
+    python_block = python_block.replace("aovs=(", "width=64, height=48, aovs=(")
+    monkeypatch.chdir(tmp_path)
+    exec(compile(python_block, "README.md", "exec"), {})
+    assert (tmp_path / "spot.png").is_file()
