@@ -158,6 +158,7 @@ def test_copied_scene_files_render_where_they_are(gallery, tmp_path):
     assert copy.read_bytes() == (SCENES / "fig02_shaded_textured.toml").read_bytes()
     assert (gallery.folder / "scenes" / "meshes" / "spot.obj").is_file()
     assert (gallery.folder / "scenes" / "meshes" / "spot_texture.png").is_file()
+    assert (gallery.folder / "scenes" / "meshes" / "spot_README.txt").is_file()          # its licence
     assert (gallery.folder / "scenes" / "meshes" / "triangle_rgb.obj").is_file()
     copied = {p.stem for p in (gallery.folder / "scenes").glob("*.toml")}
     assert copied == {s for f in FIGURES for s in f.scenes}

@@ -158,7 +158,8 @@ def listing() -> list[str]:
 
 def _skippable(error: OmbrageError) -> bool:
     """Scene errors that mean 'this build lacks something', not 'this file is wrong':
-    a key this version does not know yet, a mesh file that is not there (course data)."""
+    a key this version does not know yet, a mesh file that is not there (an edited copy
+    of the scenes, through $OMBRAGE_FIGURES, may name one)."""
     return ("unknown key" in error.what or "no such mesh file" in error.what
             or (isinstance(error, MeshError) and "no such file" in error.what))
 
@@ -205,15 +206,16 @@ def _copy_scene(source: Path, name: str, scenes_out: Path, notes: list) -> str:
     scene_file = root / f"{name}.toml"
     _copy(scene_file, scenes_out / scene_file.name)
     for asset in _assets(scene_file):
-        try:
-            asset_rel = asset.relative_to(root)
-        except ValueError:
+        if not asset.is_relative_to(root):
             note = f"{name}.toml reads {asset.name} from outside the scenes' folder (not copied)"
             if note not in notes:
                 notes.append(note)
             continue
-        if asset.is_file() and not (scenes_out / asset_rel).exists():
-            _copy(asset, scenes_out / asset_rel)
+        licence = asset.with_name(f"{asset.stem}_README.txt")         # a mesh's licence travels with it
+        for path in (asset, licence):
+            rel = path.relative_to(root)
+            if path.is_file() and not (scenes_out / rel).exists():
+                _copy(path, scenes_out / rel)
     return f"scenes/{scene_file.name}"
 
 
