@@ -1,7 +1,7 @@
 """The renderer's stages on one scene, as arrays, for the course's figure 1.
 
 This is the gallery's only module that reaches into ``ombrage.pipeline``: it chains the
-stages the way ``renderer._render_samples`` does (vertex.gather -> clipping.clip_faces ->
+stages the way ``renderer._render_samples`` does (vertex.gather -> clipping.clip ->
 raster.rasterize) and keeps what each one hands the next. When the pipeline's interfaces
 change, ``pipeline_stages`` is the one function to adapt. Drawing the arrays as pictures
 is ``stage_images.py``'s job.
@@ -63,21 +63,19 @@ def pipeline_stages(scene, width: int | None = None, height: int | None = None) 
     """Runs ``scene`` through the pipeline's stages at its own size (or width x height) and
     returns what each stage produced. Opaque surfaces only (transparent and halo surfaces
     take the blending stage's own path), one sample per pixel."""
-    from ..pipeline.clipping import clip_faces, clip_planes
+    from ..pipeline.clipping import clip
     from ..pipeline.raster import rasterize
-    from ..pipeline.vertex import gather
+    from ..pipeline.vertex import View, gather
     from ..renderer import render
 
     sizes = {k: v for k, v in (("width", width), ("height", height)) if v is not None}
     s = dataclasses.replace(scene.render, **sizes)
     w, h, cam = s.width, s.height, scene.camera
-    eye = np.asarray(cam.position, dtype=np.float64)
-    clip_from_world = cam.clip_from_view(w / h) @ cam.view_from_world()
-    geo = gather(scene.objects, clip_from_world, eye, cam.forward())               # vertex stage
-    ri = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(w, h))       # clipping
-    layered = geo.layered[geo.face_material][ri.face_of_triangles()] if len(geo.faces) else np.zeros(0, bool)
+    view = View.of(cam, w, h)
+    geo = gather(scene.objects, view)                                               # vertex stage
+    ri = clip(geo, view)                                                            # clipping
     frags = rasterize(ri, w, h, s.cull_backfaces, s.perspective_correct,           # rasterization
-                      select=~layered if layered.any() else None)
+                      select=~ri.layered if ri.layered.any() else None)
     frame = render(scene, samples=1, **sizes)                                       # shading, blending
 
     kept = np.flatnonzero(~ri.skip)
