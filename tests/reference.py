@@ -258,3 +258,31 @@ def composite_layers(clip, tris, width, height, alpha, color, max_layers, behind
             out[i, j, :3] = transmit * out[i, j, :3] + rgb
             out[i, j, 3] = 1.0 - transmit * (1.0 - out[i, j, 3])
     return out
+
+
+# --- 8-bit images -------------------------------------------------------------------
+
+def srgb(x):
+    """The sRGB transfer function of float32 values in [0, 1], in float32 (io.images.encode_srgb)."""
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def image_bytes(pixels, encoding):
+    """(H, W, C) float pixels -> the bytes of an 8-bit PNG, in float32 numpy (write_image's
+    arithmetic before kernels/encode.py): NaN to 0, clamp to [0, 1], sRGB on the colour
+    channels (all but the alpha of C = 2 or 4) if encoding is srgb, floor(v * 255 + 0.5)."""
+    values = np.clip(np.nan_to_num(np.asarray(pixels, np.float32), nan=0.0), 0.0, 1.0)
+    if encoding == "srgb":
+        colour = values.shape[2] - (values.shape[2] % 2 == 0)
+        values[..., :colour] = srgb(values[..., :colour])
+    return np.floor(values * 255 + 0.5).astype(np.uint16).astype(np.uint8)
+
+
+def straight_rgba(color, background):
+    """A frame's colour (H, W, 4) over background, back to straight colour (Frame.rgba), in
+    float32: rgb = (c - (1 - a) background) / a where a > 0, else 0; clamped; alpha a."""
+    a = color[..., 3:4]
+    behind = (1.0 - a) * np.asarray(background, np.float32)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        rgb = np.where(a > 0, (color[..., :3] - behind) / np.where(a > 0, a, 1), 0).astype(np.float32)
+    return np.concatenate([np.clip(rgb, 0.0, 1.0), a], axis=2)

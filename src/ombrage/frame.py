@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io.images import write_image
+from .io.images import to_bytes, write_image
 
 __all__ = ["Frame", "AOVS"]
 
@@ -35,6 +35,14 @@ class Frame:
         behind = (1.0 - a) * np.asarray(self.background, np.float32)
         rgb = np.divide(self.color[..., :3] - behind, a, out=np.zeros_like(self.color[..., :3]), where=a > 0)
         return np.concatenate([np.clip(rgb, 0.0, 1.0), a], axis=2)
+
+    def image(self, encoding: str | None = None, alpha: bool = False, threads: int | None = None) -> np.ndarray:
+        """(H, W, 3) uint8, or (H, W, 4) with ``alpha``: the frame as an 8-bit image in
+        memory, the bytes ``save`` writes to an 8-bit PNG (RGB over the background, or
+        ``rgba()`` if ``alpha``; ``encoding`` defaults to the frame's). One pass over the
+        pixels (kernels/encode.py), split over ``threads`` (default: numba's count)."""
+        background = self.background if alpha else None
+        return to_bytes(self.color, encoding or self.encoding, 4 if alpha else 3, background, threads)
 
     def save(self, path, encoding: str | None = None, bits: int = 8, alpha: bool = False) -> None:
         """Writes the colour (RGB over the background, or ``rgba()`` if ``alpha``) to a

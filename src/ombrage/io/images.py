@@ -8,6 +8,7 @@ a partial file nor harms an existing one.
 
 from __future__ import annotations
 
+import functools
 import os
 import stat
 import struct
@@ -19,7 +20,7 @@ import numpy as np
 
 from ..errors import ImageError
 
-__all__ = ["encode_srgb", "write_image", "atomic_write", "IMAGE_SUFFIXES"]
+__all__ = ["encode_srgb", "to_bytes", "write_image", "atomic_write", "IMAGE_SUFFIXES"]
 
 IMAGE_SUFFIXES = (".png", ".npy", ".exr")
 
@@ -28,6 +29,71 @@ def encode_srgb(linear: np.ndarray) -> np.ndarray:
     """The sRGB transfer function (IEC 61966-2-1) of values in [0, 1]."""
     x = np.clip(linear, 0.0, 1.0)
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def _srgb_bytes(values: np.ndarray) -> np.ndarray:
+    """The 8-bit byte of float32 values in [0, 1], sRGB-encoded: the definition that
+    ``srgb8_table`` tabulates (float32 throughout)."""
+    return np.floor(encode_srgb(values) * np.float32(255) + np.float32(0.5)).astype(np.uint8)
+
+
+@functools.cache
+def srgb8_table():
+    """kernels.encode.Srgb8 of ``_srgb_bytes``, by bisection over the float32 bit patterns:
+    for each byte b the smallest v in [0, 1] whose byte is b or more (all 255 at once); then
+    each bucket's first byte, and the v where the next one starts. Checks that no bucket
+    holds two steps (so the table gives ``_srgb_bytes`` of every float32: tests/test_encode.py)."""
+    from ..kernels.encode import BUCKETS, Srgb8
+
+    def byte_of(bits):
+        return _srgb_bytes(bits.astype(np.uint32).view(np.float32)).astype(np.int32)
+
+    wanted = np.arange(1, 256)
+    lo, hi = np.zeros(255, np.int64), np.full(255, np.float32(1).view(np.uint32), np.int64)
+    while np.any(hi - lo > 1):                         # invariant: byte(lo) < wanted <= byte(hi)
+        mid = (lo + hi) // 2
+        up = byte_of(mid) >= wanted
+        hi, lo = np.where(up, mid, hi), np.where(up, lo, mid)
+    next_at = np.concatenate([[0.0], hi.astype(np.uint32).view(np.float32), [2.0]]).astype(np.float32)
+    starts = np.arange(BUCKETS + 1, dtype=np.float32) / np.float32(BUCKETS)
+    first = _srgb_bytes(starts)
+    ends = np.nextafter(starts[1:], np.float32(0))     # the last float32 of each bucket
+    if np.any(_srgb_bytes(ends).astype(np.int32) - first[:-1] > 1) or np.any(np.diff(next_at) <= 0):
+        raise AssertionError("srgb8_table: a bucket holds two steps of the byte")
+    return Srgb8(first, next_at[first.astype(np.int64) + 1])
+
+
+def to_bytes(pixels: np.ndarray, encoding: str = "linear", channels: int | None = None,
+             background=None, threads: int | None = None) -> np.ndarray:
+    """(H, W, K) uint8 of (H, W, C) float pixels (C = 1 to 4; linear), the bytes of an 8-bit
+    PNG: clamped to [0, 1], sRGB-encoded if ``encoding == "srgb"`` (colour channels only,
+    not the alpha of C = 2 or 4), v -> floor(v * 255 + 0.5). K = ``channels``: C (the
+    default), or 3 of 4 (RGB of RGBA). ``background`` (3 floats): pixels is a frame's
+    colour (H, W, 4) over that background, turned back to straight colour (``Frame.rgba``).
+    Rows are split over ``threads`` (default: numba's count)."""
+    import numba
+
+    from ..kernels.encode import encode_rows
+    from ..pipeline.parallel import parallel_for
+
+    pixels = np.ascontiguousarray(pixels, dtype=np.float32)
+    if pixels.ndim == 2:
+        pixels = pixels[..., None]
+    height, width, c = pixels.shape
+    k = c if channels is None else channels
+    unpremultiply = background is not None
+    if (c, k) not in ([(4, 4)] if unpremultiply else [(c, c), (4, 3)]):
+        raise ValueError(f"cannot make {k} channels of {c}" + (" with a background" if unpremultiply else ""))
+    behind = np.zeros(3, np.float32) if background is None else np.asarray(background, np.float32).reshape(3)
+    out = np.empty((height, width, k), np.uint8)
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        parallel_for(encode_rows, height, pixels, encoding == "srgb", unpremultiply, behind, srgb8_table(), out, grain=16)
+    finally:
+        numba.set_num_threads(previous)
+    return out
 
 
 def atomic_write(path, write) -> None:
@@ -136,18 +202,18 @@ def write_image(path, pixels: np.ndarray, encoding: str = "linear", bits: int = 
                          file=str(path))
     if bits not in (8, 16):
         raise ImageError(f"PNG bit depth must be 8 or 16, got {bits!r}", file=str(path))
-    values = np.clip(np.nan_to_num(pixels, nan=0.0), 0.0, 1.0)
-    if encoding == "srgb":
-        values[..., :3] = encode_srgb(values[..., :3])
-    scale = 255 if bits == 8 else 65535
-    q = np.floor(values * scale + 0.5).astype(np.uint16)
-    if values.ndim == 2 or values.shape[-1] == 1:
-        q = q.reshape(q.shape[0], q.shape[1])
     if bits == 8:
         from PIL import Image
-        image = Image.fromarray(q.astype(np.uint8))
+        q = to_bytes(pixels, encoding)
+        image = Image.fromarray(q[..., 0] if q.shape[2] == 1 else q)
         atomic_write(path, lambda tmp: image.save(tmp, format="PNG"))
     else:
+        values = np.clip(np.nan_to_num(pixels, nan=0.0), 0.0, 1.0)
+        if encoding == "srgb":
+            values[..., :3] = encode_srgb(values[..., :3])
+        q = np.floor(values * 65535 + 0.5).astype(np.uint16)
+        if values.ndim == 2 or values.shape[-1] == 1:
+            q = q.reshape(q.shape[0], q.shape[1])
         if q.ndim == 2:
             q = np.repeat(q[..., None], 3, axis=2)
         data = _png16(q)
