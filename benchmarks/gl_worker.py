@@ -2,7 +2,8 @@
 
     python gl_worker.py check            -> RESULT {"ok": bool, "reason": str, "renderer": str}
     python gl_worker.py FOLDER FRAMES    -> renders FOLDER/scene.{npz,json} (written by worker.py),
-                                            saves FOLDER/gl.npy, times FRAMES frames
+                                            saves FOLDER/gl.npy (the first frame, (H, W, 4) uint8),
+                                            times FRAMES frames (draw, finish, 8-bit read-back)
 
 LP_NUM_THREADS is set by run.py to ombrage's thread count. Does not import ombrage.
 """

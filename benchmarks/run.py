@@ -160,13 +160,20 @@ def gl_skip_reason(cfg: dict, gl: dict) -> str | None:
     return None
 
 
+def delivers(cfg: dict) -> str:
+    """What an ombrage row's timed frame delivers: the core rows (side by side with OpenGL, whose
+    frame ends with an 8-bit read-back) the 8-bit image in memory (render + Frame.image); the
+    textures and transparency rows, compared with a reference row of their own, the float frame."""
+    return "float" if cfg.get("group") else "8-bit"
+
+
 def measure(cfg: dict, args, gl: dict, with_gl: bool, images: Path) -> dict:
     """One attempt at a row: the ombrage child, then the GL child and the image comparison."""
     row = {}
     slug = label(cfg).replace(" ", "_").replace("/", "-")
     image = str(images / f"{slug}.png") if cfg.get("group") else None  # the groups' first frames, to look at
     with tempfile.TemporaryDirectory(prefix="ombrage-bench-") as tmp:
-        res, err = ombrage_child("frames", dict(cfg=cfg, frames=args.frames, warmup=args.warmup,
+        res, err = ombrage_child("frames", dict(cfg=cfg, frames=args.frames, warmup=args.warmup, deliver=delivers(cfg),
                                                 export=tmp if with_gl else None, image=image))
         if res is None:
             return dict(error=err)
@@ -243,6 +250,8 @@ def derived(rows, extra) -> dict:
         pixel_scaling=[c for s, t in ((VGA, HD), (HD, UHD))
                        if (c := ratio_check(rows, vary(size=s), vary(size=t), pixels, pixels))])
     one, eight = find(rows, BASE), find(rows, vary(lights=8))
+    if one and one.get("render_median_ms"):
+        out["image_vs_float"] = one["median_ms"] / one["render_median_ms"]
     if one and eight:
         out["lights_8_vs_1"] = eight["median_ms"] / one["median_ms"]
     t1 = find(rows, vary(threads=1))
@@ -263,9 +272,17 @@ def targets(rows, d) -> list[dict]:
         if value is not None:
             t.append(dict(target=name, value=value, limit=limit, unit=unit, ok=value <= limit, aim=aim))
 
-    for cfg in (BASE, vary(size=VGA)):
-        r = find(rows, cfg)
-        add(f"{label(cfg)}: ombrage/llvmpipe", r and r.get("ratio"), 1.0, "x", 0.7 if cfg is BASE else None)
+    # issue 18, against the fair OpenGL reference, both sides delivering an 8-bit image in memory
+    for mesh in ("bunny", "ogre"):
+        for size in (VGA, HD):
+            for shading, limit in (("phong", 0.5), ("gouraud", 0.6), ("flat", 0.6)):
+                r = find(rows, vary(mesh=mesh, size=size, shading=shading))
+                add(f"{label(vary(mesh=mesh, size=size, shading=shading))}: ombrage/llvmpipe", r and r.get("ratio"),
+                    limit, "x")
+    r = find(rows, vary(lights=8))
+    add(f"{label(vary(lights=8))}: ombrage/llvmpipe", r and r.get("ratio"), 0.6, "x")
+    add("8-bit image frame / float frame (baseline: render + Frame.image over render)", d.get("image_vs_float"),
+        1.1, "x")
     r = find(rows, vary(mesh="sphere-1m"))
     add("sphere-1m 1920x1080 phong: ms/frame", r and r["median_ms"], 250, "ms")
     r = find(rows, vary(mesh="sphere-4m"))
@@ -306,15 +323,19 @@ def markdown(meta, rows, d, tgts) -> str:
     L = [f"# ombrage benchmarks ({meta['mode']})", "",
          f"{meta['date']} | {meta['cpu']} ({meta['cpus']} CPUs) | Python {meta['python']} | numba {meta['numba']} "
          f"| numpy {meta['numpy']} | GL: {meta['gl'].get('renderer') or meta['gl'].get('reason')}", "",
+         DELIVERS_TEXT, "",
          f"Median of {meta['frames']} frames after {meta['warmup']} warm-up frames, first point light turned "
-         "0.01 rad about Y each frame. Every row is a fresh process; first frame = the first `render` call "
-         "(warm numba cache); fresh->1st = process spawn to first frame done (import + scene load + render). "
-         "Peak = ru_maxrss of the child. llvmpipe uses LP_NUM_THREADS = ombrage threads. PSNR: linear RGB "
-         "of the first frame, whole image. Other load: CPU time other processes used while the frames were "
-         "timed, % of all CPUs.", "",
-         "| scene | faces | size | shading | reflection | lights | threads | median ms | min ms | first frame ms "
-         "| fresh->1st s | peak MiB | llvmpipe ms | ombrage/llvmpipe | PSNR dB | other load % |",
-         "|" + "---|" * 16]
+         "0.01 rad about Y each frame. Every row is a fresh process; first frame = the first `render` call and "
+         "its `Frame.image` (warm numba cache); fresh->1st = process spawn to first frame done (import + scene "
+         "load + render + image); image() ms: the `Frame.image` part of the median frame (median of the "
+         "per-frame differences). Peak = ru_maxrss of the child. llvmpipe uses LP_NUM_THREADS = ombrage "
+         "threads. PSNR: the two 8-bit RGB images of the first frame, whole image, peak 255; max diff: the "
+         "largest difference of a channel, in 1/255. Other load: CPU time other processes used while the "
+         "frames were timed, % of all CPUs.", "",
+         "| scene | faces | size | shading | reflection | lights | threads | median ms | min ms | image() ms "
+         "| first frame ms | fresh->1st s | peak MiB | llvmpipe ms | ombrage/llvmpipe | PSNR dB | max diff /255 "
+         "| other load % |",
+         "|" + "---|" * 18]
     notes = []
     for r in rows:
         c = r["cfg"]
@@ -322,12 +343,14 @@ def markdown(meta, rows, d, tgts) -> str:
                f"{c['reflection']} | {c['lights']} | {c['threads']} |"
         if "median_ms" not in r:
             L.append(head + f" {'skipped: ' + r['skipped'] if 'skipped' in r else 'FAILED: ' + r['error']} |"
-                     + " |" * 8)
+                     + " |" * 10)
             continue
         gl = r.get("gl", {})
-        L.append(head + f" {fmt(r['median_ms'])} | {fmt(r['min_ms'])} | {fmt(r['first_frame_ms'])} | "
+        L.append(head + f" {fmt(r['median_ms'])} | {fmt(r['min_ms'])} | {fmt(r.get('image_median_ms'), 2)} | "
+                 f"{fmt(r['first_frame_ms'])} | "
                  f"{fmt(r['to_first_frame_s'], 2)} | {fmt(r['peak_rss_mib'], 0)} | {fmt(gl.get('median_ms'))} | "
-                 f"{fmt(r.get('ratio'), 2)} | {fmt(r.get('psnr_db'), 1)} | {fmt(other_load(r), 0)} |")
+                 f"{fmt(r.get('ratio'), 2)} | {fmt(r.get('psnr_db'), 1)} | {fmt(r.get('max_abs_diff_255'))} | "
+                 f"{fmt(other_load(r), 0)} |")
         if "gl_error" in r:
             notes.append(f"- {r['label']}: GL failed: {r['gl_error']}")
     gl_skips = sorted({r["gl_skipped"] for r in rows if "gl_skipped" in r})
@@ -337,7 +360,8 @@ def markdown(meta, rows, d, tgts) -> str:
     for c in d["triangle_scaling"] + d["pixel_scaling"]:
         L.append(f"| {c['a']} -> {c['b']} ({c['size_factor']:.2f}x size) | {c['time_ratio']:.2f}x time, "
                  f"{c['per_doubling']:.2f}x per doubling |")
-    for key, text in (("lights_8_vs_1", "8 lights / 1 light (baseline)"),
+    for key, text in (("image_vs_float", "render + Frame.image / render alone (baseline, the same frames)"),
+                      ("lights_8_vs_1", "8 lights / 1 light (baseline)"),
                       ("threads_1_vs_2", "1 thread / 2 threads (baseline)")):
         if key in d:
             L.append(f"| {text} | {d[key]:.2f}x |")
@@ -346,7 +370,7 @@ def markdown(meta, rows, d, tgts) -> str:
     for c in d.get("determinism", []):
         L.append(f"| threads 1 vs 2 array_equal: {c['label']} | {c['identical']}"
                  + ("" if c["identical"] else f" ({c['differing_pixels']} px, max diff {c['max_abs_diff']:.3g})")
-                 + " |")
+                 + f"; 8-bit image: {c.get('image_identical')} |")
     if "determinism_error" in d:
         L.append(f"| threads 1 vs 2 array_equal | FAILED: {d['determinism_error']} |")
     if "import_s" in d:
@@ -486,6 +510,13 @@ def group_targets(group: str, rows, d: dict | None = None) -> list[dict]:
     return t
 
 
+DELIVERS_TEXT = ("**What both sides deliver**: an 8-bit RGB image in memory. ombrage: `render` then "
+                 "`Frame.image()`, (H, W, 3) uint8 (linear, what an 8-bit PNG of the frame holds), timed together. "
+                 "llvmpipe (OpenGL 3.3 core, moderngl, headless EGL): an RGBA8 colour and a 24-bit depth "
+                 "renderbuffer, one program per shading and light count (the count compiled in), static geometry "
+                 "uploaded once (untimed); the timed frame is uniforms, clear, draw, `glFinish` and the 8-bit "
+                 "`glReadPixels` (RGBA, GL_UNSIGNED_BYTE) into a preallocated numpy array, rows top first "
+                 "(flipped projection), alpha 1.")
 FAULTS_TEXT = ("faults/frame: minor page faults per timed frame (memory the allocator took fresh from the "
                "kernel): glibc hands big per-frame buffers back to the kernel unless an earlier large free raised "
                "its mmap threshold (loading a texture does), so the same frame can cost more in one process than "
@@ -536,7 +567,8 @@ def group_markdown(group: str, meta, rows, d, tgts) -> str:
          "0.01 rad about Y each frame; every row is a fresh process; first frame = the first `render` call "
          "(warm numba cache); fresh->1st = process spawn to first frame done. Other load: CPU time other "
          "processes used while the frames were timed, % of all CPUs. First frames: `images/` (PNG). "
-         + GROUP_TEXT[group], ""]
+         "**Delivered**: the float frame (`render`'s linear float32 colour, not converted to 8 bits; every row "
+         "and its reference alike; the core group times the 8-bit image). " + GROUP_TEXT[group], ""]
     if group == "textures":
         L += ["| scene | faces | size | texture | samples | median ms | min ms | x ref | x ref min | first frame ms "
               "| fresh->1st s | peak MiB | faults/frame | coverage % | other load % |", "|" + "---|" * 15]
@@ -674,7 +706,7 @@ def run_core(args, state: dict, log) -> None:
 
     cold_cfg = next(iter(available([BASE, vary(mesh="sphere-100k")])))
     with tempfile.TemporaryDirectory(prefix="ombrage-cold-cache-") as cache:
-        res, err = ombrage_child("cold", dict(cfg=cold_cfg), env={"NUMBA_CACHE_DIR": cache})
+        res, err = ombrage_child("cold", dict(cfg=cold_cfg, deliver=delivers(cold_cfg)), env={"NUMBA_CACHE_DIR": cache})
     extra["cold_cache"] = dict(label=label(cold_cfg), **res) if res else dict(label=label(cold_cfg), error=err)
     log("cold cache:", f"{res['to_first_frame_s']:.1f} s to first frame" if res else err)
 

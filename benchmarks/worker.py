@@ -59,8 +59,14 @@ def import_ombrage() -> float:
     return time.perf_counter() - t
 
 
-def first_frame(cfg: dict, spawn: float) -> tuple:
-    """Import, build the scene, render once: (scene, frame, timings dict)."""
+def deliver(frame, cfg: dict, what: str):
+    """What a timed frame delivers: "8-bit", the (H, W, 3) uint8 image in memory (``Frame.image``,
+    as the OpenGL side's 8-bit read-back), or "float", the frame as render returns it."""
+    return frame.image(threads=cfg["threads"]) if what == "8-bit" else frame
+
+
+def first_frame(cfg: dict, spawn: float, what: str = "float") -> tuple:
+    """Import, build the scene, render once (and deliver ``what``): (scene, frame, image, timings)."""
     import_s = import_ombrage()
     import ombrage
     from scenes import build_scene
@@ -72,20 +78,21 @@ def first_frame(cfg: dict, spawn: float) -> tuple:
         warnings.simplefilter("always")
         t = time.perf_counter()
         frame = ombrage.render(scene, threads=cfg["threads"])
+        image = deliver(frame, cfg, what)
         first_ms = (time.perf_counter() - t) * 1e3
-    info = dict(import_s=import_s, setup_s=setup_s, first_frame_ms=first_ms,
+    info = dict(delivers=what, import_s=import_s, setup_s=setup_s, first_frame_ms=first_ms,
                 to_first_frame_s=time.time() - spawn, in_process_s=time.perf_counter() - T0,
                 jit_compiled=jit_compiled(), setup_rss_mib=setup_rss,
                 faces=int(sum(len(o.mesh.faces) for o in scene.objects)),
                 coverage=float((frame.color[..., 3] > 0).mean()),
                 warnings=list(dict.fromkeys(str(w.message) for w in caught)),
                 color_sha256=hashlib.sha256(frame.color.tobytes()).hexdigest())
-    return scene, frame, info
+    return scene, frame, image, info
 
 
 def task_frames(args: dict, spawn: float) -> dict:
-    cfg = args["cfg"]
-    scene, frame, out = first_frame(cfg, spawn)  # first: it times `import ombrage`
+    cfg, what = args["cfg"], args.get("deliver", "float")
+    scene, frame, image, out = first_frame(cfg, spawn, what)  # first: it times `import ombrage`
     import numpy as np
     import ombrage
     from scenes import gl_inputs, rotate_first_light
@@ -94,24 +101,30 @@ def task_frames(args: dict, spawn: float) -> dict:
         arrays, params = gl_inputs(scene)
         np.savez(folder / "scene.npz", **arrays)
         (folder / "scene.json").write_text(json.dumps(params))
-        np.save(folder / "ombrage.npy", frame.color[..., :3])
+        np.save(folder / "ombrage.npy", frame.image(threads=cfg["threads"]))   # 8-bit, as GL's
     if args.get("image"):
         Path(args["image"]).parent.mkdir(parents=True, exist_ok=True)
         frame.save(args["image"])
-    del frame
+    del frame, image
     warnings.simplefilter("ignore")  # the first frame recorded them; the frames below give the same
     for _ in range(args["warmup"]):
         rotate_first_light(scene)
-        ombrage.render(scene, threads=cfg["threads"])
-    times = []
+        deliver(ombrage.render(scene, threads=cfg["threads"]), cfg, what)
+    times, render_times = [], []
     faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     with OtherLoad() as load:
         for _ in range(args["frames"]):
             rotate_first_light(scene)
             t = time.perf_counter()
-            ombrage.render(scene, threads=cfg["threads"])
+            frame = ombrage.render(scene, threads=cfg["threads"])
+            rendered = time.perf_counter()
+            deliver(frame, cfg, what)
             times.append((time.perf_counter() - t) * 1e3)
+            render_times.append((rendered - t) * 1e3)
     out["other_cpu_pct"] = load.pct
+    # the same frames split: render (the float frame) and, when delivering 8 bits, Frame.image
+    out.update(render_median_ms=statistics.median(render_times),
+               image_median_ms=statistics.median([a - b for a, b in zip(times, render_times)]))
     # minor page faults per timed frame: buffers the allocator got fresh from the kernel (zeroed pages)
     out["minflt_per_frame"] = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / args["frames"]
     out.update(median_ms=statistics.median(times), min_ms=min(times), max_ms=max(times), times_ms=times,
@@ -125,25 +138,27 @@ def task_import(args: dict, spawn: float) -> dict:
 
 def task_cold(args: dict, spawn: float) -> dict:
     import os
-    _, _, out = first_frame(args["cfg"], spawn)
+    _, _, _, out = first_frame(args["cfg"], spawn, args.get("deliver", "float"))
     out.update(numba_cache_dir=os.environ.get("NUMBA_CACHE_DIR"), peak_rss_mib=rss_mib())
     return out
 
 
 def task_compare(args: dict, spawn: float) -> dict:
-    """PSNR of ombrage.npy vs gl.npy (linear RGB in [0, 1], whole image); PNGs of both and of |diff| x 8."""
+    """ombrage.npy (H, W, 3) vs gl.npy (H, W, 4) uint8, the two 8-bit images delivered: PSNR (peak
+    255, whole image, RGB), the largest difference and the share of pixels differing by more
+    than 1 (in 1/255); PNGs of both and of |diff| x 8."""
     import math
     import numpy as np
     from PIL import Image
     folder, images = Path(args["folder"]), Path(args["images"])
-    ours, gl = np.load(folder / "ombrage.npy"), np.load(folder / "gl.npy")
-    d = np.abs(ours.astype(np.float64) - gl)
-    mse = float(np.mean(d * d))
+    ours, gl = np.load(folder / "ombrage.npy"), np.load(folder / "gl.npy")[..., :3]
+    d = np.abs(ours.astype(np.int32) - gl.astype(np.int32))
+    mse = float(np.mean((d / 255.0) ** 2))
     images.mkdir(parents=True, exist_ok=True)
-    for name, img in (("ombrage", ours), ("llvmpipe", gl), ("diff-x8", 8 * d)):
-        Image.fromarray((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)).save(images / f"{args['slug']}-{name}.png")
-    return dict(psnr_db=10 * math.log10(1 / mse) if mse > 0 else math.inf, max_abs_diff=float(d.max()),
-                pixels_over_1_255=float(np.mean(d.max(axis=2) > 1 / 255)))
+    for name, img in (("ombrage", ours), ("llvmpipe", gl), ("diff-x8", np.minimum(8 * d, 255).astype(np.uint8))):
+        Image.fromarray(img).save(images / f"{args['slug']}-{name}.png")
+    return dict(psnr_db=10 * math.log10(1 / mse) if mse > 0 else math.inf, max_abs_diff_255=int(d.max()),
+                pixels_over_1_255=float(np.mean(d.max(axis=2) > 1)))
 
 
 def task_determinism(args: dict, spawn: float) -> dict:
@@ -158,6 +173,7 @@ def task_determinism(args: dict, spawn: float) -> dict:
         diff = np.abs(one.color.astype(np.float64) - two.color)
         checks.append(dict(cfg=cfg, label=label(cfg), identical=bool(np.array_equal(one.color, two.color)),
                            depth_identical=bool(np.array_equal(one.depth, two.depth)),
+                           image_identical=bool(np.array_equal(one.image(threads=1), two.image(threads=2))),
                            max_abs_diff=float(diff.max()), differing_pixels=int(np.any(diff > 0, axis=2).sum())))
     return dict(checks=checks)
 
@@ -204,7 +220,7 @@ def task_warm(args: dict, spawn: float) -> dict:
                 for threads in (1, 2):
                     cfg = dict(mesh="sphere-10k", size=[64, 48], shading=shading, reflection=reflection,
                                lights=lights, threads=threads)
-                    ombrage.render(build_scene(cfg), threads=threads)
+                    ombrage.render(build_scene(cfg), threads=threads).image(threads=threads)
     small = dict(size=[64, 48], shading="phong", reflection="blinn-phong", threads=2)
     if "textures" in groups:
         for mesh in [m for m in ("spot", "sphere-10k") if missing_mesh(m) is None]:

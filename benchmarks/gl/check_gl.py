@@ -74,7 +74,7 @@ def analytic_check(width=160, height=120):
     faces = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
     clip = camera(width, height)
     with GLRenderer(width, height) as r:
-        img = r.render(pos, nrm, faces, clip, eye, lights, np.array(AMBIENT), MATERIAL)
+        img = r.render(pos, nrm, faces, clip, eye, lights, np.array(AMBIENT), MATERIAL)[..., :3] / 255.0
     # pixel centres -> world rays -> hit z = 0 (row 0 = top)
     jj, ii = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
     ndc = np.stack([jj / width * 2 - 1, 1 - ii / height * 2, np.ones_like(jj), np.ones_like(jj)], -1)
@@ -86,8 +86,9 @@ def analytic_check(width=160, height=120):
     err = np.abs(img - ref).max()
     mse = np.mean((img - ref) ** 2)
     psnr = 10 * np.log10(1 / mse) if mse > 0 else float("inf")
-    print(f"analytic plane check {width}x{height}: max |GL - numpy| = {err:.2e}, PSNR = {psnr:.1f} dB")
-    return err < 1e-3
+    print(f"analytic plane check {width}x{height}: max |GL - numpy| = {err * 255:.3f}/255 "
+          f"(8-bit: at most 0.5/255 from rounding), PSNR = {psnr:.1f} dB")
+    return err < 0.5 / 255 + 1e-4
 
 
 def load_bunny():
@@ -117,8 +118,7 @@ def main():
                      eye=np.array([0, 0, 2.5]), ambient=np.array(AMBIENT), material=MATERIAL,
                      lights=[dict(position=(2, 2, 2), radiance=(1, 1, 1), attenuation=(1, 0, 0))])
         with GLRenderer(w, h) as r:
-            img = r.render(**scene)
-            Image.fromarray((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)).save(f"/tmp/gl_bunny_{w}.png")
+            Image.fromarray(r.render(**scene)[..., :3]).save(f"/tmp/gl_bunny_{w}.png")
             times = time_frames(r, frames=10, **scene)
             name = r.renderer_name
         print(f"{w}x{h}: median {statistics.median(times):.2f} ms/frame over 10 frames "
