@@ -45,7 +45,8 @@ def run(folder: Path, frames: int) -> dict:
             times = time_frames(renderer, frames=frames, **scene)
         name = renderer.renderer_name
     return dict(median_ms=statistics.median(times), min_ms=min(times), times_ms=times,
-                first_frame_ms=first_ms, renderer=name, other_cpu_pct=load.pct)
+                first_frame_ms=first_ms, renderer=name, other_cpu_pct=load.pct,
+                delivers="(H, W, 4) uint8: RGBA8 renderbuffer, glReadPixels RGBA/UNSIGNED_BYTE")
 
 
 if __name__ == "__main__":

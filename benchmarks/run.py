@@ -719,7 +719,7 @@ def run_core(args, state: dict, log) -> None:
 
     d = derived(rows, extra)
     tgts = targets(rows, d)
-    meta = dict(metadata(args, gl), group="core")
+    meta = dict(metadata(args, gl), group="core", delivers=DELIVERS_TEXT)
     meta["elapsed_s"] = time.perf_counter() - started
     write_results(args, RESULT_STEMS["core"], meta, rows, d, tgts, markdown(meta, rows, d, tgts), log)
 
@@ -738,7 +738,7 @@ def run_group(group: str, args, state: dict, log) -> None:
     check_determinism(group_determinism(group), extra, log)
     d = group_derived(group, rows, extra)
     tgts = group_targets(group, rows, d)
-    meta = dict(metadata(args, gl), group=group)
+    meta = dict(metadata(args, gl), group=group, delivers="the float frame (render alone), every row and its reference")
     meta["elapsed_s"] = time.perf_counter() - started
     write_results(args, RESULT_STEMS[group], meta, rows, d, tgts, group_markdown(group, meta, rows, d, tgts), log)
 
