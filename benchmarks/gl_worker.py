@@ -2,7 +2,8 @@
 
     python gl_worker.py check            -> RESULT {"ok": bool, "reason": str, "renderer": str}
     python gl_worker.py FOLDER FRAMES    -> renders FOLDER/scene.{npz,json} (written by worker.py),
-                                            saves FOLDER/gl.npy, times FRAMES frames
+                                            saves FOLDER/gl.npy (the first frame, (H, W, 4) uint8),
+                                            times FRAMES frames (draw, finish, 8-bit read-back)
 
 LP_NUM_THREADS is set by run.py to ombrage's thread count. Does not import ombrage.
 """
@@ -44,7 +45,8 @@ def run(folder: Path, frames: int) -> dict:
             times = time_frames(renderer, frames=frames, **scene)
         name = renderer.renderer_name
     return dict(median_ms=statistics.median(times), min_ms=min(times), times_ms=times,
-                first_frame_ms=first_ms, renderer=name, other_cpu_pct=load.pct)
+                first_frame_ms=first_ms, renderer=name, other_cpu_pct=load.pct,
+                delivers="(H, W, 4) uint8: RGBA8 renderbuffer, glReadPixels RGBA/UNSIGNED_BYTE")
 
 
 if __name__ == "__main__":
