@@ -176,11 +176,11 @@ def gl_inputs(scene) -> tuple[dict, dict]:
     world-space positions and unit normals, faces, clip_from_world, eye, lights, ambient, material."""
     import numpy as np
     import ombrage
-    from ombrage.pipeline.vertex import gather
+    from ombrage.pipeline.vertex import View, gather
     cam, s = scene.camera, scene.render
-    clip_from_world = cam.clip_from_view(s.width / s.height) @ cam.view_from_world()
-    eye = np.asarray(cam.position, dtype=np.float64)
-    geo = gather(scene.objects, clip_from_world, eye, cam.forward())
+    view = View.of(cam, s.width, s.height)
+    clip_from_world, eye = view.clip_from_world, view.eye
+    geo = gather(scene.objects, view)
     materials = {tuple(o.material.packed()) for o in scene.objects}
     if len(materials) != 1:
         raise ValueError("the GL reference takes one material per scene")
