@@ -82,6 +82,10 @@ class SceneObject:
     scale: object = 1.0
     fit: bool = False
     name: str = ""
+    # how the scene file made the mesh, for writing it back (io/scene_writer.py):
+    # {"primitive": NAME, PARAMETER: value, ...} or {"mesh": absolute path, "part": k,
+    # "parts": n, "fit": bool, "file_material": Material of the part without overrides}
+    origin: dict | None = field(default=None, compare=False, repr=False)
 
     def fit_transform(self) -> np.ndarray:
         """(4, 4): centre the bounding box on the origin, largest side 1 (identity unless fit)."""

@@ -28,6 +28,7 @@ class Texture:
     filter: str = "trilinear"
     wrap: str = "repeat"
     name: str = ""
+    origin: object = None     # what a scene file says to make it: an absolute path or a table
     _levels: list | None = field(default=None, repr=False)
     _cache: dict = field(default_factory=dict, repr=False)
 
@@ -103,7 +104,8 @@ def checker(n: int = 8, colors=((1.0, 1.0, 1.0), (0.0, 0.0, 0.0)), texels_per_sq
     parity = (k[:, None] + k[None, :]) % 2                  # rows from the top
     parity = parity[::-1] if n % 2 == 0 else parity         # the bottom-left square is colors[0]
     c = np.asarray(colors, dtype=np.float32)
-    return Texture(c[parity], name=kw.pop("name", f"checker {n}"), **kw)
+    origin = {"checker": n, "colors": np.asarray(colors, np.float64).tolist()} if texels_per_square == 16 else None
+    return Texture(c[parity], name=kw.pop("name", f"checker {n}"), origin=origin, **kw)
 
 
 def uv_grid(n: int = 8, texels_per_cell: int = 32, **kw) -> Texture:
@@ -115,7 +117,8 @@ def uv_grid(n: int = 8, texels_per_cell: int = 32, **kw) -> Texture:
     line = (np.arange(size) % texels_per_cell) == 0
     img[line[::-1], :] = 1.0
     img[:, line] = 1.0
-    return Texture(img.astype(np.float32), name=kw.pop("name", f"uv grid {n}"), **kw)
+    origin = {"uv_grid": n} if texels_per_cell == 32 else None
+    return Texture(img.astype(np.float32), name=kw.pop("name", f"uv grid {n}"), origin=origin, **kw)
 
 
 @dataclass(frozen=True)

@@ -292,7 +292,8 @@ def _objects(w: _Where, where: str, item, folder: Path, cache: dict) -> list[Sce
                 w.fail(f"{where}.{key}", f"must be an integer in [{lo}, {hi}], got {value}")
             if lo is None and value <= 0:
                 w.fail(f"{where}.{key}", f"must be > 0, got {value}")
-        objects = [SceneObject(PRIMITIVES[name](**sizes), Material(**material_values), **placement)]
+        objects = [SceneObject(PRIMITIVES[name](**sizes), Material(**material_values), **placement,
+                               origin={"primitive": name, **sizes})]
     else:
         mesh_path = folder / values["mesh"]
         if not mesh_path.is_file():
@@ -337,6 +338,7 @@ def _from_parts(parts, material_values: dict, placement: dict, file: str, srgb: 
     """SceneObjects of a mesh file's parts: the file's materials, overridden per key.
     Several parts are fitted together (their common bounding box), by moving vertices."""
     meshes = [Mesh(p.positions, p.faces, p.normals, p.uvs, p.colors, p.name) for p in parts]
+    placement_fit = False                         # fit done here, on the vertices (for io/scene_writer.py)
     if placement.get("fit", False) and len(meshes) > 1:
         whole = SceneObject(Mesh(np.concatenate([m.positions for m in meshes]),
                                  np.concatenate([m.faces + sum(len(n.positions) for n in meshes[:i])
@@ -346,9 +348,9 @@ def _from_parts(parts, material_values: dict, placement: dict, file: str, srgb: 
         fit = whole.fit_transform()
         for m in meshes:
             m.positions = m.positions @ fit[:3, :3].T + fit[:3, 3]
-        placement = {**placement, "fit": False}
-    objects = []
-    for part, mesh in zip(parts, meshes):
+        placement, placement_fit = {**placement, "fit": False}, True
+    objects, fitted = [], placement.get("fit", False) or placement_fit
+    for index, (part, mesh) in enumerate(zip(parts, meshes)):
         file_material = {k: v for k, v in (part.material or {}).items() if k in MATERIAL_KEYS and k not in TEXTURE_KEYS}
         for key, tex_path in (part.material or {}).items():
             if key in TEXTURE_KEYS and key not in material_values:
@@ -359,7 +361,9 @@ def _from_parts(parts, material_values: dict, placement: dict, file: str, srgb: 
                     file_material[key] = texture_from_file(tex_path, srgb, cache=images)
                 except ImageError as error:
                     warnings.warn(f"{error.line()}: rendering without this texture", UserWarning)
-        objects.append(SceneObject(mesh, Material(**{**file_material, **material_values}), **placement))
+        origin = {"mesh": str(Path(file).resolve()), "part": index, "parts": len(parts), "fit": fitted,
+                  "file_material": Material(**file_material)}
+        objects.append(SceneObject(mesh, Material(**{**file_material, **material_values}), **placement, origin=origin))
     return objects
 
 

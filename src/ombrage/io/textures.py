@@ -46,7 +46,7 @@ def texture_from_file(path, srgb: bool, filter: str = "trilinear", wrap: str = "
         data = read_image(path, srgb=srgb)
         if cache is not None:
             cache[key] = data
-    return Texture(data, filter=filter, wrap=wrap, name=str(path))
+    return Texture(data, filter=filter, wrap=wrap, name=str(path), origin=str(path.resolve()))
 
 
 def texture_from_spec(spec, folder: Path, srgb: bool, filter: str, wrap: str, where: str, cache=None) -> Texture:
