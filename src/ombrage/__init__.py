@@ -16,7 +16,8 @@ from .scene import RenderSettings, Scene, SceneObject
 from .texture import Texture, checker, uv_grid
 
 _LAZY = {"render": (".renderer", "render"), "load_scene": (".io.scene_file", "load_scene"),
-         "interpolation": (".interpolation", None), "primitives": (".primitives", None)}
+         "interpolation": (".interpolation", None), "primitives": (".primitives", None),
+         "explain": (".explain", "explain"), "explore": (".explore", "explore")}
 
 
 def __getattr__(name):
@@ -37,5 +38,5 @@ __all__ = [
     "AmbientLight", "PointLight", "DirectionalLight", "SpotLight", "AreaLight", "LightHalo", "Halo",
     "Texture", "checker", "uv_grid",
     "OmbrageError", "SceneError", "MeshError", "ImageError",
-    "load_scene", "render", "interpolation", "primitives", "__version__",
+    "load_scene", "render", "interpolation", "primitives", "explain", "explore", "__version__",
 ]

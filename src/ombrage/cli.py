@@ -72,6 +72,8 @@ def _parser() -> argparse.ArgumentParser:
     figures.add_argument("--only", default="", metavar="LIST", help="comma-separated figure ids, e.g. fig10,fig14")
     figures.add_argument("--width", type=_positive_int, help="override every figure's width (height keeps the aspect)")
     figures.add_argument("--list", action="store_true", help="list the figures and exit")
+    from .explore.cli import add_parser as add_explore
+    add_explore(commands)
     return parser
 
 
@@ -304,7 +306,8 @@ def _main(argv) -> int:
         warnings.simplefilter("always")
         warnings.showwarning = show
         try:
-            {"render": _render, "figures": _figures}[args.command](args)
+            from .explore.cli import run as _explore
+            {"render": _render, "figures": _figures, "explore": _explore}[args.command](args)
             status = 0
         except OmbrageError as error:
             print(f"error: {_one_line(error.line())}", file=sys.stderr)

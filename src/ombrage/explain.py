@@ -609,6 +609,9 @@ def explain(scene, x: int, y: int, frame=None) -> PixelExplanation:
     fine = dataclasses.replace(s, width=s.width * n, height=s.height * n, samples=1)
     ctx = _context(scene, fine)
     samples = [_explain_sample(ctx, y * n + a, x * n + b) for a in range(n) for b in range(n)]
+    for sample in samples:                          # a sample's colour, as the renderer computed it
+        sample.color = _vec(np.clip(_f32(sample.unclamped), 0.0, 1.0))
+        sample.alpha = 0.0 if sample.surface is None and not sample.layers else 1.0
     if n == 1:
         px = samples[0]
     else:
@@ -620,3 +623,68 @@ def explain(scene, x: int, y: int, frame=None) -> PixelExplanation:
     px.color = _vec(frame.color[y, x, :3])
     px.alpha = float(frame.color[y, x, 3])
     return px
+
+
+# --- as text --------------------------------------------------------------------------
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, (list, tuple)):
+        return "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
+    return f"{v:.4g}"
+
+
+def _point_lines(point: LightingPoint, indent: str) -> list:
+    out = [f"{indent}at the {point.at}: P = {_fmt(point.p)}, N = {_fmt(point.n)}, V = {_fmt(point.v)}"]
+    for t in point.lights:
+        sample = f" sample {t.sample}" if t.sample is not None else ""
+        where = f"d = {_fmt(t.distance)}, F_a(d) = {_fmt(t.attenuation)}, " if t.distance is not None else ""
+        spec = f", spec cos = {_fmt(t.specular_cos)}, cos^n = {_fmt(t.specular_factor)}" if t.specular_cos is not None \
+            else ""
+        out.append(f"{indent}  light {t.light} ({t.type}{sample}): L = {_fmt(t.l)}, {where}S = {_fmt(t.spot)}, "
+                   f"N.L = {_fmt(t.n_dot_l)}{spec} -> diffuse {_fmt(t.diffuse)}, specular {_fmt(t.specular)}")
+    out.append(f"{indent}  sum: diffuse {_fmt(point.diffuse)}, specular {_fmt(point.specular)}")
+    return out
+
+
+def _surface_lines(s: SurfaceTerms, indent: str = "") -> list:
+    out = [f"{indent}{s.object_name or 'object'} (objects[{s.object}]) face {s.face}, vertices {s.vertices}, "
+           f"barycentrics {_fmt(s.barycentrics)}, depth {_fmt(s.depth)}" + (", back side lit" if s.back else ""),
+           f"{indent}{s.shading} shading, {s.reflection} reflection; p_a {_fmt(s.material['ambient'])}, "
+           f"p_d {_fmt(s.material['diffuse'])}, p_s {_fmt(s.material['specular'])}, n = {_fmt(s.material['shininess'])}"]
+    for point in s.points:
+        out += _point_lines(point, indent + "  ")
+    if s.weights is not None:
+        out.append(f"{indent}  Gouraud: the vertex values blended with weights {_fmt(s.weights)}")
+    if s.maps:
+        out.append(f"{indent}  maps at uv {_fmt([s.maps['u'], s.maps['v']])}: k_ad {_fmt(s.maps['k_ad'])}, "
+                   f"k_s {_fmt(s.maps['k_s'])}, k_e {_fmt(s.maps['k_e'])}, opacity x {_fmt(s.maps['k_opacity'])}")
+    out.append(f"{indent}emission {_fmt(s.emission)} + ambient p_a I_a {_fmt(s.ambient)} + diffuse {_fmt(s.diffuse)} "
+               f"+ specular {_fmt(s.specular)} = {_fmt(s.total)} -> clamped {_fmt(s.color)}, opacity {_fmt(s.alpha)}")
+    return out
+
+
+def _lines(px: PixelExplanation) -> list:
+    out = [f"pixel (x {px.x}, y {px.y}) of {px.width}x{px.height}: colour {_fmt(px.color)}"]
+    if px.samples:
+        out.append(f"{len(px.samples)} samples, averaged:")
+        for k, sample in enumerate(px.samples):
+            out += [f"  sample {k}: " + line if i == 0 else "  " + line for i, line in enumerate(_lines(sample))]
+        return out
+    out += _surface_lines(px.surface) if px.surface else [f"no surface: the background {_fmt(px.background)}"]
+    for k, layer in enumerate(px.layers):
+        out.append(f"layer {k} ({layer.kind}): T = {_fmt(layer.transmittance)}, t = {_fmt(layer.alpha)}, "
+                   f"weight T t = {_fmt(layer.weight)}")
+        if layer.surface:
+            out += _surface_lines(layer.surface, "  ")
+    for glow in px.glows:
+        out.append(f"{glow.kind} of {'objects' if glow.kind == 'halo volume' else 'lights'}[{glow.source}]: "
+                   f"+ {_fmt(glow.value)}")
+    if px.layers:
+        out.append(f"behind the layers (weight T = {_fmt(px.behind)}): "
+                   + ("the surface above" if px.surface else "the background"))
+    out.append(f"emission {_fmt(px.emission)} + ambient {_fmt(px.ambient)} + diffuse {_fmt(px.diffuse)} + "
+               f"specular {_fmt(px.specular)} = {_fmt(px.total)}")
+    out.append(f"clamp({_fmt(px.unclamped)}) = {_fmt(px.color)}")
+    return out
