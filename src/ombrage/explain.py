@@ -586,6 +586,7 @@ def _explain_sample(ctx: _Context, i: int, j: int) -> PixelExplanation:
     if ctx.blend:
         _composite(ctx, px, layers, i, j)
     px.total = _vec(np.sum([getattr(px, name) for name in COMPONENTS], axis=0))
+    px.alpha = 1.0 - px.behind * (0.0 if px.surface else 1.0)     # coverage: 1 - T (1 - opaque alpha)
     return px
 
 
@@ -611,7 +612,6 @@ def explain(scene, x: int, y: int, frame=None) -> PixelExplanation:
     samples = [_explain_sample(ctx, y * n + a, x * n + b) for a in range(n) for b in range(n)]
     for sample in samples:                          # a sample's colour, as the renderer computed it
         sample.color = _vec(np.clip(_f32(sample.unclamped), 0.0, 1.0))
-        sample.alpha = 0.0 if sample.surface is None and not sample.layers else 1.0
     if n == 1:
         px = samples[0]
     else:
