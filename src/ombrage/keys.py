@@ -306,7 +306,7 @@ def _object(w, scene: Scene, t: _Target, value, check_path) -> list:
         w.fail(t.path, f"is part {origin['part'] + 1} of the {origin['parts']} of {origin['mesh']}: its mesh "
                        "can only be changed in the scene file")
     table = sw.object_tables([obj], None)[0]
-    if t.key == "primitive":                 # another primitive: its own parameters, at their defaults
+    if t.key == "primitive" and value != origin.get("primitive"):   # another one: its parameters at their defaults
         table = {k: v for k, v in table.items() if k not in sf.PRIMITIVE_KEYS.get(origin.get("primitive"), {})}
         table.pop("mesh", None)
     if t.key == "mesh":

@@ -151,8 +151,8 @@ def _groups(objects) -> list:
         origin = objects[i].origin or {}
         parts = origin.get("parts", 1) if "mesh" in origin else 1
         run = objects[i:i + parts]
-        complete = len(run) == parts and all(
-            (o.origin or {}).get("mesh") == origin.get("mesh") and o.origin.get("part") == k for k, o in enumerate(run))
+        complete = len(run) == parts and all((o.origin or {}).get("mesh") == origin.get("mesh")
+                                             and (o.origin or {}).get("part") == k for k, o in enumerate(run))
         if parts > 1 and (origin.get("part") != 0 or not complete):
             raise SceneError(f"cannot be written to a scene file: it is part {origin.get('part', 0) + 1} of the "
                              f"{parts} of {origin.get('mesh')}, whose parts a scene file loads all together",
@@ -174,8 +174,8 @@ def _object_table(run, first: int, relative_to) -> dict:
         raise SceneError("cannot be written to a scene file: its mesh was made in Python, not from a mesh file "
                          "or a primitive (set SceneObject.origin, e.g. {'primitive': 'sphere', 'segments': 32})",
                          where=where)
-    if "primitive" in origin:
-        table = {"primitive": origin["primitive"], **{k: _plain(v) for k, v in origin.items() if k != "primitive"}}
+    if "primitive" in origin:                # every parameter, the defaults too
+        table = {"primitive": origin["primitive"], **_primitive_parameters(origin)}
     else:
         table = {"mesh": _path(origin["mesh"], relative_to)}
     placements = [_placement(o) for o in run]
@@ -187,6 +187,15 @@ def _object_table(run, first: int, relative_to) -> dict:
         table["fit"] = bool(origin.get("fit", obj.fit)) if len(run) > 1 else bool(obj.fit)
     table["material"] = _group_material(run, relative_to, f"{where}.material")
     return table
+
+
+def _primitive_parameters(origin: dict) -> dict:
+    import inspect
+
+    from ..primitives import PRIMITIVES
+
+    signature = inspect.signature(PRIMITIVES[origin["primitive"]]).parameters
+    return {k: _plain(origin.get(k, p.default)) for k, p in signature.items()}
 
 
 def _group_material(run, relative_to, where: str) -> dict:
