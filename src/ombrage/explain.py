@@ -684,7 +684,8 @@ def _lines(px: PixelExplanation) -> list:
     if px.layers:
         out.append(f"behind the layers (weight T = {_fmt(px.behind)}): "
                    + ("the surface above" if px.surface else "the background"))
-    out.append(f"emission {_fmt(px.emission)} + ambient {_fmt(px.ambient)} + diffuse {_fmt(px.diffuse)} + "
-               f"specular {_fmt(px.specular)} = {_fmt(px.total)}")
+    if px.layers or px.glows:                       # else the surface's sum above is the pixel's
+        out.append(f"emission {_fmt(px.emission)} + ambient {_fmt(px.ambient)} + diffuse {_fmt(px.diffuse)} + "
+                   f"specular {_fmt(px.specular)} = {_fmt(px.total)}")
     out.append(f"clamp({_fmt(px.unclamped)}) = {_fmt(px.color)}")
     return out

@@ -9,6 +9,20 @@ Needs the ``explore`` extra (starlette, uvicorn, websockets).
 
 from __future__ import annotations
 
-from .app import explore, Running, serve
+import sys
+import types
+
+from .app import Running, explore, serve
 
 __all__ = ["explore", "Running", "serve"]
+
+
+class _Callable(types.ModuleType):
+    """``ombrage.explore(scene)``: once this subpackage is imported, ``ombrage.explore`` is
+    the module, so the module calls ``explore``."""
+
+    def __call__(self, *args, **kwargs):
+        return explore(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _Callable

@@ -29,7 +29,7 @@ def _server(explorer: Explorer, sock: socket.socket):
     import uvicorn
 
     config = uvicorn.Config(explorer.app(), log_level="warning", ws_max_size=WS_MAX_SIZE, lifespan="off",
-                            ws="websockets", http="h11", access_log=False)
+                            ws="websockets-sansio", http="h11", access_log=False)
     return uvicorn.Server(config)
 
 
