@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import threading
+import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -63,6 +64,7 @@ class Job:
     def run(self):
         from ..renderer import render
 
+        started = time.perf_counter()
         exact = self.mode == "exact"
         scenes = [self.scene]
         labels = None
@@ -84,7 +86,8 @@ class Job:
         data, mime = frames.encode(image, exact)
         header = {"type": "frame", "mode": self.mode, "mime": mime, "width": int(image.shape[1]),
                   "height": int(image.shape[0]), "display": self.display, "labels": labels,
-                  "version": self.version, "seq": self.seq, "panels": len(images)}
+                  "version": self.version, "seq": self.seq, "panels": len(images),
+                  "server_ms": round(1000 * (time.perf_counter() - started), 2)}
         return header, data, (rendered[0] if exact and not self.compare and self.display == "color" else None)
 
 

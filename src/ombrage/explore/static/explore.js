@@ -67,8 +67,10 @@ const COMPARE_VALUES = {
 };
 
 function showFrame(buffer) {
+  window.ombrageFrameArrived = performance.now();       // for benchmarks/explore_latency.py
   const length = new DataView(buffer).getUint32(0);
   const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buffer, 4, length)));
+  window.ombrageLastHeader = header;
   const blob = new Blob([new Uint8Array(buffer, 4 + length)], { type: header.mime });
   const url = URL.createObjectURL(blob);
   view.onload = () => {
