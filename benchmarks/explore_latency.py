@@ -68,8 +68,9 @@ def main() -> None:
     parser.add_argument("--json", help="also write the numbers to this file")
     args = parser.parse_args()
 
-    import ombrage
     from playwright.sync_api import sync_playwright
+
+    import ombrage
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

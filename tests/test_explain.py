@@ -90,7 +90,7 @@ def check_surface(s):
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
 @pytest.mark.parametrize("reflection", ["lambert", "phong", "blinn-phong"])
 def test_explain_matches_the_rendered_pixels_for_every_shading_and_reflection_model(shading, reflection):
-    frame, records = check_scene(scene_of(sphere_and_floor(), shading=shading, reflection=reflection), stride=2)
+    _, records = check_scene(scene_of(sphere_and_floor(), shading=shading, reflection=reflection), stride=2)
     lit = [r for r in records if r.surface is not None]
     assert len(lit) > 100 and any(r.surface is None for r in records)
     assert {r.surface.shading for r in lit} == {shading}

@@ -22,7 +22,7 @@ pytest.importorskip("httpx")
 from PIL import Image  # noqa: E402
 
 with warnings.catch_warnings():                      # newer Starlette asks for httpx2; httpx still works
-    warnings.simplefilter("ignore", DeprecationWarning)
+    warnings.simplefilter("ignore")
     from starlette.testclient import TestClient  # noqa: E402
 from starlette.websockets import WebSocketDisconnect  # noqa: E402
 
@@ -80,6 +80,7 @@ class Page:
         for _ in range(limit):
             message, data = self.receive()
             seen.append((message, data))
+            assert not (message["type"] == "error" and message["key"] == "render"), message
             if message["type"] == kind and (not idle or (message["idle"] and message["ack"] == self.seq)):
                 return message, data, seen
         raise AssertionError(f"no {kind} message in {limit}")
@@ -140,7 +141,7 @@ def test_a_control_changes_the_image_and_a_bad_value_changes_nothing(client):
         first, data, _ = page.until("frame", idle=True)
         assert first["mode"] == "exact" and first["mime"] == "image/png"
         page.send(type="set", key="objects[0].material.shininess", value=3, mode="interactive")
-        frame, quick, seen = page.until("frame")
+        frame, _, seen = page.until("frame")
         assert seen[0][0]["type"] == "ok" and frame["mode"] == "interactive" and frame["mime"] == "image/jpeg"
         page.send(type="render", mode="exact")
         _, changed, _ = page.until("frame", idle=True)
@@ -190,7 +191,7 @@ def test_latest_wins_a_burst_of_fifty_costs_a_few_frames(client, monkeypatch):
         for k in range(50):
             page.send(type="set", key="objects[0].material.shininess", value=k + 1, mode="interactive")
         page.send(type="render", mode="exact")
-        last, data, seen = page.until("frame", idle=True)
+        last, _, seen = page.until("frame", idle=True)
         shown = [m for m, d in seen if m["type"] == "frame"]
         assert len(shown) <= 3, [m["mode"] for m in shown]           # not fifty
         assert last["version"] == 50 and last["mode"] == "exact"
@@ -230,7 +231,7 @@ def test_orbit_zoom_displays_compare_explain_presets_and_lights(client, explorer
     with connect(client) as ws:
         page = Page(ws)
         scene, _ = page.receive()
-        _, exact, _ = page.until("frame", idle=True)
+        page.until("frame", idle=True)
         cam = explorer.scene.camera
         distance = np.linalg.norm(np.subtract(cam.position, cam.target))
         page.send(type="orbit", dx=30, dy=10, mode="interactive")

@@ -27,9 +27,9 @@ import numpy as np
 
 from . import reflection
 from .errors import SceneError
-from .lights import AmbientLight, AreaLight, DirectionalLight, SpotLight
+from .lights import AmbientLight, AreaLight
 
-__all__ = ["explain", "PixelExplanation", "SurfaceTerms", "LightingPoint", "LightTerm", "Layer", "Glow"]
+__all__ = ["Glow", "Layer", "LightTerm", "LightingPoint", "PixelExplanation", "SurfaceTerms", "explain"]
 
 SUBPIXEL, HALF = 256, 128             # the rasterizer's fixed point (kernels/raster.py)
 Q_SCALE = 2.0 ** 24                   # quantised opacities (kernels/blending.py)
@@ -606,7 +606,7 @@ def explain(scene, x: int, y: int, frame=None) -> PixelExplanation:
     x, y = int(x), int(y)
     if frame is None:
         frame = render(scene)
-    n = int(round(s.samples ** 0.5))
+    n = round(s.samples ** 0.5)
     fine = dataclasses.replace(s, width=s.width * n, height=s.height * n, samples=1)
     ctx = _context(scene, fine)
     samples = [_explain_sample(ctx, y * n + a, x * n + b) for a in range(n) for b in range(n)]
@@ -649,8 +649,9 @@ def _point_lines(point: LightingPoint, indent: str) -> list:
 
 
 def _surface_lines(s: SurfaceTerms, indent: str = "") -> list:
+    back = ", back side lit" if s.back else ""
     out = [f"{indent}{s.object_name or 'object'} (objects[{s.object}]) face {s.face}, vertices {s.vertices}, "
-           f"barycentrics {_fmt(s.barycentrics)}, depth {_fmt(s.depth)}" + (", back side lit" if s.back else ""),
+           f"barycentrics {_fmt(s.barycentrics)}, depth {_fmt(s.depth)}{back}",
            f"{indent}{s.shading} shading, {s.reflection} reflection; p_a {_fmt(s.material['ambient'])}, "
            f"p_d {_fmt(s.material['diffuse'])}, p_s {_fmt(s.material['specular'])}, n = {_fmt(s.material['shininess'])}"]
     for point in s.points:

@@ -30,8 +30,17 @@ from .material import ALPHA_MODES, Halo
 from .scene import ENCODINGS, REFLECTIONS, SHADINGS, Scene
 from .texture import FILTERS, WRAPS
 
-__all__ = ["parse", "format_path", "get_value", "set_value", "add_light", "remove_light", "snapshot",
-           "describe", "Key"]
+__all__ = [
+    "Key",
+    "add_light",
+    "describe",
+    "format_path",
+    "get_value",
+    "parse",
+    "remove_light",
+    "set_value",
+    "snapshot",
+]
 
 _PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\[\d+\]|\.[A-Za-z_][A-Za-z0-9_]*)*")
 _PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")

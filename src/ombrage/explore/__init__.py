@@ -14,7 +14,7 @@ import types
 
 from .app import Running, explore, serve
 
-__all__ = ["explore", "Running", "serve"]
+__all__ = ["Running", "explore", "serve"]
 
 
 class _Callable(types.ModuleType):

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .server import Explorer
 
-__all__ = ["serve", "explore", "Running", "bind"]
+__all__ = ["Running", "bind", "explore", "serve"]
 
 WS_MAX_SIZE = 1 << 20            # bytes; messages over server.MAX_MESSAGE are refused by the page's handler
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..io.images import encode_srgb
 
-__all__ = ["DISPLAYS", "pixels8", "display_pixels", "encode", "side_by_side", "INTERACTIVE_PIXELS"]
+__all__ = ["DISPLAYS", "INTERACTIVE_PIXELS", "display_pixels", "encode", "pixels8", "side_by_side"]
 
 DISPLAYS = ("color", "depth", "normal", "emission", "ambient", "diffuse", "specular")
 INTERACTIVE_PIXELS = 320 * 240       # an interactive frame has at most this many pixels

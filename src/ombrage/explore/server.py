@@ -26,7 +26,7 @@ from urllib.parse import parse_qs, urlsplit
 
 from .session import Page
 
-__all__ = ["Explorer", "MAX_MESSAGE"]
+__all__ = ["MAX_MESSAGE", "Explorer"]
 
 log = logging.getLogger("ombrage.explore")
 STATIC = Path(__file__).resolve().parent / "static"
@@ -199,7 +199,7 @@ class _Connection:
         try:
             message = json.loads(text)
             if not isinstance(message, dict):
-                raise ValueError("a message must be a JSON object")
+                raise TypeError("a message must be a JSON object")
             seq = message.get("seq", self.seq)
             self.seq = seq if isinstance(seq, int) and not isinstance(seq, bool) else self.seq
             replies, mode, explain_at = self.page.handle(message)

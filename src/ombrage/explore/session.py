@@ -25,7 +25,7 @@ from . import frames
 from .controls import controls, groups
 from .paths import confiner
 
-__all__ = ["Page", "Job", "presets", "load", "MODES"]
+__all__ = ["MODES", "Job", "Page", "load", "presets"]
 
 MODES = ("interactive", "exact")
 ORBIT_DEGREES_PER_PIXEL = 0.4
@@ -40,7 +40,7 @@ def presets() -> dict:
     return {path.stem: path for path in sorted(Path(folder).glob("*.toml"))} if Path(folder).is_dir() else {}
 
 
-def load(path) -> "object":
+def load(path) -> object:
     """A scene file or a bare mesh, loaded (warnings kept for the page)."""
     from ..io.scene_file import load_scene
 
@@ -144,14 +144,14 @@ class Page:
     def _on_set(self, m):
         key, value = m.get("key"), m.get("value")
         if not isinstance(key, str):
-            raise ValueError("a set message needs a key")
+            raise TypeError("a set message needs a key")
         try:
             scene_keys.set_value(self.scene, key, _value(value), check_path=confiner(self.folder))
         except SceneError as error:
             return [{"type": "error", "key": key, "message": error.what, "where": error.where}], None, None
         self._changed()
         replies = [{"type": "ok", "key": key}]
-        if key.endswith((".type", ".primitive", ".mesh")) or key.endswith(".halo") or _optional_change(key, value):
+        if key.endswith((".type", ".primitive", ".mesh", ".halo")) or _optional_change(key, value):
             replies.append(self.description())
         elif "[" in key.split(".")[-1]:                 # a component: the whole vector's controls follow
             replies.append({"type": "values", "values": self.values(key.rsplit("[", 1)[0])})

@@ -23,8 +23,18 @@ from ..errors import ImageError, SceneError
 from ..lights import LIGHT_TYPES, AreaLight
 from ..material import Material
 
-__all__ = ["scene_dict", "scene_toml", "write_scene", "render_table", "camera_table", "light_table",
-           "object_tables", "material_table", "texture_spec", "toml_text"]
+__all__ = [
+    "camera_table",
+    "light_table",
+    "material_table",
+    "object_tables",
+    "render_table",
+    "scene_dict",
+    "scene_toml",
+    "texture_spec",
+    "toml_text",
+    "write_scene",
+]
 
 TEXTURE_SLOTS = ("texture", "specular_map", "emission_map", "opacity_map")
 LIGHT_NAMES = {cls: name for name, cls in LIGHT_TYPES.items()}
