@@ -315,3 +315,14 @@ def test_the_command_with_a_bad_scene_is_one_line_and_status_2(tmp_path, capsys)
     assert main(["explore", str(tmp_path / "bad.toml"), "--no-browser"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "render.shading" in err[0]
+
+
+def test_in_jupyter_explore_serves_on_a_thread_and_shows_an_iframe():
+    running = ombrage.explore(load(ROOT / "examples" / "figures" / "fig08_n_020.toml"))
+    try:
+        assert f'<iframe src="{running.url}"'.replace("&", "&amp;") in running._repr_html_()
+        with urllib.request.urlopen(running.url, timeout=10) as response:
+            assert response.status == 200 and b'id="view"' in response.read()
+    finally:
+        running.stop()
+    assert not running.thread.is_alive()
