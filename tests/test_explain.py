@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import ombrage
+from ombrage.gallery.build import figures_folder
 from ombrage import primitives
 from ombrage.explain import explain
 from ombrage.lights import LightHalo
@@ -222,7 +223,7 @@ def test_supersampled_pixels_explain_each_sample():
 
 
 def test_a_scene_file_and_the_text():
-    scene = ombrage.load_scene("examples/figures/fig08_n_020.toml")
+    scene = ombrage.load_scene(figures_folder() / "fig08_n_020.toml")
     e = explain(scene, scene.render.width // 2, scene.render.height // 2)
     text = "\n".join(e.lines())
     for word in ("N.L", "F_a(d)", "specular", "clamp"):

@@ -195,7 +195,7 @@ def test_a_bad_value_shows_the_message_and_keeps_the_image(page):
     error.wait_for()
     page.wait_for_function("() => document.querySelector('.error[data-for=\"objects[0].material.shininess\"]')"
                            ".textContent.length > 0")
-    assert "must be a finite number >= 0" in error.inner_text()
+    assert "must be >= 0, got -1" in error.inner_text()
     page.select_option('select[name="lights[1].type"]', label="spot")
     n2 = wait_idle(page, n)
     type_in(page, "lights[1].cutoff", 120)

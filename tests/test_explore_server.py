@@ -27,6 +27,7 @@ with warnings.catch_warnings():                      # newer Starlette asks for 
 from starlette.websockets import WebSocketDisconnect  # noqa: E402
 
 import ombrage  # noqa: E402
+from ombrage.gallery.build import figures_folder  # noqa: E402
 from ombrage.explore import frames  # noqa: E402
 from ombrage.explore.server import MAX_MESSAGE, Explorer  # noqa: E402
 
@@ -44,9 +45,9 @@ def load(path):
 
 @pytest.fixture()
 def explorer():
-    scene = load(ROOT / "examples" / "figures" / "fig08_n_020.toml")
+    scene = load(figures_folder() / "fig08_n_020.toml")
     scene.render.width, scene.render.height = 80, 60
-    return Explorer(scene, ROOT / "examples" / "figures", "fig08_n_020.toml", "127.0.0.1", PORT, token="secret")
+    return Explorer(scene, figures_folder(), "fig08_n_020.toml", "127.0.0.1", PORT, token="secret")
 
 
 @pytest.fixture()
@@ -148,7 +149,7 @@ def test_a_control_changes_the_image_and_a_bad_value_changes_nothing(client):
         assert not np.array_equal(png(changed), png(data))
         page.send(type="set", key="objects[0].material.shininess", value=-1, mode="exact")
         error, _, _ = page.until("error", idle=True)
-        assert error["key"] == "objects[0].material.shininess" and "must be a finite number >= 0" in error["message"]
+        assert error["key"] == "objects[0].material.shininess" and "must be >= 0, got -1" in error["message"]
         page.send(type="set", key="lights[1].cutoff", value=120)
         error, _, _ = page.until("error")
         assert "unknown key 'cutoff'" in error["message"]
@@ -318,7 +319,7 @@ def test_the_command_with_a_bad_scene_is_one_line_and_status_2(tmp_path, capsys)
 
 
 def test_in_jupyter_explore_serves_on_a_thread_and_shows_an_iframe():
-    running = ombrage.explore(load(ROOT / "examples" / "figures" / "fig08_n_020.toml"))
+    running = ombrage.explore(load(figures_folder() / "fig08_n_020.toml"))
     try:
         assert f'<iframe src="{running.url}"'.replace("&", "&amp;") in running._repr_html_()
         with urllib.request.urlopen(running.url, timeout=10) as response:

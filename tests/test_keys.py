@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ombrage
+from ombrage.gallery.build import figures_folder
 from ombrage import keys
 from ombrage.io.scene_writer import scene_dict
 
@@ -74,10 +75,10 @@ def test_a_malformed_path_is_a_scene_error(path):
 
 # --- reading ------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name", ["spot.toml", "figures/fig04_spot.toml", "figures/halo_light.toml",
-                                  "figures/fig02_shaded_textured.toml", "figures/transparency_t_0.50.toml"])
+@pytest.mark.parametrize("name", ["spot.toml", "FIG/fig04_spot.toml", "FIG/halo_light.toml",
+                                  "FIG/fig02_shaded_textured.toml", "FIG/transparency_t_0.50.toml"])
 def test_every_key_set_to_its_own_value_changes_nothing(name):
-    scene = load(ROOT / "examples" / name)
+    scene = load(figures_folder() / name[4:] if name.startswith("FIG/") else ROOT / "examples" / name)
     before = scene_dict(scene)
     described = keys.describe(scene)
     assert {k.path.split(".")[0].split("[")[0] for k in described} == {"render", "camera", "lights", "objects"}
@@ -195,7 +196,7 @@ def test_set_value_replaces_what_it_changes_so_a_snapshot_stays_as_it_was(folder
 
 
 @pytest.mark.parametrize("path, value, where, what", [
-    ("objects[0].material.shininess", -1, "objects[0].material.shininess", "must be a finite number >= 0"),
+    ("objects[0].material.shininess", -1, "objects[0].material.shininess", "must be >= 0, got -1"),
     ("lights[2].cutoff", 120, "lights[2].cutoff", "must be in [0, 90] degrees"),
     ("lights[1].cutoff", 10, "lights[1].cutoff", "unknown key 'cutoff'"),
     ("camera.fov_y", "wide", "camera.fov_y", "expected a number"),

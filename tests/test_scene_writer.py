@@ -11,10 +11,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ombrage
+from ombrage.gallery.build import figures_folder
 from ombrage.io.scene_writer import scene_dict, scene_toml, toml_text, write_scene
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENES = sorted((ROOT / "examples" / "figures").glob("*.toml")) + sorted((ROOT / "examples").glob("*.toml"))
+SCENES = sorted(figures_folder().glob("*.toml")) + sorted((ROOT / "examples").glob("*.toml"))
 
 
 def load(path):
@@ -59,7 +60,7 @@ def test_every_example_scene_round_trips(path, tmp_path):
 @pytest.mark.parametrize("name", ["fig02_shaded_textured", "fig10_components", "transparency_t_0.50", "halo_light",
                                   "spot_cutoff_20", "fig14_coarse_vertex"])
 def test_gallery_scenes_at_their_own_size_bit_for_bit(name, tmp_path):
-    scene = load(ROOT / "examples" / "figures" / f"{name}.toml")
+    scene = load(figures_folder() / f"{name}.toml")
     assert_same_image(scene, load(write_scene(scene, tmp_path / "scene.toml")))
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import lighting as equation
 from . import reflection
 from .errors import SceneError
 from .lights import AmbientLight, AreaLight
@@ -165,10 +166,9 @@ def _lighting(lights, p, n, v, shininess: float, model: str, p_d, p_s, at: str) 
     for index, light in enumerate(lights):
         if isinstance(light, AmbientLight):
             continue
-        emitters = light.emitters()
-        for sample, (kind, position, axis, radiance, att, cos_cut, exponent) in enumerate(emitters):
+        for sample, emitter in enumerate(light.emitters()):
             term = _emitter(index, _type_name(light), sample if isinstance(light, AreaLight) else None,
-                            p, n, v, kind, position, axis, radiance, att, cos_cut, exponent, shininess, model)
+                            p, n, v, emitter, shininess, model)
             if term is None:
                 continue
             d_sum += np.asarray(term.diffuse)
@@ -180,25 +180,15 @@ def _lighting(lights, p, n, v, shininess: float, model: str, p_d, p_s, at: str) 
                          _vec(np.asarray(p_s) * s_sum))
 
 
-def _emitter(index, type_name, sample, p, n, v, kind, position, axis, radiance, att, cos_cut, exponent,
-             shininess, model) -> LightTerm | None:
-    """One emitter's term (diffuse and specular without p_d, p_s yet); None if the light
-    is on the point itself (no direction)."""
-    axis = np.asarray(axis, dtype=np.float64)
-    if kind == 1:                                           # directional: travels along axis
-        l, distance, f = -axis, None, 1.0
-    else:
-        to_light = np.asarray(position, dtype=np.float64) - p
-        distance = float(np.linalg.norm(to_light))
-        if distance == 0.0:
-            return None
-        l = to_light / distance
-        c, lin, q = att
-        f = 1.0 / max(c + lin * distance + q * distance * distance, 1e-30)
-    s = 1.0
-    if kind != 1 and np.any(axis):
-        cos_a = -float(l @ axis)
-        s = max(cos_a, 0.0) ** exponent if cos_a >= cos_cut else 0.0
+def _emitter(index, type_name, sample, p, n, v, emitter, shininess, model) -> LightTerm | None:
+    """One emitter's term (diffuse and specular without p_d, p_s yet), from the readable
+    lighting equation (ombrage.lighting); None if the light is on the point itself (no
+    direction)."""
+    inc = equation.incidence(emitter, p[None])
+    if inc.distance[0] == 0.0:
+        return None
+    l, f, s = inc.l[0], float(inc.falloff[0]), float(inc.spot[0])
+    distance = None if np.isinf(inc.distance[0]) else float(inc.distance[0])
     ndotl = float(n @ l)
     spec_cos = None
     if model == "phong":
@@ -208,7 +198,7 @@ def _emitter(index, type_name, sample, p, n, v, kind, position, axis, radiance, 
         spec_cos = float(n @ h) / max(float(np.linalg.norm(h)), 1e-300)
     factor = float(reflection.specular(model, n[None], l[None], v[None], shininess)[0])
     lit = ndotl > 0.0
-    rad = np.asarray(radiance, dtype=np.float64)
+    rad = inc.radiance
     diffuse = f * s * rad * reflection.lambert(n[None], l[None])[0] if lit else np.zeros(3)
     specular = f * s * rad * factor if lit else np.zeros(3)
     return LightTerm(index, type_name, sample, _vec(l), distance, f, s, ndotl, spec_cos, factor if lit else 0.0,
@@ -246,28 +236,23 @@ class _Context:
 
 
 def _context(scene, settings) -> _Context:
-    from .pipeline.blending import light_halos
-    from .pipeline.clipping import clip_faces, clip_planes
-    from .pipeline.vertex import gather
+    from .pipeline.blending import light_glows
+    from .pipeline.clipping import clip
+    from .pipeline.vertex import View, gather
 
-    cam, w, h = scene.camera, settings.width, settings.height
-    eye = np.asarray(cam.position, dtype=np.float64)
-    forward = cam.forward()
-    geo = gather(scene.objects, cam.clip_from_view(w / h) @ cam.view_from_world(), eye, forward)
-    ri = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(w, h))
-    layered = geo.layered[geo.face_material] if len(geo.faces) else np.zeros(0, bool)
-    layered_tri = layered[ri.face_of_triangles()]
+    view = View.of(scene.camera, settings.width, settings.height)
+    geo = gather(scene.objects, view)
+    ri = clip(geo, view)
     ambient = np.zeros(3)
     for light in scene.lights:
         if isinstance(light, AmbientLight):
             ambient += light.radiance()
-    halos = light_halos(scene.lights, cam.view_from_world())
-    tan_y = cam.height / 2 if cam.is_orthographic else np.tan(np.radians(cam.fov_y) / 2)
+    halos = light_glows(scene.lights, view)
     v0 = np.cumsum([0] + [len(o.mesh.positions) for o in scene.objects]).tolist()
     f0 = np.cumsum([0] + [len(o.mesh.faces) for o in scene.objects]).tolist()
-    return _Context(scene, w, h, settings, geo, ri, layered_tri, eye, forward, cam.is_orthographic, ambient, halos,
-                    np.linalg.inv(cam.view_from_world()), tan_y * w / h, tan_y, bool(layered.any() or len(halos)),
-                    v0, f0)
+    return _Context(scene, view.width, view.height, settings, geo, ri, ri.layered, view.eye, view.forward, view.ortho,
+                    ambient, halos, view.world_from_view, view.tan_x, view.tan_y,
+                    bool(ri.layered.any() or len(halos)), v0, f0)
 
 
 # --- the pixel probe ------------------------------------------------------------------
@@ -425,7 +410,7 @@ def _maps(ctx: _Context, obj, m: int, f: int, corners, w, i: int, j: int) -> dic
     k_ad multiplies p_a and p_d, k_s p_s, k_e the emission, k_opacity the opacity.
     Textures are sampled by the renderer's own sampler (its tool entry points), at the
     footprint the renderer computes."""
-    from .kernels.shading import uv_footprint
+    from .kernels.texture import uv_footprint
     from .kernels.texture import sample_many
     from .texture import pack_textures
 
