@@ -53,6 +53,7 @@ from ..material import Halo, Material
 from ..mesh import Mesh
 from ..primitives import PRIMITIVES
 from ..scene import RenderSettings, Scene, SceneObject
+from ..texture import FILTERS, WRAPS
 from .files import InputFiles
 from .meshes import load_mesh
 from .textures import texture_from_array, texture_from_file, texture_from_spec
@@ -347,6 +348,9 @@ def _material(w: _Where, where: str, value, folder: Path) -> dict:
     """The keyword arguments of Material for a ``[objects.material]`` table (textures loaded)."""
     values = w.table(where, value, MATERIAL_KEYS)
     filter, wrap = values.pop("texture_filter", "trilinear"), values.pop("texture_wrap", "repeat")
+    for key, value, allowed in (("texture_filter", filter, FILTERS), ("texture_wrap", wrap, WRAPS)):
+        if value not in allowed:                  # an error even where no map uses it
+            w.fail(f"{where}.{key}", f"must be one of {', '.join(map(repr, allowed))}, got {cut(value)!r}")
     if "halo" in values:
         values["halo"] = Halo(**w.table(f"{where}.halo", values["halo"], HALO_KEYS))
     for key in TEXTURE_KEYS:
