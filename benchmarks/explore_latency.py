@@ -102,7 +102,8 @@ def main() -> None:
     for label, r in results.items():
         print(f"  {label:12s} median {r['median_ms']:6.1f} ms   p95 {r['p95_ms']:6.1f} ms   "
               f"min {r['min_ms']:6.1f} ms   ({r['rounds']} rounds; median event -> frame received "
-              f"{r['to_arrival_median_ms']:.1f} ms, of which the render and encoding {r['server_render_median_ms']:.1f} ms; "
+              f"{r['to_arrival_median_ms']:.1f} ms, of which the render and encoding "
+              f"{r['server_render_median_ms']:.1f} ms; "
               f"received -> shown {r['arrival_to_shown_median_ms']:.1f} ms)")
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2) + "\n")

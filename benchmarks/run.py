@@ -537,7 +537,8 @@ GROUP_TEXT = {
                     "same with min ms (less sensitive to other processes on a shared machine). Peak = ru_maxrss of "
                     "the whole child; +peak = peak minus the opaque row's peak; slots = the layer memory of one "
                     "thread (kernels/layers.py composites tile by tile: a 64 x 64 tile's sorted int64 keys, K per "
-                    "pixel, its fragment counts and opacity sums, and one row's resolved and shaded fragments; no frame-sized array per layer); over K = pixels with more "
+                    "pixel, its fragment counts and opacity sums, and one row's resolved and shaded fragments; "
+                    "no frame-sized array per layer); over K = pixels with more "
                     "than max_layers layers in the first frame (ombrage's warning: the farthest are merged into the "
                     "last). Coverage: pixels with alpha > 0. " + FAULTS_TEXT,
 }

@@ -175,6 +175,7 @@ def gl_inputs(scene) -> tuple[dict, dict]:
     """(arrays, parameters) for gl_reference.GLRenderer.render, from ombrage's own vertex stage:
     world-space positions and unit normals, faces, clip_from_world, eye, lights, ambient, material."""
     import numpy as np
+
     import ombrage
     from ombrage.pipeline.vertex import View, gather
     cam, s = scene.camera, scene.render

@@ -42,6 +42,7 @@ def jit_compiled() -> list[str]:
     """Kernels numba compiled in this process (cache misses) so far: [] means the cache was warm."""
     import importlib
     import pkgutil
+
     import ombrage.kernels
     names = []
     for info in pkgutil.iter_modules(ombrage.kernels.__path__):
@@ -68,8 +69,9 @@ def deliver(frame, cfg: dict, what: str):
 def first_frame(cfg: dict, spawn: float, what: str = "float") -> tuple:
     """Import, build the scene, render once (and deliver ``what``): (scene, frame, image, timings)."""
     import_s = import_ombrage()
-    import ombrage
     from scenes import build_scene
+
+    import ombrage
     t = time.perf_counter()
     scene = build_scene(cfg)
     setup_s = time.perf_counter() - t
@@ -94,8 +96,9 @@ def task_frames(args: dict, spawn: float) -> dict:
     cfg, what = args["cfg"], args.get("deliver", "float")
     scene, frame, image, out = first_frame(cfg, spawn, what)  # first: it times `import ombrage`
     import numpy as np
-    import ombrage
     from scenes import gl_inputs, rotate_first_light
+
+    import ombrage
     if args.get("export"):
         folder = Path(args["export"])
         arrays, params = gl_inputs(scene)
@@ -148,6 +151,7 @@ def task_compare(args: dict, spawn: float) -> dict:
     255, whole image, RGB), the largest difference and the share of pixels differing by more
     than 1 (in 1/255); PNGs of both and of |diff| x 8."""
     import math
+
     import numpy as np
     from PIL import Image
     folder, images = Path(args["folder"]), Path(args["images"])
@@ -163,8 +167,9 @@ def task_compare(args: dict, spawn: float) -> dict:
 
 def task_determinism(args: dict, spawn: float) -> dict:
     import numpy as np
-    import ombrage
     from scenes import build_scene, label
+
+    import ombrage
     warnings.simplefilter("ignore")
     checks = []
     for cfg in args["cfgs"]:
@@ -182,8 +187,9 @@ def task_paired(args: dict, spawn: float) -> dict:
     """cfgs[0] (the reference) and the others rendered in turn, ``rounds`` times, in this one process:
     the ratios of one round share the load of that moment, so their median resists other processes
     better than two fresh processes measured minutes apart. The order alternates every round."""
-    import ombrage
     from scenes import build_scene, rotate_first_light
+
+    import ombrage
     warnings.simplefilter("ignore")
     cfgs = args["cfgs"]
     scenes = [build_scene(c) for c in cfgs]
@@ -210,8 +216,9 @@ def task_paired(args: dict, spawn: float) -> dict:
 def task_warm(args: dict, spawn: float) -> dict:
     """Render a small scene in every mode so every kernel is in the numba cache (and, for the
     textures and transparency groups, every filter, supersampling, layers, halos)."""
-    import ombrage
     from scenes import CLUSTER, build_scene, missing_mesh
+
+    import ombrage
     warnings.simplefilter("ignore")
     groups = args.get("groups", ["core"])
     for shading in ("flat", "gouraud", "phong"):

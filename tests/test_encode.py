@@ -3,10 +3,10 @@
 
 import numpy as np
 import pytest
+import reference as ref
 from PIL import Image
 
 import ombrage
-import reference as ref
 from ombrage import primitives
 from ombrage.io.images import srgb8_table, to_bytes, write_image
 from ombrage.kernels.encode import BUCKETS

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import ombrage
-from ombrage.gallery.build import figures_folder
 from ombrage import primitives
 from ombrage.explain import explain
+from ombrage.gallery.build import figures_folder
 from ombrage.lights import LightHalo
 from ombrage.material import Halo
 

@@ -27,9 +27,9 @@ with warnings.catch_warnings():                      # newer Starlette asks for 
 from starlette.websockets import WebSocketDisconnect  # noqa: E402
 
 import ombrage  # noqa: E402
-from ombrage.gallery.build import figures_folder  # noqa: E402
 from ombrage.explore import frames  # noqa: E402
 from ombrage.explore.server import MAX_MESSAGE, Explorer  # noqa: E402
+from ombrage.gallery.build import figures_folder  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PORT = 8765

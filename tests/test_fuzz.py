@@ -259,9 +259,11 @@ def meshes(draw):
         text = "".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in verts)
         if draw(st.booleans()):
             text += "vn 0 0 1\nvn 0 0 0\nvt 0 0\nvt 1 1\n"
-            face = lambda f: " ".join(f"{i + 1 if i >= 0 else i}/{1 + k % 2}/{1 + k % 2}" for k, i in enumerate(f))
+            def face(f):
+                return " ".join(f"{i + 1 if i >= 0 else i}/{1 + k % 2}/{1 + k % 2}" for k, i in enumerate(f))
         else:
-            face = lambda f: " ".join(str(i + 1 if i >= 0 else i) for i in f)
+            def face(f):
+                return " ".join(str(i + 1 if i >= 0 else i) for i in f)
         data = (text + "".join(f"f {face(f)}\n" for f in faces)).encode()
     elif ext == ".off":
         data = (f"OFF\n{n} {len(faces)} 0\n" + "".join(f"{x!r} {y!r} {z!r}\n" for x, y, z in verts)

@@ -679,8 +679,9 @@ def test_gltf_buffer_upwards_is_a_legal_relative_uri(tmp_path):
 def _glb(image: bytes | None = None) -> bytes:
     mesh = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], process=False)
     if image is not None:
-        from PIL import Image
         import io as _io
+
+        from PIL import Image
         mesh.visual = trimesh.visual.TextureVisuals(uv=[[0, 0], [1, 0], [0, 1]],
                                                     image=Image.open(_io.BytesIO(image)))
     return mesh.export(file_type="glb")
@@ -703,6 +704,7 @@ def test_gltf_images_get_the_decompression_bomb_check(tmp_path):
     a warning, as a texture named by an MTL file is (before: decoded, or silently dropped)."""
     import io as _io
     import json
+
     from PIL import Image
     small = _io.BytesIO()
     Image.new("RGB", (4, 4), (255, 0, 0)).save(small, format="PNG")

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+import reference as ref
 
 import ombrage
-import reference as ref
 from ombrage import lighting as equation
 from ombrage.kernels import resolve, shading, vertex
 from ombrage.kernels.bundles import Lighting

@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ombrage
-from ombrage.gallery.build import figures_folder
 from ombrage import keys
+from ombrage.gallery.build import figures_folder
 from ombrage.io.scene_writer import scene_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -111,7 +111,7 @@ def edit(document: dict, path: str, value) -> dict:
     doc = copy.deepcopy(document)
     parts = keys.parse(path)
     holder = doc
-    for k, part in enumerate(parts[:-1]):
+    for part in parts[:-1]:
         nxt = holder[part] if isinstance(part, int) or part in holder else None
         if nxt is None:                                 # a table not there yet (a halo)
             nxt = holder[part] = {}

@@ -3,15 +3,15 @@ their pure-Python twins (tests/reference.py)."""
 
 import numpy as np
 import pytest
+import reference as ref
+from analytic import camera_rays, hit_plane
 
 import ombrage
-import reference as ref
 from ombrage.kernels import clipping as kclip
 from ombrage.kernels import raster as kr
 from ombrage.kernels.bundles import Bins, FragmentBuffers, Raster, TriangleSetup
 from ombrage.pipeline.clipping import RasterInput, clip_faces, clip_planes
 from ombrage.pipeline.raster import rasterize
-from analytic import camera_rays, hit_plane
 
 
 def screen_triangles(tris_xy, width, height):

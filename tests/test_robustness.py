@@ -248,6 +248,7 @@ def test_binary_ply_with_polygons_and_strips_of_mixed_lengths(tmp_path, capsys):
 
 def test_gltf_files_it_refers_to(tmp_path, capsys, old_output):
     import json
+
     import trimesh
     files = trimesh.Trimesh(GOOD_TRI, [[0, 1, 2]], process=False).export(file_type="gltf")
     doc = json.loads(files.pop("model.gltf"))
@@ -1011,7 +1012,7 @@ def test_no_output_overwrites_a_file_the_input_names(tmp_path, capsys, target, k
                 os.replace(tmp_path / target, tmp_path / f"x.depth{Path(target).suffix}")
                 gltf.write_text(gltf.read_text().replace(target, f"x.depth{Path(target).suffix}"))
             status, err = run(capsys, "render", source, *flags, *SMALL)
-            assert status == 2 and f"a file of the scene" not in err and f"{kind} of the scene" in error_line(err)
+            assert status == 2 and "a file of the scene" not in err and f"{kind} of the scene" in error_line(err)
             if "--aov" in flags:
                 os.replace(tmp_path / f"x.depth{Path(target).suffix}", tmp_path / target)
                 gltf.write_text(gltf.read_text().replace(f"x.depth{Path(target).suffix}", target))
@@ -1039,7 +1040,7 @@ def test_a_server_confines_every_file_to_the_scene_folder(tmp_path):
     png(outside / "t.png")
     write(outside / "o.mtl", "newmtl a\nKd 1 0 0\n")
     os.symlink(outside / "m.obj", inside / "link.obj")
-    for text, where in ((f'[[objects]]\nmesh = "../elsewhere/m.obj"\n', "objects[0].mesh"),
+    for text, where in (('[[objects]]\nmesh = "../elsewhere/m.obj"\n', "objects[0].mesh"),
                         (f'[[objects]]\nmesh = "{outside / "m.obj"}"\n', "objects[0].mesh"),
                         ('[[objects]]\nmesh = "link.obj"\n', "objects[0].mesh"),
                         (SPHERE + '[objects.material]\ntexture = "../elsewhere/t.png"\n', "objects[0].material.texture")):

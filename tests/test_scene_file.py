@@ -18,11 +18,11 @@ except ImportError:  # not installed: use the source tree
 from ombrage import transforms  # noqa: E402
 from ombrage.camera import Camera  # noqa: E402
 from ombrage.errors import MeshError, SceneError  # noqa: E402
+from ombrage.io.scene_file import load_scene  # noqa: E402
 from ombrage.lights import AmbientLight, AreaLight, DirectionalLight, PointLight, SpotLight  # noqa: E402
 from ombrage.material import Material  # noqa: E402
 from ombrage.primitives import PRIMITIVES  # noqa: E402
 from ombrage.scene import RenderSettings, Scene  # noqa: E402
-from ombrage.io.scene_file import load_scene  # noqa: E402
 
 SPHERE = '[[objects]]\nprimitive = "sphere"\nsegments = 8\nrings = 4\n'
 TRI_OBJ = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
@@ -882,7 +882,7 @@ def test_world_coordinates_in_range_render_the_same_and_beyond_are_refused(k, sh
     plain = ombrage.render(_sphere_world(0), width=24, height=24, shading=shading)
     assert np.array_equal(scaled.color, plain.color) and plain.color[..., 3].any()
     assert np.array_equal(np.ldexp(scaled.depth.astype(np.float64), -k).astype(np.float32), plain.depth)
-    for far_k, where, words in ((110, "objects[0]", "world coordinates reach"), (-110, "objects[0]", "across")):
+    for far_k, _where, words in ((110, "objects[0]", "world coordinates reach"), (-110, "objects[0]", "across")):
         scene = _sphere_world(far_k)
         with pytest.raises(SceneError) as info:
             ombrage.render(scene, width=8, height=8)

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from analytic import camera_rays, hit_plane, hit_sphere, interior, lighting
 
 import ombrage
 from ombrage import primitives
-from analytic import camera_rays, hit_plane, hit_sphere, interior, lighting
 
 TOL = 2.0 / 255.0
 

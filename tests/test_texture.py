@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
+from analytic import camera_rays, hit_plane, interior
 
 import ombrage
 from ombrage.io.images import read_image, write_image
 from ombrage.kernels.texture import sample_many
 from ombrage.texture import Texture, checker, pack_textures
-from analytic import camera_rays, hit_plane, interior
 
 
 def sample(tex, uv, rho=None):

@@ -5,14 +5,14 @@ import warnings
 
 import numpy as np
 import pytest
+from analytic import camera_rays, hit_sphere, interior
 
 import ombrage
 from ombrage import primitives
-from ombrage.material import Halo
 from ombrage.kernels.raster import TILE
 from ombrage.lights import LightHalo
+from ombrage.material import Halo
 from ombrage.texture import Texture
-from analytic import camera_rays, hit_sphere, interior
 
 ORTHO = ombrage.Camera(projection="orthographic", height=2.0, position=(0, 0, 5), near=0.1, far=20)
 
@@ -116,6 +116,7 @@ def test_a_glass_sphere_shows_its_front_and_its_back_lit_with_their_own_normals(
 @pytest.mark.parametrize("max_layers", [3, 16])
 def test_layers_kernel_equals_its_pure_python_twin(max_layers):
     import reference
+
     from ombrage.pipeline.clipping import clip_faces, clip_planes
     from ombrage.pipeline.vertex import View, gather
     rng = np.random.default_rng(11)

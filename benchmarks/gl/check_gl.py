@@ -9,9 +9,8 @@ import sys
 
 import numpy as np
 import trimesh
-from PIL import Image
-
 from gl_reference import GLRenderer, gl_available, time_frames
+from PIL import Image
 
 BUNNY = "/work/shared/data/meshes/stanford-bunny.obj"
 

@@ -64,7 +64,8 @@ class Camera:
         """A copy with every value checked and converted to Python numbers (SceneError,
         naming the key, at the first bad one)."""
         projection = choice(self.projection, f"{where}.projection", ("perspective", "orthographic"), either=True)
-        position, target = (vec3(getattr(self, key), f"{where}.{key}", hi=WORLD_LIMIT) for key in ("position", "target"))
+        position, target = (vec3(getattr(self, key), f"{where}.{key}", hi=WORLD_LIMIT)
+                            for key in ("position", "target"))
         up = vec3(self.up, f"{where}.up")
         forward = np.subtract(target, position, dtype=np.float64)
         if not np.any(forward):

@@ -143,7 +143,8 @@ def _check_outputs(targets: list, source: Path, aovs: list) -> None:
     if not out.parent.is_dir():
         raise SceneError(f"the output folder {str(out.parent)!r} does not exist", str(out))
     if out.suffix.lower() not in IMAGE_SUFFIXES:
-        raise SceneError(f"unknown image format {cut(out.suffix or '(none)')!r}; use one of {', '.join(IMAGE_SUFFIXES)}",
+        raise SceneError(f"unknown image format {cut(out.suffix or '(none)')!r}; "
+                         f"use one of {', '.join(IMAGE_SUFFIXES)}",
                          str(out))
     for name in aovs:
         if name not in AOVS:

@@ -410,8 +410,7 @@ def _maps(ctx: _Context, obj, m: int, f: int, corners, w, i: int, j: int) -> dic
     k_ad multiplies p_a and p_d, k_s p_s, k_e the emission, k_opacity the opacity.
     Textures are sampled by the renderer's own sampler (its tool entry points), at the
     footprint the renderer computes."""
-    from .kernels.texture import uv_footprint
-    from .kernels.texture import sample_many
+    from .kernels.texture import sample_many, uv_footprint
     from .texture import pack_textures
 
     geo = ctx.geo
@@ -638,7 +637,8 @@ def _surface_lines(s: SurfaceTerms, indent: str = "") -> list:
     out = [f"{indent}{s.object_name or 'object'} (objects[{s.object}]) face {s.face}, vertices {s.vertices}, "
            f"barycentrics {_fmt(s.barycentrics)}, depth {_fmt(s.depth)}{back}",
            f"{indent}{s.shading} shading, {s.reflection} reflection; p_a {_fmt(s.material['ambient'])}, "
-           f"p_d {_fmt(s.material['diffuse'])}, p_s {_fmt(s.material['specular'])}, n = {_fmt(s.material['shininess'])}"]
+           f"p_d {_fmt(s.material['diffuse'])}, p_s {_fmt(s.material['specular'])}, "
+           f"n = {_fmt(s.material['shininess'])}"]
     for point in s.points:
         out += _point_lines(point, indent + "  ")
     if s.weights is not None:

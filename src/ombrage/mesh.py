@@ -112,7 +112,7 @@ class Mesh:
         return out
 
     def _bounds(self) -> np.ndarray:
-        from .kernels.vertex import used_bounds          # numba loads when first needed
+        from .kernels.vertex import used_bounds  # numba loads when first needed
 
         out = np.zeros((2, 3))
         if len(self.faces) and (self.faces.min() < 0 or self.faces.max() >= len(self.positions)):

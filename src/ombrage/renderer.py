@@ -2,19 +2,19 @@
 
 from __future__ import annotations
 
-import os
 import dataclasses
+import os
 
 import numba
 import numpy as np
 
-from .frame import AOVS, Frame
 from .errors import SceneError
+from .frame import AOVS, Frame
 from .kernels.resolve import box_filter, min_filter
 from .pipeline import shading
 from .pipeline.blending import composite, light_glows
-from .pipeline.parallel import parallel_for
 from .pipeline.clipping import clip
+from .pipeline.parallel import parallel_for
 from .pipeline.raster import rasterize
 from .pipeline.vertex import View, gather
 from .scene import Scene

@@ -62,7 +62,8 @@ def integer(value, where: str, lo: int | None = None, hi: int | None = None) -> 
     value = int(value)
     if (lo is not None and value < lo) or (hi is not None and value > hi):
         bounds = (f"an integer in [{lo}, {hi}]" if lo is not None and hi is not None else
-                  "a positive integer" if lo == 1 else f"an integer >= {lo}" if lo is not None else f"an integer <= {hi}")
+                  "a positive integer" if lo == 1 else f"an integer >= {lo}" if lo is not None
+                  else f"an integer <= {hi}")
         raise SceneError(f"must be {bounds}, got {cut(value)}", where=where)
     return value
 

@@ -37,7 +37,8 @@ def run(args) -> None:
     try:
         sock = bind(args.host, args.port)
     except OSError as error:
-        raise SceneError(f"cannot listen on {args.host}:{args.port}: {error.strerror or error}", where="--port") from None
+        raise SceneError(f"cannot listen on {args.host}:{args.port}: {error.strerror or error}",
+                         where="--port") from None
     explorer = Explorer(scene, Path(args.input).resolve().parent, Path(args.input).name, args.host,
                         sock.getsockname()[1])
     print(explorer.url, flush=True)

@@ -90,7 +90,8 @@ def to_bytes(pixels: np.ndarray, encoding: str = "linear", channels: int | None 
     if threads is not None:
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     try:
-        parallel_for(encode_rows, height, pixels, encoding == "srgb", unpremultiply, behind, srgb8_table(), out, grain=16)
+        parallel_for(encode_rows, height, pixels, encoding == "srgb", unpremultiply, behind, srgb8_table(), out,
+                     grain=16)
     finally:
         numba.set_num_threads(previous)
     return out

@@ -616,7 +616,6 @@ def _ply_numbers(tokens, dtype, file, where) -> np.ndarray:
     try:
         values = np.array(tokens, dtype=bytes).astype(np.float64) if len(tokens) else np.zeros(0)
     except ValueError:
-        bad = next(t for t in tokens if not _is_number(t))
         raise MeshError("expected numbers", file, where()) from None
     if np.dtype(dtype).kind in "iu":
         whole = np.isfinite(values) & (values == np.round(values))
@@ -704,7 +703,7 @@ def _parse_ply_ascii(data: bytes, file) -> dict:
                     if at >= len(t):
                         raise MeshError(f"the '{name}' row ends early", file, where(r))
                     if isinstance(kind, tuple):
-                        n = _ply_numbers(t[at:at + 1], kind[0], file, lambda: where(r))[0]
+                        n = _ply_numbers(t[at:at + 1], kind[0], file, lambda row=r: where(row))[0]
                         if n < 0 or at + 1 + n > len(t):
                             raise MeshError(f"a list of {n} values has {len(t) - at - 1}", file, where(r))
                         values[prop].extend(t[at + 1:at + 1 + int(n)])
@@ -941,7 +940,7 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
 def _read_trimesh(src: _Source) -> list[MeshPart]:
     """STL, glTF, GLB via trimesh: one part per scene node, its transform applied. A glTF
     is read and resolved by io/gltf.py first: trimesh itself opens no file."""
-    import trimesh                                          # imported when needed: it is slow to import
+    import trimesh  # imported when needed: it is slow to import
 
     p, file = src.path, src.file
     if p.suffix.lower() == ".stl":  # trimesh's guesses at garbage give odd messages

@@ -23,10 +23,11 @@ Without a ``lights`` key, the default lights; ``lights = []`` means none.
 parameters as keys, e.g. segments, rings), name, fit (centre, largest side 1), then
 scale (a number or vec3), rotate (vec3, degrees about X, then Y, then Z), translate;
 ``[objects.material]`` (Material): ambient, diffuse, specular, emission (vec3 or one
-number), shininess, opacity, halo (a table: color, density: a glowing volume), texture, specular_map, emission_map, opacity_map (an image
-file or a procedural table, see io/textures.py), texture_filter ("nearest", "bilinear",
-"trilinear"), texture_wrap ("repeat", "clamp", "mirror"); keys given override those of the
-mesh's own MTL/glTF material.
+number), shininess, opacity, halo (a table: color, density: a glowing volume), texture,
+specular_map, emission_map, opacity_map (an image file or a procedural table, see
+io/textures.py), texture_filter ("nearest", "bilinear", "trilinear"), texture_wrap
+("repeat", "clamp", "mirror"); keys given override those of the mesh's own MTL/glTF
+material.
 
 Ranges where float64 and float32 cannot be right are errors with their reason: world
 coordinates (placed vertices, the camera, lights) at most 1e30 in magnitude and objects at
@@ -70,7 +71,8 @@ CAMERA_KEYS = {"projection": str, "position": VEC3, "target": VEC3, "up": VEC3, 
                "height": float, "near": float, "far": float}
 MATERIAL_KEYS = {"ambient": VEC3, "diffuse": VEC3, "specular": VEC3, "emission": VEC3,
                  "shininess": float, "opacity": float, "texture": "texture", "specular_map": "texture",
-                 "emission_map": "texture", "opacity_map": "texture", "texture_filter": str, "texture_wrap": str, "halo": dict,
+                 "emission_map": "texture", "opacity_map": "texture", "texture_filter": str, "texture_wrap": str,
+                 "halo": dict,
                  "alpha_mode": str, "alpha_cutoff": float}
 HALO_KEYS = {"color": VEC3, "density": float}
 LIGHT_HALO_KEYS = {"radius": float, "intensity": float}

@@ -224,7 +224,8 @@ def _group_material(run, relative_to, where: str) -> dict:
             own = getattr(o.origin.get("file_material") or Material(), key)
             if not _same(values[k], own):
                 raise SceneError(f"cannot be written to a scene file: the parts of {o.origin['mesh']} have "
-                                 f"different values of {key!r} that are not all their file's own", where=f"{where}.{key}")
+                                 f"different values of {key!r} that are not all their file's own",
+                                 where=f"{where}.{key}")
     maps = [t for o in run for t in o.material.maps() if t is not None]
     for attribute in ("filter", "wrap"):
         values = {getattr(t, attribute) for t in maps}

@@ -7,9 +7,8 @@ from __future__ import annotations
 
 import math
 
-
-from .jit import inline
 from ..layout import G_POSITION, G_RADIUS
+from .jit import inline
 from .raster import pixel_ndc
 
 Q_SCALE = 2.0 ** 24        # alpha_q = round(-log2(1 - alpha) * Q_SCALE)

@@ -9,6 +9,7 @@ A plane (a, b, c, d) keeps the points where a*x + b*y + c*z + d*w >= 0.
 from __future__ import annotations
 
 import numpy as np
+
 from .jit import allocating, kernel
 
 INSIDE, OUTSIDE, CROSSING = 0, 1, 2

@@ -4,8 +4,8 @@ The rasterizer calls these; ``ombrage.interpolation`` exposes them for arrays.
 """
 
 from __future__ import annotations
-from .jit import helper, inline
 
+from .jit import helper, inline
 
 
 @helper

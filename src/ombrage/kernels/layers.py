@@ -25,9 +25,9 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from .jit import allocating, helper, inline
 from ..layout import G_COLOR, G_DEPTH, H_COLOR, H_DENSITY
 from .blending import Q_SCALE, glow, pixel_ray
+from .jit import allocating, helper, inline
 from .raster import HALF, SUBPIXEL, TILE, covered_columns, resolve_fragment, tile_bounds, tile_span
 from .shading import TERMS, clamp01, shade_pixel
 from .texture import NO_FACTORS, texture_factors

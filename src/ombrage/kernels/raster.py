@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import allocating, helper, inline, kernel
 from .interpolation import perspective_weights
+from .jit import allocating, helper, inline, kernel
 
 SUBPIXEL = 256          # fixed-point steps per pixel
 HALF = SUBPIXEL // 2    # a pixel centre's offset

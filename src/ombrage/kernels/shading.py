@@ -17,11 +17,34 @@ import math
 
 import numpy as np
 
+from ..layout import (
+    ALPHA_MASK,
+    ALPHA_OPAQUE,
+    BLINN_PHONG,
+    DIRECTIONAL,
+    GOURAUD,
+    L_ATTENUATION,
+    L_AXIS,
+    L_COS_CUTOFF,
+    L_EXPONENT,
+    L_KIND,
+    L_POSITION,
+    L_RADIANCE,
+    LIT_BACK,
+    LIT_DIFFUSE,
+    LIT_SPECULAR,
+    M_ALPHA_CUTOFF,
+    M_ALPHA_MODE,
+    M_AMBIENT,
+    M_DIFFUSE,
+    M_EMISSION,
+    M_OPACITY,
+    M_SHININESS,
+    M_SPECULAR,
+    PHONG,
+    PHONG_SHADING,
+)
 from .jit import helper, inline, kernel
-from ..layout import (ALPHA_MASK, ALPHA_OPAQUE, BLINN_PHONG, GOURAUD, L_ATTENUATION, L_AXIS, L_COS_CUTOFF, L_EXPONENT,
-                      L_KIND, L_POSITION, L_RADIANCE, LIT_BACK, LIT_DIFFUSE, LIT_SPECULAR, M_ALPHA_CUTOFF, M_ALPHA_MODE,
-                      M_AMBIENT, M_DIFFUSE, M_EMISSION, M_OPACITY, M_SHININESS, M_SPECULAR, DIRECTIONAL, PHONG,
-                      PHONG_SHADING)
 from .texture import NO_FACTORS, texture_factors
 
 
@@ -267,7 +290,8 @@ def shade_pixels(row0, row1, frags, surface, lighting, textures, target):
     before clamping).
     """
     face, bary, color, components = frags.face, frags.bary, target.color, target.components
-    background, two_sided, want, back_of = target.background, lighting.two_sided, target.want_components, surface.back_of
+    background, want = target.background, target.want_components
+    two_sided, back_of = lighting.two_sided, surface.back_of
     height, width = face.shape
     for i in range(row0, row1):
         for j in range(width):

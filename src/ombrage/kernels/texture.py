@@ -13,11 +13,29 @@ import math
 
 import numpy as np
 
+from ..layout import (
+    CLAMP,
+    LV_HEIGHT,
+    LV_OFFSET,
+    LV_WIDTH,
+    MAP_DIFFUSE,
+    MAP_EMISSION,
+    MAP_OPACITY,
+    MAP_SLOTS,
+    MAP_SPECULAR,
+    MAP_VERTEX_COLORS,
+    MIRROR,
+    NEAREST,
+    T_FILTER,
+    T_FIRST_LEVEL,
+    T_HAS_ALPHA,
+    T_LEVEL_COUNT,
+    T_WRAP,
+    TRILINEAR,
+)
 from .jit import allocating, helper, inline, kernel
-from ..layout import (CLAMP, LV_HEIGHT, LV_OFFSET, LV_WIDTH, MAP_DIFFUSE, MAP_EMISSION, MAP_OPACITY, MAP_SLOTS,
-                      MAP_SPECULAR, MAP_VERTEX_COLORS, MIRROR, NEAREST, T_FILTER, T_FIRST_LEVEL, T_HAS_ALPHA, T_LEVEL_COUNT, T_WRAP,
-                      TRILINEAR)
 from .raster import pixel_ndc
+
 _1, _2, _3, _4 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
 
 
@@ -78,7 +96,8 @@ def sample(texels, levels, info, tex, u, v, rho2):
     by comparing rho2 with powers of 4, not from the logarithm: the texel address then
     does not wait for a log2 (a long dependency chain per pixel that cost 70 % more time).
     """
-    first, count, filt, wrap = info[tex, T_FIRST_LEVEL], info[tex, T_LEVEL_COUNT], info[tex, T_FILTER], info[tex, T_WRAP]
+    first, count = info[tex, T_FIRST_LEVEL], info[tex, T_LEVEL_COUNT]
+    filt, wrap = info[tex, T_FILTER], info[tex, T_WRAP]
     alpha = info[tex, T_HAS_ALPHA] != 0
     if filt != TRILINEAR or count == 1:
         return level_sample(texels, levels, first, u, v, filt != NEAREST, wrap, alpha)

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
-from .jit import helper, kernel
 
+from .jit import helper, kernel
 
 
 @kernel

@@ -16,8 +16,16 @@ import numpy as np
 from ..kernels import shading as k
 from ..kernels.bundles import Lighting, Surface, Target, Textures
 from ..kernels.texture import uv_forms
-from ..layout import (FLAT, GOURAUD, LIT_BACK, LIT_COLUMNS, MAP_VERTEX_COLORS, MATERIAL_COLUMNS, REFLECTION_MODELS,
-                      SHADING_MODELS)
+from ..layout import (
+    FLAT,
+    GOURAUD,
+    LIT_BACK,
+    LIT_COLUMNS,
+    MAP_VERTEX_COLORS,
+    MATERIAL_COLUMNS,
+    REFLECTION_MODELS,
+    SHADING_MODELS,
+)
 from ..lights import pack_lights
 from ..texture import pack_textures
 from .parallel import parallel_for

@@ -10,8 +10,16 @@ import numpy as np
 from ..errors import SceneError
 from ..kernels.blending import Q_SCALE
 from ..kernels.vertex import transform_vertices
-from ..layout import (ALPHA_MASK, H_DENSITY, HALO_COLUMNS, M_ALPHA_MODE, M_OPACITY, MAP_COLUMNS,
-                      MAP_VERTEX_COLORS, MATERIAL_COLUMNS)
+from ..layout import (
+    ALPHA_MASK,
+    H_DENSITY,
+    HALO_COLUMNS,
+    M_ALPHA_MODE,
+    M_OPACITY,
+    MAP_COLUMNS,
+    MAP_VERTEX_COLORS,
+    MATERIAL_COLUMNS,
+)
 from .parallel import parallel_for
 
 __all__ = ["View", "Geometry", "gather"]
