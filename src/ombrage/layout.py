@@ -14,7 +14,9 @@ L_RADIANCE = 7          # 3: colour * intensity (an area light's share)
 L_ATTENUATION = 10      # 3: constant, linear, quadratic: F_a(d) = 1 / (c + l d + q d^2)
 L_COS_CUTOFF = 13       # cosine of the cone's half-angle (NO_CONE: no cone)
 L_EXPONENT = 14         # concentration: S = max(0, -L.D)^exponent
-LIGHT_COLUMNS = 15
+L_COS_INNER = 15        # cosine of a spot's inner_cutoff: S *= t^2, t = (cos - cos_cutoff) / (cos_inner - cos_cutoff)
+                        # clamped to [0, 1] (glTF's smooth edge); equal to L_COS_CUTOFF: a hard edge
+LIGHT_COLUMNS = 16
 POSITIONAL, DIRECTIONAL = 0, 1
 NO_CONE = -2.0          # a cos_cutoff that no cosine is below
 

@@ -15,7 +15,9 @@ towards the eye):
 
 I_i = colour * intensity; F_a(d) = 1 / (c + l d + q d^2) (1 for a directional light);
 S_i = max(0, -L.D)^exponent inside a spot's cone, 0 outside (and for an anisotropic point
-light, without a cone), else 1. A point light exactly on the surface (d = 0) gives
+light, without a cone), else 1; a spot with an inner_cutoff also multiplies S_i by t^2,
+t = (-L.D - cos cutoff) / (cos inner_cutoff - cos cutoff) clamped to [0, 1] (glTF's
+smooth edge). A point light exactly on the surface (d = 0) gives
 nothing; 0^0 = 1.
 
 Inputs are arrays of N points, shape (N, 3). The lights are read through their
@@ -52,8 +54,9 @@ class Incidence:
 
 def incidence(emitter: tuple, p: np.ndarray) -> Incidence:
     """The light arriving at points p (N, 3) from one emitter, a tuple of a light's
-    ``emitters()``: (kind, position, axis, radiance, attenuation, cos_cutoff, exponent)."""
-    kind, position, axis, radiance, attenuation, cos_cutoff, exponent = emitter
+    ``emitters()``: (kind, position, axis, radiance, attenuation, cos_cutoff, exponent,
+    cos_inner)."""
+    kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner = emitter
     axis, n = np.asarray(axis, np.float64), len(p)
     if kind == DIRECTIONAL:
         l = np.broadcast_to(-axis, p.shape).copy()
@@ -69,6 +72,9 @@ def incidence(emitter: tuple, p: np.ndarray) -> Incidence:
         cos_a = -(l @ axis)
         lit &= cos_a >= cos_cutoff
         spot = np.where(lit, np.maximum(cos_a, 0.0) ** exponent, 0.0)
+        if cos_inner > cos_cutoff:                  # the smooth edge of inner_cutoff
+            t = np.clip((cos_a - cos_cutoff) / (cos_inner - cos_cutoff), 0.0, 1.0)
+            spot = spot * t * t
     return Incidence(l, d, falloff, spot, np.asarray(radiance, np.float64), lit)
 
 

@@ -15,6 +15,7 @@ from typing import ClassVar
 import numpy as np
 
 from .errors import SceneError
+from .layout import LIGHT_COLUMNS
 from .mesh import unit_vectors
 from .values import WORLD_LIMIT, integer, number, vec3
 
@@ -125,26 +126,23 @@ class _Positional(_Light):
                              where=f"{where}.attenuation")
 
     def _cone(self):
-        return np.zeros(3), NO_CONE, 0.0          # axis, cos_cutoff, exponent
+        return np.zeros(3), NO_CONE, 0.0, NO_CONE     # axis, cos_cutoff, exponent, cos_inner
 
     def emitters(self):
-        axis, cos_cut, exponent = self._cone()
-        return [(POSITIONAL, self.position, axis, self.radiance(), self.attenuation, cos_cut, exponent)]
+        """[(kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner)]:
+        what each row of the kernels' light table holds (``pack_lights``)."""
+        axis, cos_cut, exponent, cos_inner = self._cone()
+        return [(POSITIONAL, self.position, axis, self.radiance(), self.attenuation, cos_cut, exponent, cos_inner)]
 
     def illuminate(self, p: np.ndarray):
         """p: (N, 3) points -> l (N, 3) unit, radiance (N, 3), as the kernels compute them."""
+        from .lighting import incidence
+
         out_l, out_r = np.zeros_like(p), np.zeros_like(p)
-        for _, pos, axis, rad, att, cos_cut, exponent in self.emitters():
-            to_light = np.asarray(pos) - p
-            d = np.linalg.norm(to_light, axis=1, keepdims=True)
-            l = normalize(to_light)
-            c, lin, q = att
-            falloff = 1.0 / np.maximum(c + lin * d + q * d * d, 1e-30)
-            s = np.ones_like(d)
-            if np.any(axis):
-                cos_a = -(l @ np.asarray(axis))[:, None]
-                s = np.where(cos_a >= cos_cut, np.maximum(cos_a, 0.0) ** exponent, 0.0)
-            out_l, out_r = l, out_r + rad * falloff * s * (d > 0)
+        for emitter in self.emitters():
+            inc = incidence(emitter, np.asarray(p, np.float64))
+            weight = np.where(inc.lit, inc.falloff * inc.spot, 0.0)[:, None]
+            out_l, out_r = normalize(np.asarray(emitter[1]) - p), out_r + inc.radiance * weight
         return out_l, out_r
 
 
@@ -183,22 +181,27 @@ class PointLight(_Positional):
 
     def _cone(self):
         if self.direction is None:
-            return np.zeros(3), NO_CONE, 0.0
-        return normalize(np.asarray(self.direction, dtype=np.float64)), NO_CONE, float(self.exponent)
+            return np.zeros(3), NO_CONE, 0.0, NO_CONE
+        return normalize(np.asarray(self.direction, dtype=np.float64)), NO_CONE, float(self.exponent), NO_CONE
 
 
 @dataclass
 class SpotLight(_Positional):
     """Projector: a cone of half-angle ``cutoff`` degrees around ``direction``;
-    inside, S = max(0, -L.D)^exponent; outside, 0."""
+    inside, S = max(0, -L.D)^exponent; outside, 0. With ``inner_cutoff`` (degrees, at most
+    ``cutoff``), glTF's smooth edge (KHR_lights_punctual): S is also multiplied by t^2,
+    t = (cos a - cos cutoff) / (cos inner_cutoff - cos cutoff) clamped to [0, 1], a being
+    the angle to the axis: full inside inner_cutoff, 0 at cutoff. None: a hard edge."""
 
     position: tuple = (0.0, 2.0, 0.0)
     direction: tuple = (0.0, -1.0, 0.0)
     cutoff: float = 30.0
     exponent: float = 8.0
     halo: LightHalo | None = None
+    inner_cutoff: float | None = None
     VECTORS: ClassVar[tuple] = ("color", "attenuation", "direction")
-    NUMBERS: ClassVar[tuple] = ("intensity", "cutoff", "exponent")
+    NUMBERS: ClassVar[tuple] = ("intensity", "cutoff", "exponent", "inner_cutoff")
+    OPTIONAL: ClassVar[tuple] = ("inner_cutoff",)
 
     def validated(self, where: str = "light"):
         copy = super().validated(where)
@@ -210,10 +213,16 @@ class SpotLight(_Positional):
         vec3(self.direction, f"{where}.direction", nonzero=True)
         number(self.cutoff, f"{where}.cutoff", 0.0, 90.0, unit="degrees")
         number(self.exponent, f"{where}.exponent", 0.0)
+        if self.inner_cutoff is not None:
+            number(self.inner_cutoff, f"{where}.inner_cutoff", 0.0, float(self.cutoff),
+                   unit=f"degrees (0 to the cutoff, {float(self.cutoff):g})")
 
     def _cone(self):
         axis = normalize(np.asarray(self.direction, dtype=np.float64))
-        return axis, float(np.cos(np.radians(self.cutoff))), float(self.exponent)
+        cos_cut = float(np.cos(np.radians(self.cutoff)))
+        # without inner_cutoff the column equals cos_cut: the kernels' arithmetic is unchanged
+        cos_inner = cos_cut if self.inner_cutoff is None else float(np.cos(np.radians(self.inner_cutoff)))
+        return axis, cos_cut, float(self.exponent), max(cos_inner, cos_cut)
 
 
 @dataclass
@@ -260,7 +269,7 @@ class AreaLight(_Positional):
 
     def emitters(self):
         rad = self.radiance() / self.samples
-        return [(POSITIONAL, p, np.zeros(3), rad, self.attenuation, NO_CONE, 0.0)
+        return [(POSITIONAL, p, np.zeros(3), rad, self.attenuation, NO_CONE, 0.0, NO_CONE)
                 for p in self.sample_points()]
 
     def illuminate(self, p: np.ndarray):
@@ -280,7 +289,7 @@ class DirectionalLight(_Light):
 
     def emitters(self):
         d = normalize(np.asarray(self.direction, dtype=np.float64))
-        return [(DIRECTIONAL, np.zeros(3), d, self.radiance(), (1.0, 0.0, 0.0), NO_CONE, 0.0)]
+        return [(DIRECTIONAL, np.zeros(3), d, self.radiance(), (1.0, 0.0, 0.0), NO_CONE, 0.0, NO_CONE)]
 
     def illuminate(self, p: np.ndarray):
         l = np.broadcast_to(-normalize(np.asarray(self.direction, dtype=np.float64)), p.shape)
@@ -291,7 +300,7 @@ LIGHT_TYPES = {"ambient": AmbientLight, "point": PointLight, "directional": Dire
                "spot": SpotLight, "area": AreaLight}
 
 
-# columns of LightArrays.table
+# columns of LightArrays.table (ombrage.layout names them all)
 L_KIND, L_POSITION, L_AXIS, L_RADIANCE, L_ATTENUATION, L_COS_CUTOFF, L_EXPONENT = 0, 1, 4, 7, 10, 13, 14
 
 
@@ -299,10 +308,11 @@ L_KIND, L_POSITION, L_AXIS, L_RADIANCE, L_ATTENUATION, L_COS_CUTOFF, L_EXPONENT 
 class LightArrays:
     """Lights packed for the kernels (L emitters; area lights expanded into their samples).
 
-    table (L, 15) float64, one row per emitter: kind (0 positional, 1 directional),
-    position (3), axis (3), radiance (3), attenuation (3), cos_cutoff, exponent (columns
-    L_KIND, L_POSITION, ...); ambient (3,) float64. ``axis`` is the spot/anisotropic
-    axis (or a directional light's travel direction), 0 if none.
+    table (L, LIGHT_COLUMNS) float64, one row per emitter: kind (0 positional, 1
+    directional), position (3), axis (3), radiance (3), attenuation (3), cos_cutoff,
+    exponent, cos_inner (columns L_KIND, L_POSITION, ... of ombrage.layout); ambient (3,)
+    float64. ``axis`` is the spot/anisotropic axis (or a directional light's travel
+    direction), 0 if none.
     """
 
     table: np.ndarray
@@ -317,6 +327,6 @@ def pack_lights(lights) -> LightArrays:
         if isinstance(light, AmbientLight):
             ambient += light.radiance()
         else:
-            for kind, position, axis, radiance, attenuation, cos_cutoff, exponent in light.emitters():
-                rows.append([kind, *position, *axis, *radiance, *attenuation, cos_cutoff, exponent])
-    return LightArrays(np.array(rows, dtype=np.float64).reshape(-1, 15), ambient)
+            for kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner in light.emitters():
+                rows.append([kind, *position, *axis, *radiance, *attenuation, cos_cutoff, exponent, cos_inner])
+    return LightArrays(np.array(rows, dtype=np.float64).reshape(-1, LIGHT_COLUMNS), ambient)

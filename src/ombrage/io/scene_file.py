@@ -15,7 +15,8 @@ up (vec3), fov_y (degrees, perspective), height (world units seen, orthographic)
 ``[[lights]]``: type (required) and color (vec3), intensity; then by type:
 ambient: nothing more; point: position, attenuation (vec3: constant, linear, quadratic),
 direction + exponent (optional: anisotropic); directional: direction (of travel);
-spot: position, direction, cutoff (half-angle, degrees), exponent, attenuation;
+spot: position, direction, cutoff (half-angle, degrees), exponent, attenuation,
+inner_cutoff (degrees, optional: glTF's smooth edge, full light inside it, none at cutoff);
 point and spot lights may have halo = { radius, intensity } (a glow around the light);
 area: position, u and v (rectangle edges) or radius (a sphere), samples, attenuation.
 Without a ``lights`` key, the default lights; ``lights = []`` means none.
@@ -83,7 +84,7 @@ LIGHT_KEYS = {
     "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float, "halo": dict},
     "directional": {"direction": VEC3},
     "spot": {"position": VEC3, "direction": VEC3, "cutoff": float, "exponent": float, "attenuation": VEC3,
-             "halo": dict},
+             "halo": dict, "inner_cutoff": float},
     "area": {"position": VEC3, "u": VEC3, "v": VEC3, "radius": float, "samples": int, "attenuation": VEC3},
 }
 OBJECT_KEYS = {"mesh": str, "primitive": str, "fit": bool, "translate": VEC3, "rotate": VEC3,

@@ -45,7 +45,7 @@ LIGHT_FIELDS = {  # the scene file's keys of each type, in the order written (ty
     "ambient": (),
     "point": ("position", "attenuation", "direction", "exponent", "halo"),
     "directional": ("direction",),
-    "spot": ("position", "direction", "cutoff", "exponent", "attenuation", "halo"),
+    "spot": ("position", "direction", "cutoff", "exponent", "attenuation", "halo", "inner_cutoff"),
     "area": ("position", "u", "v", "radius", "samples", "attenuation"),
 }
 MATERIAL_FIELDS = ("ambient", "diffuse", "specular", "emission", "shininess", "opacity", "alpha_mode",

@@ -26,6 +26,7 @@ from ..layout import (
     L_ATTENUATION,
     L_AXIS,
     L_COS_CUTOFF,
+    L_COS_INNER,
     L_EXPONENT,
     L_KIND,
     L_POSITION,
@@ -122,9 +123,13 @@ def _incidence(lights, k, p):
     f = 1.0 if att == 1.0 else 1.0 / max(att, 1e-30)           # no division without attenuation
     if ax != 0.0 or ay != 0.0 or az != 0.0:
         cos_a = -(lx * ax + ly * ay + lz * az)
-        if cos_a < lights[k, L_COS_CUTOFF]:         # outside the cone
+        cos_cut, cos_inner = lights[k, L_COS_CUTOFF], lights[k, L_COS_INNER]
+        if cos_a < cos_cut:                         # outside the cone
             return (lx, ly, lz), 0.0, False
         f *= _pow(max(cos_a, 0.0), lights[k, L_EXPONENT])
+        if cos_a < cos_inner:                       # in the smooth edge (never without inner_cutoff)
+            t = (cos_a - cos_cut) / (cos_inner - cos_cut)
+            f *= t * t
     return (lx, ly, lz), f, True
 
 
