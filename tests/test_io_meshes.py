@@ -411,8 +411,10 @@ def test_glb_material(tmp_path):
     mesh.visual = TextureVisuals(material=PBRMaterial(baseColorFactor=[255, 0, 0, 51],
                                                       emissiveFactor=[0.0, 0.5, 0.0]))
     part = load_quiet(write(tmp_path / "m.glb", mesh.export(file_type="glb")))[0]
-    assert part.material == {"diffuse": [1.0, 0.0, 0.0], "opacity": 0.2,
-                             "emission": [0.0, 0.5, 0.0]}
+    # glTF's defaults: metallic = roughness = 1 (no highlight: p_s = 0, docs/gltf.md), alphaMode OPAQUE
+    assert part.material == {"ambient": [1.0, 0.0, 0.0], "diffuse": [1.0, 0.0, 0.0], "opacity": 0.2,
+                             "emission": [0.0, 0.5, 0.0], "specular": [0.0, 0.0, 0.0], "shininess": 0.0,
+                             "alpha_mode": "opaque", "alpha_cutoff": 0.5}
 
 
 # ---------------------------------------------------------------- bad input

@@ -16,9 +16,11 @@ L_COS_CUTOFF = 13       # cosine of the cone's half-angle (NO_CONE: no cone)
 L_EXPONENT = 14         # concentration: S = max(0, -L.D)^exponent
 L_COS_INNER = 15        # cosine of a spot's inner_cutoff: S *= t^2, t = (cos - cos_cutoff) / (cos_inner - cos_cutoff)
                         # clamped to [0, 1] (glTF's smooth edge); equal to L_COS_CUTOFF: a hard edge
-LIGHT_COLUMNS = 16
+L_RANGE = 16            # glTF's range: nothing at d >= range, F_a times (1 - (d/range)^4)^2 before; NO_RANGE: none
+LIGHT_COLUMNS = 17
 POSITIONAL, DIRECTIONAL = 0, 1
 NO_CONE = -2.0          # a cos_cutoff that no cosine is below
+NO_RANGE = float("inf")  # a range no distance reaches
 
 # Material.packed() rows (M, MATERIAL_COLUMNS) float64
 M_AMBIENT = 0           # 3: p_a

@@ -17,7 +17,8 @@ I_i = colour * intensity; F_a(d) = 1 / (c + l d + q d^2) (1 for a directional li
 S_i = max(0, -L.D)^exponent inside a spot's cone, 0 outside (and for an anisotropic point
 light, without a cone), else 1; a spot with an inner_cutoff also multiplies S_i by t^2,
 t = (-L.D - cos cutoff) / (cos inner_cutoff - cos cutoff) clamped to [0, 1] (glTF's
-smooth edge). A point light exactly on the surface (d = 0) gives
+smooth edge); a light with a range (glTF's) gives nothing at d >= range and multiplies
+F_a(d) by (1 - (d/range)^4)^2 before. A point light exactly on the surface (d = 0) gives
 nothing; 0^0 = 1.
 
 Inputs are arrays of N points, shape (N, 3). The lights are read through their
@@ -55,8 +56,8 @@ class Incidence:
 def incidence(emitter: tuple, p: np.ndarray) -> Incidence:
     """The light arriving at points p (N, 3) from one emitter, a tuple of a light's
     ``emitters()``: (kind, position, axis, radiance, attenuation, cos_cutoff, exponent,
-    cos_inner)."""
-    kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner = emitter
+    cos_inner, range)."""
+    kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner, reach = emitter
     axis, n = np.asarray(axis, np.float64), len(p)
     if kind == DIRECTIONAL:
         l = np.broadcast_to(-axis, p.shape).copy()
@@ -67,7 +68,9 @@ def incidence(emitter: tuple, p: np.ndarray) -> Incidence:
     l = np.divide(to_light, d[:, None], out=np.zeros_like(to_light), where=d[:, None] > 0)
     c, lin, q = attenuation
     falloff = 1.0 / np.maximum(c + lin * d + q * d * d, 1e-30)
-    spot, lit = np.ones(n), d > 0
+    spot, lit = np.ones(n), (d > 0) & (d < reach)
+    if reach != float("inf"):                       # glTF's range: (1 - (d / range)^4)^2, nothing beyond
+        falloff = falloff * np.clip(1.0 - (d / reach) ** 4, 0.0, 1.0) ** 2
     if np.any(axis):                                # a spot, or an anisotropic point light
         cos_a = -(l @ axis)
         lit &= cos_a >= cos_cutoff

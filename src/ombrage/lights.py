@@ -15,7 +15,7 @@ from typing import ClassVar
 import numpy as np
 
 from .errors import SceneError
-from .layout import LIGHT_COLUMNS
+from .layout import LIGHT_COLUMNS, NO_RANGE
 from .mesh import unit_vectors
 from .values import WORLD_LIMIT, integer, number, vec3
 
@@ -129,10 +129,12 @@ class _Positional(_Light):
         return np.zeros(3), NO_CONE, 0.0, NO_CONE     # axis, cos_cutoff, exponent, cos_inner
 
     def emitters(self):
-        """[(kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner)]:
+        """[(kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner, range)]:
         what each row of the kernels' light table holds (``pack_lights``)."""
         axis, cos_cut, exponent, cos_inner = self._cone()
-        return [(POSITIONAL, self.position, axis, self.radiance(), self.attenuation, cos_cut, exponent, cos_inner)]
+        reach = getattr(self, "range", None)
+        return [(POSITIONAL, self.position, axis, self.radiance(), self.attenuation, cos_cut, exponent, cos_inner,
+                 NO_RANGE if reach is None else float(reach))]
 
     def illuminate(self, p: np.ndarray):
         """p: (N, 3) points -> l (N, 3) unit, radiance (N, 3), as the kernels compute them."""
@@ -144,6 +146,11 @@ class _Positional(_Light):
             weight = np.where(inc.lit, inc.falloff * inc.spot, 0.0)[:, None]
             out_l, out_r = normalize(np.asarray(emitter[1]) - p), out_r + inc.radiance * weight
         return out_l, out_r
+
+
+def _check_range(reach, where: str) -> None:
+    if reach is not None:
+        number(reach, f"{where}.range", 0.0, open_lo=True)
 
 
 def _check_halo(halo, where: str):
@@ -164,9 +171,10 @@ class PointLight(_Positional):
     direction: tuple | None = None
     exponent: float = 0.0
     halo: LightHalo | None = None
+    range: float | None = None            # glTF's: no light beyond, a smooth window before (docs/gltf.md)
     VECTORS: ClassVar[tuple] = ("color", "attenuation", "direction")
-    NUMBERS: ClassVar[tuple] = ("intensity", "exponent")
-    OPTIONAL: ClassVar[tuple] = ("direction",)
+    NUMBERS: ClassVar[tuple] = ("intensity", "exponent", "range")
+    OPTIONAL: ClassVar[tuple] = ("direction", "range")
 
     def validated(self, where: str = "light"):
         copy = super().validated(where)
@@ -178,6 +186,7 @@ class PointLight(_Positional):
         if self.direction is not None:
             vec3(self.direction, f"{where}.direction", nonzero=True)
         number(self.exponent, f"{where}.exponent", 0.0)
+        _check_range(self.range, where)
 
     def _cone(self):
         if self.direction is None:
@@ -199,9 +208,10 @@ class SpotLight(_Positional):
     exponent: float = 8.0
     halo: LightHalo | None = None
     inner_cutoff: float | None = None
+    range: float | None = None            # glTF's: no light beyond, a smooth window before (docs/gltf.md)
     VECTORS: ClassVar[tuple] = ("color", "attenuation", "direction")
-    NUMBERS: ClassVar[tuple] = ("intensity", "cutoff", "exponent", "inner_cutoff")
-    OPTIONAL: ClassVar[tuple] = ("inner_cutoff",)
+    NUMBERS: ClassVar[tuple] = ("intensity", "cutoff", "exponent", "inner_cutoff", "range")
+    OPTIONAL: ClassVar[tuple] = ("inner_cutoff", "range")
 
     def validated(self, where: str = "light"):
         copy = super().validated(where)
@@ -216,6 +226,7 @@ class SpotLight(_Positional):
         if self.inner_cutoff is not None:
             number(self.inner_cutoff, f"{where}.inner_cutoff", 0.0, float(self.cutoff),
                    unit=f"degrees (0 to the cutoff, {float(self.cutoff):g})")
+        _check_range(self.range, where)
 
     def _cone(self):
         axis = normalize(np.asarray(self.direction, dtype=np.float64))
@@ -269,7 +280,7 @@ class AreaLight(_Positional):
 
     def emitters(self):
         rad = self.radiance() / self.samples
-        return [(POSITIONAL, p, np.zeros(3), rad, self.attenuation, NO_CONE, 0.0, NO_CONE)
+        return [(POSITIONAL, p, np.zeros(3), rad, self.attenuation, NO_CONE, 0.0, NO_CONE, NO_RANGE)
                 for p in self.sample_points()]
 
     def illuminate(self, p: np.ndarray):
@@ -289,7 +300,7 @@ class DirectionalLight(_Light):
 
     def emitters(self):
         d = normalize(np.asarray(self.direction, dtype=np.float64))
-        return [(DIRECTIONAL, np.zeros(3), d, self.radiance(), (1.0, 0.0, 0.0), NO_CONE, 0.0, NO_CONE)]
+        return [(DIRECTIONAL, np.zeros(3), d, self.radiance(), (1.0, 0.0, 0.0), NO_CONE, 0.0, NO_CONE, NO_RANGE)]
 
     def illuminate(self, p: np.ndarray):
         l = np.broadcast_to(-normalize(np.asarray(self.direction, dtype=np.float64)), p.shape)
@@ -310,7 +321,7 @@ class LightArrays:
 
     table (L, LIGHT_COLUMNS) float64, one row per emitter: kind (0 positional, 1
     directional), position (3), axis (3), radiance (3), attenuation (3), cos_cutoff,
-    exponent, cos_inner (columns L_KIND, L_POSITION, ... of ombrage.layout); ambient (3,)
+    exponent, cos_inner, range (columns L_KIND, L_POSITION, ... of ombrage.layout); ambient (3,)
     float64. ``axis`` is the spot/anisotropic axis (or a directional light's travel
     direction), 0 if none.
     """
@@ -327,6 +338,7 @@ def pack_lights(lights) -> LightArrays:
         if isinstance(light, AmbientLight):
             ambient += light.radiance()
         else:
-            for kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner in light.emitters():
-                rows.append([kind, *position, *axis, *radiance, *attenuation, cos_cutoff, exponent, cos_inner])
+            for kind, position, axis, radiance, attenuation, cos_cutoff, exponent, cos_inner, reach \
+                    in light.emitters():
+                rows.append([kind, *position, *axis, *radiance, *attenuation, cos_cutoff, exponent, cos_inner, reach])
     return LightArrays(np.array(rows, dtype=np.float64).reshape(-1, LIGHT_COLUMNS), ambient)

@@ -82,9 +82,23 @@ class _Source:
 
 
 def load_mesh(path, files: InputFiles | None = None) -> list[MeshPart]:
-    """Load a mesh file as one MeshPart per material (or per glTF node); at least one.
-    ``files``: the policy it and the files it names (MTL, textures, glTF buffers) are read
-    under (io/files.py; by default, anywhere: relative names are relative to its folder)."""
+    """Load a mesh file as one MeshPart per material (or per glTF node's primitive, its
+    transform applied); at least one. ``files``: the policy it and the files it names
+    (MTL, textures, glTF buffers) are read under (io/files.py; by default, anywhere:
+    relative names are relative to its folder)."""
+    readers = {".obj": _read_obj, ".ply": _read_ply, ".off": _read_off, ".glb": _read_gltf, ".gltf": _read_gltf}
+    return _load(path, files, lambda ext: readers.get(ext, _read_trimesh))
+
+
+def load_gltf_scene(path, files: InputFiles | None = None):
+    """A .glb or .gltf file's default scene (io/gltf.GltfScene: primitives in their nodes'
+    space, cameras, lights), every array checked as ``load_mesh`` checks them."""
+    return _load(path, files, lambda ext: _read_gltf_scene)
+
+
+def _load(path, files, reader_of):
+    """Opens the mesh file ``path`` and runs ``reader_of(extension)(source)`` on it: every
+    failure, whatever the reader, is one MeshError naming the file."""
     file = os.fspath(path)
     p = Path(file)
     src = _Source(p, file, files or InputFiles())
@@ -94,7 +108,7 @@ def load_mesh(path, files: InputFiles | None = None) -> list[MeshPart]:
                         f"{', '.join(SUPPORTED_EXTENSIONS)})", file)
     if src.size == 0:
         raise MeshError("empty file", file)
-    reader = {".obj": _read_obj, ".ply": _read_ply, ".off": _read_off}.get(ext, _read_trimesh)
+    reader = reader_of(ext)
     try:
         with np.errstate(all="ignore"):
             return reader(src)
@@ -938,71 +952,48 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
 
 
 def _read_trimesh(src: _Source) -> list[MeshPart]:
-    """STL, glTF, GLB via trimesh: one part per scene node, its transform applied. A glTF
-    is read and resolved by io/gltf.py first: trimesh itself opens no file."""
+    """STL via trimesh (one part; trimesh's guesses at garbage give odd messages: the
+    file's kind is checked first)."""
     import trimesh  # imported when needed: it is slow to import
 
     p, file = src.path, src.file
-    if p.suffix.lower() == ".stl":  # trimesh's guesses at garbage give odd messages
-        data = src.read()
-        head = data[:1024]
-        count = int.from_bytes(head[80:84], "little") if len(head) >= 84 else -1
-        binary = len(data) == 84 + 50 * count
-        if not binary and not (head.lstrip().lower().startswith(b"solid") and b"\0" not in head):
-            raise MeshError("not an STL file (neither 'solid' text nor binary STL of the size "
-                            "its triangle count gives)", file)
-        loaded = trimesh.load(io.BytesIO(data), file_type="stl", process=False, maintain_order=True)
-    else:
-        from .gltf import prepare_gltf
-
-        doc, resolver = prepare_gltf(src, MeshWarning)
-        loaded = trimesh.load(io.BytesIO(doc), file_type="gltf", resolver=resolver, process=False,
-                              maintain_order=True)
-    single = not isinstance(loaded, trimesh.Scene)
-    scene = trimesh.Scene(loaded) if single else loaded
-    parts = []
-    for node in scene.graph.nodes_geometry:
-        transform, geometry = scene.graph[node]
-        g = scene.geometry[geometry]
-        if not isinstance(g, trimesh.Trimesh) or not len(g.faces):
-            continue
-        m = np.asarray(transform, np.float64)
-        positions = g.vertices @ m[:3, :3].T + m[:3, 3]
-        normals = None
-        if "vertex_normals" in g._cache.cache:  # only normals the file gave
-            normals = g.vertex_normals @ np.linalg.inv(m[:3, :3])
-            length = np.linalg.norm(normals, axis=1, keepdims=True)
-            normals = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
-        vis = g.visual
-        uvs = getattr(vis, "uv", None)
-        colors = vis.vertex_colors[:, :3] / 255.0 if vis.kind == "vertex" else None
-        parts.append(_part(file, p.stem if single else str(node), positions, g.faces, normals,
-                           uvs, colors, _pbr(getattr(vis, "material", None))))
+    data = src.read()
+    head = data[:1024]
+    count = int.from_bytes(head[80:84], "little") if len(head) >= 84 else -1
+    binary = len(data) == 84 + 50 * count
+    if not binary and not (head.lstrip().lower().startswith(b"solid") and b"\0" not in head):
+        raise MeshError("not an STL file (neither 'solid' text nor binary STL of the size "
+                        "its triangle count gives)", file)
+    loaded = trimesh.load(io.BytesIO(data), file_type="stl", process=False, maintain_order=True)
+    meshes = [loaded] if isinstance(loaded, trimesh.Trimesh) else list(loaded.geometry.values())
+    parts = [_part(file, p.stem, g.vertices, g.faces) for g in meshes
+             if isinstance(g, trimesh.Trimesh) and len(g.faces)]
     if not parts:
         raise MeshError("no faces in the file", file)
     return parts
 
 
-def _pbr(mat) -> dict | None:
-    """The glTF material's base colour / opacity / emission as a material dict."""
-    out = {}
-    base = getattr(mat, "baseColorFactor", None)
-    if base is not None:
-        base = np.asarray(base, np.float64) / (255.0 if np.asarray(base).dtype.kind == "u" else 1)
-        out["diffuse"] = base[:3].tolist()
-        if len(base) > 3:
-            out["opacity"] = float(base[3])
-    emission = getattr(mat, "emissiveFactor", None)
-    if emission is not None:
-        out["emission"] = [float(e) for e in emission][:3]
-    mode = getattr(mat, "alphaMode", None)
-    if isinstance(mode, str) and mode.lower() in ("opaque", "mask", "blend"):
-        out["alpha_mode"] = mode.lower()
-    cutoff = getattr(mat, "alphaCutoff", None)
-    if cutoff is not None:
-        out["alpha_cutoff"] = float(cutoff)
-    for key, attr in (("texture", "baseColorTexture"), ("emission_map", "emissiveTexture")):
-        image = getattr(mat, attr, None)
-        if image is not None and hasattr(image, "size"):             # a PIL image inside the file
-            out[key] = np.asarray(image.convert("RGBA" if key == "texture" else "RGB"), np.float64) / 255.0
-    return out or None
+def _read_gltf(src: _Source) -> list[MeshPart]:
+    """glTF, GLB (io/gltf.py): one part per primitive of the default scene's nodes, each
+    node's transform applied."""
+    from .gltf import primitives, read_document
+
+    parts = []
+    for prim in primitives(read_document(src, MeshWarning), MeshWarning):
+        positions, faces, normals = prim.baked()
+        parts.append(_part(src.file, prim.name, positions, faces, normals, prim.uvs, prim.colors, prim.material))
+    if not parts:
+        raise MeshError("no faces in the file", src.file)
+    return parts
+
+
+def _read_gltf_scene(src: _Source):
+    """The GltfScene of a glTF, each primitive's arrays checked and converted (``_part``)."""
+    from .gltf import read_document, read_scene
+
+    scene = read_scene(read_document(src, MeshWarning), MeshWarning)
+    for prim in scene.primitives:
+        part = _part(src.file, prim.name, prim.positions, prim.faces, prim.normals, prim.uvs, prim.colors)
+        prim.positions, prim.faces, prim.normals = part.positions, part.faces, part.normals
+        prim.uvs, prim.colors = part.uvs, part.colors
+    return scene

@@ -17,7 +17,8 @@ ambient: nothing more; point: position, attenuation (vec3: constant, linear, qua
 direction + exponent (optional: anisotropic); directional: direction (of travel);
 spot: position, direction, cutoff (half-angle, degrees), exponent, attenuation,
 inner_cutoff (degrees, optional: glTF's smooth edge, full light inside it, none at cutoff);
-point and spot lights may have halo = { radius, intensity } (a glow around the light);
+point and spot lights may have halo = { radius, intensity } (a glow around the light) and
+range (glTF's: no light at that distance and beyond, a smooth window before it);
 area: position, u and v (rectangle edges) or radius (a sphere), samples, attenuation.
 Without a ``lights`` key, the default lights; ``lights = []`` means none.
 ``[[objects]]``: mesh (a file) or primitive (one of ``PRIMITIVES``, with that function's
@@ -55,7 +56,7 @@ from ..material import Halo, Material
 from ..mesh import Mesh
 from ..primitives import PRIMITIVES
 from ..scene import RenderSettings, Scene, SceneObject
-from ..texture import FILTERS, WRAPS
+from ..texture import FILTERS, WRAPS, Texture
 from .files import InputFiles
 from .meshes import load_mesh
 from .textures import texture_from_array, texture_from_file, texture_from_spec
@@ -81,10 +82,11 @@ TEXTURE_KEYS = ("texture", "specular_map", "emission_map", "opacity_map")
 COMMON_LIGHT_KEYS = {"type": str, "color": VEC3, "intensity": float}
 LIGHT_KEYS = {
     "ambient": {},
-    "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float, "halo": dict},
+    "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float, "halo": dict,
+              "range": float},
     "directional": {"direction": VEC3},
     "spot": {"position": VEC3, "direction": VEC3, "cutoff": float, "exponent": float, "attenuation": VEC3,
-             "halo": dict, "inner_cutoff": float},
+             "halo": dict, "inner_cutoff": float, "range": float},
     "area": {"position": VEC3, "u": VEC3, "v": VEC3, "radius": float, "samples": int, "attenuation": VEC3},
 }
 OBJECT_KEYS = {"mesh": str, "primitive": str, "fit": bool, "translate": VEC3, "rotate": VEC3,
@@ -381,20 +383,35 @@ def _from_parts(parts, material_values: dict, placement: dict, file: str, srgb: 
         placement, placement_fit = {**placement, "fit": False}, True
     objects, fitted = [], placement.get("fit", False) or placement_fit
     for index, (part, mesh) in enumerate(zip(parts, meshes)):
-        file_material = {k: v for k, v in (part.material or {}).items() if k in MATERIAL_KEYS and k not in TEXTURE_KEYS}
-        for key, tex_path in (part.material or {}).items():
-            if key in TEXTURE_KEYS and key not in material_values:
-                if isinstance(tex_path, np.ndarray):                 # an image inside the file (glTF)
-                    file_material[key] = texture_from_array(tex_path, srgb, name=f"{file} ({key})")
-                    continue
-                try:
-                    file_material[key] = texture_from_file(tex_path, srgb, cache=images, files=files)
-                except ImageError as error:
-                    warnings.warn(f"{error.line()}: rendering without this texture", UserWarning)
+        file_material = _file_material(part.material, material_values, file, srgb, images, files)
         origin = {"mesh": str(Path(file).resolve()), "part": index, "parts": len(parts), "fit": fitted,
                   "file_material": Material(**file_material)}
         objects.append(SceneObject(mesh, Material(**{**file_material, **material_values}), **placement, origin=origin))
     return objects
+
+
+def _file_material(material: dict | None, overridden, file: str, srgb: bool, images=None,
+                   files: InputFiles | None = None) -> dict:
+    """The keyword arguments of Material for a mesh file's own material dict (MeshPart's):
+    its coefficients, its textures read (those that ``overridden`` keys replace are not)."""
+    from .gltf import GltfImage, texture_of
+
+    out = {k: v for k, v in (material or {}).items() if k in MATERIAL_KEYS and k not in TEXTURE_KEYS}
+    if isinstance(out.get("halo"), dict):
+        out["halo"] = Halo(**out["halo"])
+    for key, value in (material or {}).items():
+        if key not in TEXTURE_KEYS or key in overridden:
+            continue
+        try:
+            if isinstance(value, (GltfImage, Texture)):               # a glTF's texture
+                out[key] = texture_of(value, srgb)
+            elif isinstance(value, np.ndarray):                        # an image inside the file
+                out[key] = texture_from_array(value, srgb, name=f"{file} ({key})")
+            else:
+                out[key] = texture_from_file(value, srgb, cache=images, files=files)
+        except ImageError as error:
+            warnings.warn(f"{error.line()}: rendering without this texture", UserWarning)
+    return out
 
 
 def scene_from_mesh(path: Path, files: InputFiles | None = None, **settings) -> Scene:

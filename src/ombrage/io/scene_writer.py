@@ -43,9 +43,9 @@ RENDER_FIELDS = ("width", "height", "shading", "reflection", "background", "enco
 CAMERA_FIELDS = ("projection", "position", "target", "up", "fov_y", "height", "near", "far")
 LIGHT_FIELDS = {  # the scene file's keys of each type, in the order written (type, color, intensity first)
     "ambient": (),
-    "point": ("position", "attenuation", "direction", "exponent", "halo"),
+    "point": ("position", "attenuation", "direction", "exponent", "halo", "range"),
     "directional": ("direction",),
-    "spot": ("position", "direction", "cutoff", "exponent", "attenuation", "halo", "inner_cutoff"),
+    "spot": ("position", "direction", "cutoff", "exponent", "attenuation", "halo", "inner_cutoff", "range"),
     "area": ("position", "u", "v", "radius", "samples", "attenuation"),
 }
 MATERIAL_FIELDS = ("ambient", "diffuse", "specular", "emission", "shininess", "opacity", "alpha_mode",

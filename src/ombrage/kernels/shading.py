@@ -31,6 +31,7 @@ from ..layout import (
     L_KIND,
     L_POSITION,
     L_RADIANCE,
+    L_RANGE,
     LIT_BACK,
     LIT_DIFFUSE,
     LIT_SPECULAR,
@@ -42,6 +43,7 @@ from ..layout import (
     M_OPACITY,
     M_SHININESS,
     M_SPECULAR,
+    NO_RANGE,
     PHONG,
     PHONG_SHADING,
 )
@@ -109,7 +111,9 @@ def _specular(ndotl, n, l, v, shininess, whole, reflection):
 def _incidence(lights, k, p):
     """Light k seen from point p: (l, f, lit) with l the unit vector to the light, f = F_a(d) S
     its falloff and cone factor, lit False where it gives nothing (on the surface, outside
-    its cone)."""
+    its cone, beyond its range). A spot's inner cone (L_COS_INNER) and a light's range
+    (L_RANGE) cost a comparison each where they are not set: the arithmetic is then
+    the course's alone."""
     ax, ay, az = lights[k, L_AXIS], lights[k, L_AXIS + 1], lights[k, L_AXIS + 2]
     if lights[k, L_KIND] == DIRECTIONAL:
         return (-ax, -ay, -az), 1.0, True
@@ -130,7 +134,15 @@ def _incidence(lights, k, p):
         if cos_a < cos_inner:                       # in the smooth edge (never without inner_cutoff)
             t = (cos_a - cos_cut) / (cos_inner - cos_cut)
             f *= t * t
-    return (lx, ly, lz), f, True
+    reach = lights[k, L_RANGE]
+    if d < reach:
+        if reach != NO_RANGE:                       # glTF's window (never without a range)
+            q = d / reach
+            q *= q
+            w = 1.0 - q * q
+            f *= w * w
+        return (lx, ly, lz), f, True
+    return (lx, ly, lz), 0.0, False
 
 
 @inline
