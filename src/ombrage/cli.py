@@ -67,6 +67,7 @@ def _parser() -> argparse.ArgumentParser:
                         help=f"also write these, comma-separated, as OUT-stem.NAME.suffix: {','.join(AOVS)}")
     render.add_argument("--alpha", action="store_true", help="write an alpha channel (coverage)")
     render.add_argument("--samples", type=int, choices=(1, 4, 9, 16), help="supersampling: samples per pixel")
+    render.add_argument("--camera", metavar="NAME", help="a glTF's camera to look through (default: its first)")
     figures = commands.add_parser("figures", help="render the course's figures into a gallery (PNG + index.html)",
                                   description="Render every figure of the course that can be rendered, each from "
                                   "its scene file (shipped with ombrage), into DIR with an index.html.")
@@ -76,6 +77,8 @@ def _parser() -> argparse.ArgumentParser:
     figures.add_argument("--list", action="store_true", help="list the figures and exit")
     from .explore.cli import add_parser as add_explore
     add_explore(commands)
+    from .convert import add_parser as add_convert
+    add_convert(commands)
     return parser
 
 
@@ -99,7 +102,7 @@ def _render(args) -> None:
     targets = [out] + [out.with_name(f"{out.stem}.{name}{out.suffix}") for name in aovs]
     _check_outputs(targets, source, aovs)
     try:
-        scene = load_scene(source)
+        scene = load_scene(source, camera=args.camera)
     except OSError as e:                          # a last net: every reader names the file it cannot read
         raise SceneError(os_reason(e), e.filename or str(source)) from None
     for target in targets:                        # nor any file the scene was read from
@@ -385,8 +388,9 @@ def _main(argv) -> int:
         warnings.simplefilter("always")
         warnings.showwarning = show
         try:
+            from .convert import run as _convert
             from .explore.cli import run as _explore
-            {"render": _render, "figures": _figures, "explore": _explore}[args.command](args)
+            {"render": _render, "figures": _figures, "explore": _explore, "convert": _convert}[args.command](args)
             status = 0
         except OmbrageError as error:
             _say(f"error: {_one_line(error.line())}")

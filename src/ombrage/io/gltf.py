@@ -540,6 +540,8 @@ def _primitive(d: Document, prim: dict, where: str, mode: int, warning):
     exact = extra.get("float64") if isinstance(extra.get("float64"), dict) else {}
     positions = _exact(d, exact, "POSITION", positions, where)
     normals, colors = _exact(d, exact, "NORMAL", normals, where), _exact(d, exact, "COLOR_0", colors, where)
+    if extra.get("computed_normals") is True:          # ombrage computed them: it computes them again
+        normals = None
     uvs = _exact(d, exact, "TEXCOORD_0", uvs, where) if "TEXCOORD_0" in exact else _ombrage_uvs(uvs, transform)
     return positions, faces, normals, uvs, None if colors is None else np.clip(colors[:, :3], 0, 1), material
 
@@ -674,7 +676,8 @@ def _same_matrix(a, b) -> bool:
 
 
 def _texture(d: Document, info, where: str):
-    """(GltfImage, Texture (ombrage's exact texels) or None, texcoord set, UV matrix or None)."""
+    """(GltfImage, or Texture (ombrage's exact texels), or None: the image is left out;
+    texcoord set; UV matrix or None)."""
     textures, samplers = d.items("textures"), d.items("samplers")
     if not isinstance(info, dict) or not _is_index(info.get("index"), len(textures)):
         raise d.bad(f"{where}: texture {cut(info.get('index') if isinstance(info, dict) else info)} does not exist")
@@ -756,7 +759,8 @@ INFINITE_FAR = 1e5              # zfar of a camera that has none, as a multiple 
 def _pose(world: np.ndarray) -> tuple:
     """(position, forward, up) of a node: its origin, its -Z and +Y axes in the world."""
     forward, up = -world[:3, 2], world[:3, 1]
-    return world[:3, 3].copy(), forward / (np.linalg.norm(forward) or 1.0), up / (np.linalg.norm(up) or 1.0)
+    return (tuple(world[:3, 3].tolist()), tuple((forward / (np.linalg.norm(forward) or 1.0)).tolist()),
+            tuple((up / (np.linalg.norm(up) or 1.0)).tolist()))
 
 
 def camera(d: Document, index, world: np.ndarray, where: str) -> Camera:
@@ -770,7 +774,7 @@ def camera(d: Document, index, world: np.ndarray, where: str) -> Camera:
     props = cam.get(kind) if kind in ("perspective", "orthographic") else None
     if not isinstance(props, dict):
         raise d.bad(f"{at} must be 'perspective' or 'orthographic' with its parameters")
-    common = dict(position=tuple(position), target=tuple(position + forward), up=tuple(up))
+    common = dict(position=position, target=tuple(np.add(position, forward).tolist()), up=up)
     far = props.get("zfar")
     if kind == "perspective":
         near = _factor(props.get("znear"), 0.0, f"{at}.znear", d, 0.0, 1e30)
@@ -799,12 +803,12 @@ def light(d: Document, index, world: np.ndarray, where: str):
         raise d.bad(f"{where}: light {cut(index)} does not exist")
     item, at = lights[index], f"KHR_lights_punctual.lights[{index}]"
     position, direction, _ = _pose(world)
-    common = dict(color=tuple(_numbers(item.get("color"), 3, (1, 1, 1), f"{at}.color", d)),
+    common = dict(color=tuple(_numbers(item.get("color"), 3, (1, 1, 1), f"{at}.color", d).tolist()),
                   intensity=_factor(item.get("intensity"), 1.0, f"{at}.intensity", d, 0.0, 1e30))
     kind = item.get("type")
     if kind == "directional":
-        return DirectionalLight(direction=tuple(direction), **common)
-    positional = dict(position=tuple(position), attenuation=(0.0, 0.0, 1.0), **common,
+        return DirectionalLight(direction=direction, **common)
+    positional = dict(position=position, attenuation=(0.0, 0.0, 1.0), **common,
                       range=None if item.get("range") is None else _factor(item["range"], 0, f"{at}.range", d, 0, 1e30))
     if kind == "point":
         return PointLight(**positional)
@@ -812,7 +816,7 @@ def light(d: Document, index, world: np.ndarray, where: str):
         cone = item.get("spot") or {}
         outer = _factor(cone.get("outerConeAngle"), np.pi / 4, f"{at}.spot.outerConeAngle", d, 0.0, np.pi / 2)
         inner = _factor(cone.get("innerConeAngle"), 0.0, f"{at}.spot.innerConeAngle", d, 0.0, outer)
-        return SpotLight(direction=tuple(direction), cutoff=float(np.degrees(outer)),
+        return SpotLight(direction=direction, cutoff=float(np.degrees(outer)),
                          inner_cutoff=float(np.degrees(inner)), exponent=0.0, **positional)
     raise d.bad(f"{at}.type must be 'point', 'spot' or 'directional', got {cut(kind)}")
 

@@ -58,10 +58,10 @@ from ..primitives import PRIMITIVES
 from ..scene import RenderSettings, Scene, SceneObject
 from ..texture import FILTERS, WRAPS, Texture
 from .files import InputFiles
-from .meshes import load_mesh
+from .meshes import load_gltf_scene, load_mesh
 from .textures import texture_from_array, texture_from_file, texture_from_spec
 
-__all__ = ["load_scene", "scene_from_mesh", "read_document", "MESH_SUFFIXES"]
+__all__ = ["load_scene", "scene_from_mesh", "scene_from_gltf", "read_document", "MESH_SUFFIXES"]
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 
@@ -94,7 +94,7 @@ OBJECT_KEYS = {"mesh": str, "primitive": str, "fit": bool, "translate": VEC3, "r
 PRIMITIVE_KEYS = {name: {p: (int if isinstance(v.default, int) else float)
                          for p, v in inspect.signature(fn).parameters.items()}
                   for name, fn in PRIMITIVES.items()}
-TOP_KEYS = {"render": dict, "camera": dict, "lights": list, "objects": list}
+TOP_KEYS = {"scene": dict, "render": dict, "camera": dict, "lights": list, "objects": list}
 # (smallest, largest) value of each integer primitive parameter: enough faces to be a
 # shape, not so many that building the mesh exhausts memory.
 PRIMITIVE_INT_RANGE = {"segments": (3, 1024), "rings": (2, 1024), "divisions": (1, 1024), "subdivisions": (0, 7)}
@@ -234,8 +234,10 @@ def _first_line(error: Exception) -> str:
     return (str(error).split(";")[0].splitlines() or [type(error).__name__])[0]
 
 
-def load_scene(path, *, confine=None) -> Scene:
-    """Reads and validates a scene file (or a bare mesh file: auto-framed, default lights).
+def load_scene(path, *, confine=None, camera: str | None = None) -> Scene:
+    """Reads and validates a scene file, a glTF scene (.glb, .gltf: its nodes, cameras and
+    lights, ``camera``: the name of the one to look through, default the first) or a bare
+    mesh file (auto-framed, default lights).
 
     ``confine``: a folder, for a server (the explorer): the scene file and every file it
     names (meshes, MTL files, textures, glTF buffers and images) must then lie inside it
@@ -246,6 +248,8 @@ def load_scene(path, *, confine=None) -> Scene:
     """
     path = Path(path)
     files = InputFiles(confine)
+    if path.suffix.lower() in (".glb", ".gltf"):
+        return scene_from_gltf(path, files=files, camera=camera)
     if path.suffix.lower() in MESH_SUFFIXES:
         return scene_from_mesh(path, files=files)
     if path.suffix.lower() not in (".toml", ".json"):
@@ -259,20 +263,88 @@ def load_scene(path, *, confine=None) -> Scene:
         w.srgb = render_values.get("encoding") == "srgb"
         if any(c < 0 for c in render_values.get("background", ())):
             w.fail("render.background", f"must be >= 0, got {list(render_values['background'])}")
-        render = RenderSettings(**render_values)
-        camera = Camera(**w.table("camera", top.get("camera", {}), CAMERA_KEYS))
-        lights = [_light(w, f"lights[{i}]", item) for i, item in enumerate(top.get("lights", []))]
-        objects, cache = [], {}
+        base, named = _base_scene(w, top, path.parent, camera)
+        render = RenderSettings(**{**({} if base is None else _render_values(base.render)), **render_values})
+        camera_values = w.table("camera", top.get("camera", {}), CAMERA_KEYS)
+        camera = Camera(**camera_values) if base is None else _overridden_camera(w, base.camera, camera_values)
+        lights = _lights(w, top, base, named)
+        objects, cache = [] if base is None else list(base.objects), {}
         for i, item in enumerate(top.get("objects", [])):
             objects.extend(_objects(w, f"objects[{i}]", item, path.parent, cache))
     except SceneError as error:                        # checks of the parts do not know the file
         raise SceneError(error.what, error.file or str(path), error.where) from None
-    scene = Scene(objects, lights if "lights" in top else Scene.default_lights(), camera, render, str(path),
-                  inputs=tuple(files.read))
+    if base is None and "lights" not in top:
+        lights = Scene.default_lights()
+    scene = Scene(objects, lights, camera, render, str(path), inputs=tuple(files.read))
     scene.check()
     if not objects:
         warnings.warn(f"{path}: the scene has no objects: the image will be only the background", UserWarning)
     return scene
+
+
+SCENE_KEYS = {"gltf": str, "camera": str, "objects": bool, "lights": bool}
+
+
+def _base_scene(w: _Where, top: dict, folder: Path, camera_name):
+    """The glTF scene that ``[scene] gltf`` names (None without it), with its objects and
+    lights unless ``objects = false`` or ``lights = false``."""
+    values = w.table("scene", top.get("scene", {}), SCENE_KEYS)
+    if "gltf" not in values:
+        if len(values) or camera_name is not None:
+            w.fail("scene" if values else "--camera", "names a glTF camera, objects or lights, but the scene has "
+                   "no glTF: give [scene] gltf = \"FILE.glb\"")
+        return None, {}
+    gltf = w.files.locate(values["gltf"], folder, SceneError, w.file, "scene.gltf")
+    if gltf.suffix.lower() not in (".glb", ".gltf"):
+        w.fail("scene.gltf", f"expected a .glb or .gltf file, got {cut(gltf.name)!r}")
+    w.files.check(gltf, "mesh file", SceneError, w.file, "scene.gltf", noun="glTF file")
+    chosen = camera_name if camera_name is not None else values.get("camera")
+    try:
+        base, named = _gltf_scene(gltf, w.files, chosen, w.srgb)
+    except SceneError as error:
+        raise SceneError(error.what, w.file, "--camera" if camera_name is not None else "scene.camera") \
+            if error.where == "--camera" else error from None
+    if not values.get("objects", True):
+        base.objects = []
+    if not values.get("lights", True):
+        base.lights, named = [], {}
+    return base, named
+
+
+def _render_values(render: RenderSettings) -> dict:
+    return {k: getattr(render, k) for k in RENDER_KEYS if getattr(render, k) is not None}
+
+
+def _overridden_camera(w: _Where, camera: Camera, values: dict) -> Camera:
+    """The glTF's camera with the keys of the scene file's [camera] changed."""
+    return Camera(**{**{k: getattr(camera, k) for k in CAMERA_KEYS}, **values})
+
+
+def _lights(w: _Where, top: dict, base, named: dict) -> list:
+    """The scene file's lights; with a glTF: its lights, each ``[[lights]]`` table that has
+    ``gltf = "NAME"`` changing the keys it gives of the glTF light of that name, the others
+    added after them."""
+    tables = top.get("lights", [])
+    if base is None:
+        return [_light(w, f"lights[{i}]", item) for i, item in enumerate(tables)]
+    lights = list(base.lights)
+    for i, item in enumerate(tables):
+        where = f"lights[{i}]"
+        if isinstance(item, dict) and "gltf" in item:
+            name = w.convert(f"{where}.gltf", item["gltf"], str)
+            if name not in named or named[name] not in lights:
+                w.fail(f"{where}.gltf", f"no light named {cut(name)!r} in the glTF; its lights: "
+                                        f"{', '.join(map(repr, named)) if named else 'none'}")
+            from .scene_writer import light_table
+
+            old = named[name]
+            own = light_table(old, where)
+            if item.get("type", own["type"]) != own["type"]:
+                own = {k: v for k, v in own.items() if k in COMMON_LIGHT_KEYS}
+            lights[lights.index(old)] = _light(w, where, {**own, **{k: v for k, v in item.items() if k != "gltf"}})
+        else:
+            lights.append(_light(w, where, item))
+    return lights
 
 
 def _light(w: _Where, where: str, item):
@@ -425,3 +497,89 @@ def scene_from_mesh(path: Path, files: InputFiles | None = None, **settings) -> 
     scene.frame_objects()
     scene.check()
     return scene
+
+
+def scene_from_gltf(path, files: InputFiles | None = None, camera: str | None = None, srgb: bool = False) -> Scene:
+    """A glTF's default scene as its author set it up (see ``_gltf_scene``)."""
+    return _gltf_scene(path, files, camera, srgb)[0]
+
+
+def _gltf_scene(path, files: InputFiles | None, camera: str | None, srgb: bool) -> tuple:
+    """A glTF's default scene as its author set it up (docs/gltf.md): every primitive of
+    its node hierarchy placed in the world, its first camera (or the one named
+    ``camera``), its KHR_lights_punctual lights. Without a camera, the camera frames the
+    objects; without lights, the default lights; with neither, it is a bare mesh file
+    (``scene_from_mesh``: fitted to the unit box). What ombrage's writer left in the
+    file's extras (the render settings, the exact camera, lights, materials and
+    placements) is read back, so that a converted scene renders as it did. Returns
+    (Scene, {name: light} of the glTF's own lights)."""
+    path = Path(path)
+    files = files or InputFiles()
+    gltf = load_gltf_scene(path, files)
+    w = _Where(str(path), srgb=srgb, files=files)
+    extras = gltf.ombrage or {}
+    try:
+        render = RenderSettings(**w.table("render", extras.get("render", {}), RENDER_KEYS))
+        w.srgb = render.encoding == "srgb"
+        chosen = _gltf_camera(w, gltf, camera, extras)
+        lights = ([_light(w, f"lights[{i}]", t) for i, t in enumerate(extras["lights"])]
+                  if isinstance(extras.get("lights"), list) else list(gltf.lights))
+        objects = _gltf_objects(w, gltf, path)
+    except SceneError as error:
+        raise SceneError(error.what, error.file or str(path), error.where) from None
+    if chosen is None and not lights and not extras:     # a bare mesh in all but name: as ever
+        return scene_from_mesh(path, files=files), {}
+    scene = Scene(objects, lights if chosen is None or lights else Scene.default_lights(), chosen or Camera(),
+                  render, str(path), inputs=tuple(files.read))
+    if chosen is None:
+        scene.frame_objects()
+    for i, obj in enumerate(scene.objects):
+        obj.check(f"objects[{i}]")
+    scene.check()
+    if not objects:
+        warnings.warn(f"{path}: the scene has no objects: the image will be only the background", UserWarning)
+    return scene, ({} if "lights" in extras else dict(zip(gltf.light_names, lights)))
+
+
+def _gltf_camera(w: _Where, gltf, name, extras: dict):
+    """The camera to look through: the one named ``name`` (SceneError naming the others if
+    none is), else the exact one ombrage's writer kept, else the first, else None."""
+    if name is not None:
+        names = [n for n, _ in gltf.cameras]
+        if name not in names:
+            w.fail("--camera", f"no camera named {cut(name)!r} in the file; its cameras: "
+                               f"{', '.join(map(repr, names)) if names else 'none'}")
+        return gltf.cameras[names.index(name)][1]
+    if isinstance(extras.get("camera"), dict):
+        return Camera(**w.table("camera", extras["camera"], CAMERA_KEYS))
+    return gltf.cameras[0][1] if gltf.cameras else None
+
+
+def _gltf_objects(w: _Where, gltf, path: Path) -> list:
+    """A SceneObject per primitive: placed where its node puts it (its transform applied
+    to the vertices), or as ombrage's writer recorded its placement."""
+    from ..material import Material as _Material
+
+    objects, parts = [], len(gltf.primitives)
+    for index, prim in enumerate(gltf.primitives):
+        own = _file_material(prim.material, {}, str(path), w.srgb, w.images, w.files)
+        if isinstance(own.get("halo"), dict):
+            own["halo"] = Halo(**own["halo"])
+        material = _Material(**own) if prim.material is not None else _Material()
+        kept = prim.ombrage or {}
+        placement = kept.get("placement")
+        if isinstance(placement, dict):
+            values = w.table(f"objects[{index}]", placement, {k: OBJECT_KEYS[k] for k in
+                                                              ("translate", "rotate", "scale", "fit", "name")})
+            origin = kept.get("origin") if isinstance(kept.get("origin"), dict) and \
+                kept["origin"].get("primitive") in PRIMITIVES else None
+            mesh = Mesh(prim.positions, prim.faces, prim.normals, prim.uvs, prim.colors, prim.name)
+            objects.append(SceneObject(mesh, material, **values, origin=origin))
+            continue
+        positions, faces, normals = prim.baked()
+        origin = {"mesh": str(path.resolve()), "part": index, "parts": parts, "fit": False,
+                  "file_material": material}
+        objects.append(SceneObject(Mesh(positions, faces, normals, prim.uvs, prim.colors, prim.name), material,
+                                   origin=origin))
+    return objects
+

@@ -120,10 +120,13 @@ def _path(absolute: str, relative_to) -> str:
         return str(absolute)
 
 
-def material_table(material: Material, relative_to, where: str, keys=MATERIAL_FIELDS) -> dict:
+def material_table(material: Material, relative_to, where: str, keys=MATERIAL_FIELDS, own=None) -> dict:
     """The ``[objects.material]`` table: coefficients, halo, maps and their sampling (one
-    texture_filter and texture_wrap for all the maps, as the scene file has)."""
+    texture_filter and texture_wrap for all the maps, as the scene file has). ``own``: the
+    mesh file's own material: a map that is its own is not written (the file gives it)."""
     table = {}
+    keys = [k for k in keys if not (k in TEXTURE_SLOTS and own is not None and getattr(material, k) is not None
+                                    and getattr(material, k) is getattr(own, k))]
     for key in keys:
         value = getattr(material, key)
         if key in TEXTURE_SLOTS:
@@ -213,7 +216,7 @@ def _group_material(run, relative_to, where: str) -> dict:
     agree on is written (it overrides every part's); a key they differ on is left out, so
     that each part takes its own file's value again, which each must then have."""
     if len(run) == 1:
-        return material_table(run[0].material, relative_to, where)
+        return material_table(run[0].material, relative_to, where, own=(run[0].origin or {}).get("file_material"))
     table = {}
     for key in MATERIAL_FIELDS:
         values = [getattr(o.material, key) for o in run]
