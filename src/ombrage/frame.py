@@ -44,6 +44,20 @@ class Frame:
         background = self.background if alpha else None
         return to_bytes(self.color, encoding or self.encoding, 4 if alpha else 3, background, threads)
 
+    def to_pil(self, encoding: str | None = None, alpha: bool = False):
+        """The frame as a Pillow image ("RGB", or "RGBA" with ``alpha``): ``image()``'s bytes."""
+        from PIL import Image
+
+        return Image.fromarray(self.image(encoding, alpha), "RGBA" if alpha else "RGB")
+
+    def _repr_png_(self) -> bytes:
+        """PNG bytes of ``image()``: what Jupyter shows for a Frame."""
+        import io
+
+        out = io.BytesIO()
+        self.to_pil().save(out, format="PNG")
+        return out.getvalue()
+
     def save(self, path, encoding: str | None = None, bits: int = 8, alpha: bool = False) -> None:
         """Writes the colour (RGB over the background, or ``rgba()`` if ``alpha``) to a
         .png, .npy or .exr file."""

@@ -86,6 +86,30 @@ class Mesh:
     _normals_cache: np.ndarray | None = field(default=None, repr=False, compare=False)
     _bounds_cache: tuple | None = field(default=None, repr=False, compare=False)
 
+    @classmethod
+    def from_trimesh(cls, mesh, transform=None) -> "Mesh":
+        """The Mesh of a ``trimesh.Trimesh``: its vertices and faces as they are (nothing
+        merged), the normals it was given (not those trimesh would compute), its UVs
+        (trimesh's convention is ombrage's: v = 0 at the bottom) and vertex colours.
+        ``transform`` (4, 4): placed by it (normals by its inverse transpose)."""
+        positions = np.asarray(mesh.vertices, dtype=np.float64)
+        faces = np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 3)
+        normals = np.asarray(mesh.vertex_normals, np.float64) if "vertex_normals" in mesh._cache.cache else None
+        visual = getattr(mesh, "visual", None)
+        uvs = getattr(visual, "uv", None)
+        uvs = None if uvs is None or len(uvs) != len(positions) else np.asarray(uvs, np.float64)
+        colors = None
+        if getattr(visual, "kind", None) == "vertex":
+            colors = np.asarray(visual.vertex_colors, np.float64)[:, :3] / 255.0
+        if transform is not None:
+            m = np.asarray(transform, np.float64)
+            positions = positions @ m[:3, :3].T + m[:3, 3]
+            if normals is not None:
+                normals = normals @ np.linalg.inv(m[:3, :3])
+            if np.linalg.det(m[:3, :3]) < 0:
+                faces = faces[:, [0, 2, 1]]
+        return cls(positions, faces, normals, uvs, colors, name=str(getattr(mesh, "metadata", {}).get("name", "")))
+
     def __post_init__(self) -> None:
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
         self.faces = np.ascontiguousarray(self.faces, dtype=np.int32).reshape(-1, 3)

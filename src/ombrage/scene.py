@@ -18,7 +18,7 @@ from .material import Material
 from .mesh import Mesh
 from .values import WORLD_LIMIT, WORLD_MIN_SIZE, boolean, choice, integer, kind_of, number, vec3
 
-__all__ = ["RenderSettings", "SceneObject", "Scene", "SHADINGS", "REFLECTIONS", "ENCODINGS"]
+__all__ = ["RenderSettings", "SceneObject", "Scene", "SHADINGS", "REFLECTIONS", "ENCODINGS", "trimesh_material"]
 
 SHADINGS = ("flat", "gouraud", "phong")
 REFLECTIONS = ("lambert", "phong", "blinn-phong")
@@ -85,7 +85,7 @@ class SceneObject:
     """A mesh placed in the world: fit (optional), then scale, rotate (X, Y, Z, degrees), translate."""
 
     mesh: Mesh
-    material: Material = field(default_factory=Material)
+    material: Material | None = None        # None: Material(), or a trimesh mesh's own (its visual)
     translate: tuple = (0.0, 0.0, 0.0)
     rotate: tuple = (0.0, 0.0, 0.0)
     scale: object = 1.0
@@ -95,6 +95,15 @@ class SceneObject:
     # {"primitive": NAME, PARAMETER: value, ...} or {"mesh": absolute path, "part": k,
     # "parts": n, "fit": bool, "file_material": Material of the part without overrides}
     origin: dict | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        trimesh = _is_trimesh(self.mesh)
+        if trimesh and self.material is None:
+            self.material = trimesh_material(self.mesh)
+        if trimesh:
+            self.mesh = Mesh.from_trimesh(self.mesh)
+        if self.material is None:
+            self.material = Material()
 
     def fit_transform(self) -> np.ndarray:
         """(4, 4): centre the bounding box on the origin, largest side 1 (identity unless fit)."""
@@ -202,6 +211,33 @@ class Scene:
         """Raise SceneError (naming this scene's file) at the first invalid value."""
         self.validated()
 
+    @classmethod
+    def from_trimesh(cls, source, lights=None, camera: Camera | None = None, **settings) -> "Scene":
+        """A scene of a ``trimesh.Trimesh`` or ``trimesh.Scene``: one SceneObject per
+        geometry node, placed by the scene graph's transform, with its visual's material,
+        UVs, texture and vertex colours. ``lights`` (default: the default lights) and
+        ``camera`` (default: framing the objects); ``settings``: RenderSettings keys."""
+        if hasattr(source, "graph"):              # a trimesh.Scene: (geometry, world <- node, node name)
+            nodes = [(source.geometry[source.graph[node][1]], source.graph[node][0], str(node))
+                     for node in source.graph.nodes_geometry]
+        else:
+            nodes = [(source, None, "")]
+        objects = [SceneObject(Mesh.from_trimesh(g, transform), trimesh_material(g), name=name)
+                   for g, transform, name in nodes if _is_trimesh(g) and len(g.faces)]
+        scene = cls(objects, list(lights) if lights is not None else cls.default_lights(), camera or Camera(),
+                    RenderSettings(**settings))
+        if camera is None:
+            scene.frame_objects()
+        return scene
+
+    def _repr_png_(self) -> bytes:
+        """The scene rendered small (320 pixels wide at most), as PNG bytes: what Jupyter shows."""
+        from .renderer import render
+
+        width = min(self.render.width, 320)
+        height = max(1, round(self.render.height * width / self.render.width))
+        return render(self, width=width, height=height, samples=1)._repr_png_()
+
     @staticmethod
     def default_lights() -> list:
         """A soft ambient light and a white key light above and to the right of the camera."""
@@ -223,6 +259,49 @@ class Scene:
         cam.position = tuple(centre + np.array([0.0, 0.0, distance]))
         cam.height = 2 * margin * radius
         cam.near, cam.far = max(distance - 2 * radius, distance * 1e-3), distance + 2 * radius
+
+
+def _is_trimesh(mesh) -> bool:
+    """Whether ``mesh`` is a trimesh.Trimesh (without importing trimesh)."""
+    return type(mesh).__module__.startswith("trimesh") and hasattr(mesh, "vertices") and hasattr(mesh, "faces")
+
+
+def trimesh_material(mesh) -> Material:
+    """The Material of a trimesh mesh's visual: a texture's image and material (trimesh's
+    SimpleMaterial: its colours and glossiness; a PBRMaterial: by docs/gltf.md's rule), or
+    the default Material. Vertex colours come with the Mesh (they modulate p_a and p_d)."""
+    from .texture import Texture
+
+    material = getattr(getattr(mesh, "visual", None), "material", None)
+    if material is None:
+        return Material()
+    values = {}
+    if hasattr(material, "baseColorFactor") or hasattr(material, "baseColorTexture"):   # PBR
+        from .io.gltf import shininess_of, specular_of
+
+        base = np.asarray(material.baseColorFactor if material.baseColorFactor is not None else (255,) * 4,
+                          np.float64)
+        base = base / 255.0 if base.max() > 1 or np.asarray(material.baseColorFactor).dtype.kind == "u" else base
+        metallic = 1.0 if material.metallicFactor is None else float(material.metallicFactor)
+        roughness = 1.0 if material.roughnessFactor is None else float(material.roughnessFactor)
+        values = dict(ambient=tuple(base[:3].tolist()), diffuse=tuple(base[:3].tolist()),
+                      opacity=float(base[3]) if len(base) > 3 else 1.0,
+                      specular=specular_of(base[:3], metallic, roughness, [0.04] * 3),
+                      shininess=shininess_of(roughness))
+        if material.emissiveFactor is not None:
+            values["emission"] = tuple(float(e) for e in material.emissiveFactor)[:3]
+        image = material.baseColorTexture
+    else:                                                                                 # SimpleMaterial
+        for key in ("ambient", "diffuse", "specular"):
+            colour = getattr(material, key, None)
+            if colour is not None:
+                values[key] = tuple((np.asarray(colour, np.float64)[:3] / 255.0).tolist())
+        if getattr(material, "glossiness", None) is not None:
+            values["shininess"] = float(material.glossiness)
+        image = getattr(material, "image", None)
+    if image is not None and hasattr(image, "size"):
+        values["texture"] = Texture(np.asarray(image.convert("RGBA"), np.float32) / 255.0, name="trimesh texture")
+    return Material(**values)
 
 
 def _box_corners(box: np.ndarray) -> np.ndarray:
