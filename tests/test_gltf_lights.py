@@ -31,7 +31,9 @@ def test_inner_cutoff_kernel_matches_the_readable_equation(reflection):
     rng = np.random.default_rng(3)
     lights = [ombrage.SpotLight(position=(0, 2, 0), cutoff=40, inner_cutoff=15, exponent=2),
               ombrage.SpotLight(position=(0.5, 2, 0.3), direction=(0.1, -1, 0), cutoff=25, inner_cutoff=0,
-                                exponent=0)]
+                                exponent=0),
+              ombrage.PointLight(position=(-1, 1, 0), attenuation=(0, 0, 1), range=2.2),
+              ombrage.SpotLight(position=(1, 1.5, -1), cutoff=60, inner_cutoff=30, range=2.5, exponent=1)]
     p = np.column_stack([rng.uniform(-2, 2, 400), np.zeros(400), rng.uniform(-2, 2, 400)])
     n = np.tile([0.0, 1.0, 0.0], (400, 1))
     eye = np.array([0.2, 3.0, 1.0])
@@ -55,6 +57,18 @@ def test_inner_cutoff_is_gltf_smooth_falloff():
     assert np.allclose(radiance[:, 0], t * t, atol=1e-12)
     assert radiance[0, 0] == radiance[2, 0] == 1.0 and radiance[-2:, 0].tolist() == [0.0, 0.0]
     assert 0 < radiance[4, 0] < 1
+
+
+def test_range_is_gltf_window():
+    """glTF's range (KHR_lights_punctual): F_a(d) (1 - (d/range)^4)^2, nothing at d >= range."""
+    light = ombrage.PointLight(position=(0, 0, 0), attenuation=(0, 0, 1), range=2.0)
+    d = np.array([0.5, 1.0, 1.5, 1.99, 2.0, 3.0])
+    _, radiance = light.illuminate(np.column_stack([d, np.zeros(6), np.zeros(6)]))
+    assert np.allclose(radiance[:, 0], np.clip(1 - (d / 2) ** 4, 0, 1) ** 2 / d ** 2, atol=1e-12)
+    assert radiance[-2:, 0].tolist() == [0.0, 0.0] and radiance[3, 0] > 0
+    with pytest.raises(ombrage.SceneError) as err:
+        ombrage.PointLight(range=0.0).check("lights[0]")
+    assert err.value.where == "lights[0].range"
 
 
 def test_without_inner_cutoff_the_table_and_image_are_unchanged():
