@@ -306,7 +306,7 @@ def test_material_extensions_and_alpha_modes(tmp_path):
                                                 "KHR_materials_specular": {"specularFactor": 0.5,
                                                                            "specularColorFactor": [1, 0, 2]}}},
                       ["KHR_materials_emissive_strength", "KHR_materials_specular"])
-    assert m.emission == [2.0, 1.0, 4.0] and m.alpha_mode == "mask" and m.alpha_cutoff == 0.3 and m.opacity == 0.5
+    assert m.emission == (2.0, 1.0, 4.0) and m.alpha_mode == "mask" and m.alpha_cutoff == 0.3 and m.opacity == 0.5
     assert m.specular == pytest.approx([0.02, 0.0, 0.04]) and m.shininess == 1024.0
     assert _one_material(tmp_path, {"alphaMode": "BLEND"}).alpha_mode == "blend"
     assert _one_material(tmp_path, {}).alpha_mode == "opaque"

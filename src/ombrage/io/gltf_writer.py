@@ -140,6 +140,8 @@ def write_gltf(scene, path) -> Path:
 
 def _object(b: _Builder, obj, index: int, scene, textures: dict) -> None:
     mesh = obj.mesh
+    if not len(mesh.faces):                 # nothing drawn (and glTF's accessors hold at least one value)
+        return
     attributes = {"POSITION": b.accessor(mesh.positions, "VEC3", bounds=True),
                   "NORMAL": b.accessor(mesh.vertex_normals, "VEC3")}
     exact = {"POSITION": b.view(np.ascontiguousarray(mesh.positions, "<f8").tobytes())}

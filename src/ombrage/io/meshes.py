@@ -176,14 +176,17 @@ def _part(file, name, positions, faces, normals=None, uvs=None, colors=None, mat
     arrays = {k: None if a is None else np.ascontiguousarray(a, np.float64)
               for k, a in arrays.items()}
     for what, a in arrays.items():
-        bad = None if a is None else np.flatnonzero(~np.isfinite(a).all(axis=1))
-        if bad is not None and bad.size:
+        if a is None or np.isfinite(np.add.reduce(a, axis=None)):     # one pass, no mask: the common case
+            continue
+        bad = np.flatnonzero(~np.isfinite(a).all(axis=1))                # (or a sum that overflowed)
+        if bad.size:
             raise MeshError(f"non-finite {what} {a[bad[0]].tolist()}", file, f"vertex {bad[0]}")
-    faces = np.asarray(faces, np.int64).reshape(-1, 3)
+    faces = np.asarray(faces).reshape(-1, 3)
     if not len(faces):
         raise MeshError("no faces in the file", file)
-    bad = np.flatnonzero(((faces < 0) | (faces >= len(positions))).any(axis=1))
-    if bad.size:
+    if faces.min() < 0 or faces.max() >= len(positions):
+        faces = faces.astype(np.int64)
+        bad = np.flatnonzero(((faces < 0) | (faces >= len(positions))).any(axis=1))
         raise MeshError(f"vertex index out of range in {faces[bad[0]].tolist()} (there are "
                         f"{len(positions)} vertices)", file, f"face {bad[0]}")
     c = arrays["colour"]

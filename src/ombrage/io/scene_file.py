@@ -555,17 +555,25 @@ def _gltf_camera(w: _Where, gltf, name, extras: dict):
     return gltf.cameras[0][1] if gltf.cameras else None
 
 
+def _gltf_material(w: _Where, values: dict | None, where: str, file: str) -> Material:
+    """The Material of a glTF primitive's material dict (io/gltf.py), its values checked as
+    a scene file's (the extras of a file are input like any other), its textures read."""
+    if values is None:
+        return Material()
+    coefficients = w.table(where, {k: v for k, v in values.items() if k in MATERIAL_KEYS and k not in TEXTURE_KEYS},
+                           MATERIAL_KEYS)
+    if "halo" in coefficients:
+        coefficients["halo"] = Halo(**w.table(f"{where}.halo", coefficients["halo"], HALO_KEYS))
+    maps = _file_material({k: v for k, v in values.items() if k in TEXTURE_KEYS}, {}, file, w.srgb, w.images, w.files)
+    return Material(**coefficients, **maps)
+
+
 def _gltf_objects(w: _Where, gltf, path: Path) -> list:
     """A SceneObject per primitive: placed where its node puts it (its transform applied
     to the vertices), or as ombrage's writer recorded its placement."""
-    from ..material import Material as _Material
-
     objects, parts = [], len(gltf.primitives)
     for index, prim in enumerate(gltf.primitives):
-        own = _file_material(prim.material, {}, str(path), w.srgb, w.images, w.files)
-        if isinstance(own.get("halo"), dict):
-            own["halo"] = Halo(**own["halo"])
-        material = _Material(**own) if prim.material is not None else _Material()
+        material = _gltf_material(w, prim.material, f"objects[{index}].material", str(path))
         kept = prim.ombrage or {}
         placement = kept.get("placement")
         if isinstance(placement, dict):
