@@ -504,7 +504,6 @@ def test_figure_11_check_fails_when_no_shadow_would_show(tmp_path):
 # ----------------------------------------------------------------------------- the documentation
 
 DOCS = sorted((ROOT / "docs").glob("*.md")) + [ROOT / "README.md"]
-LATER = {"docs/architecture.md"}      # written on the main branch; the link is meant
 
 
 def test_every_link_of_the_readme_and_docs_resolves():
@@ -516,8 +515,6 @@ def test_every_link_of_the_readme_and_docs_resolves():
             if re.match(r"[a-z]+://", link):
                 continue
             target = (page.parent / link).resolve()
-            if target.relative_to(ROOT.resolve()).as_posix() in LATER and not target.exists():
-                continue
             assert target.exists(), f"{page.relative_to(ROOT)}: {link}"
             checked += 1
     assert checked > 40

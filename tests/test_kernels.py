@@ -7,7 +7,7 @@ import reference as ref
 import ombrage
 from ombrage import lighting as equation
 from ombrage.kernels import resolve, shading, vertex
-from ombrage.kernels.bundles import Lighting
+from ombrage.kernels.bundles import Lighting, ObjectTransform, VertexBuffers
 from ombrage.layout import PHONG_SHADING, REFLECTION_MODELS
 from ombrage.lights import pack_lights
 from ombrage.material import Material
@@ -22,9 +22,11 @@ def test_transform_vertices_matches_the_twin():
     cam = ombrage.Camera(position=(1, 2, 5), target=(0, 0, 0))
     clip_from_world = cam.clip_from_view(1.5) @ cam.view_from_world()
     eye, forward = np.asarray(cam.position, float), cam.forward()
-    out = [np.empty((50, 3)), np.empty((50, 3)), np.empty((50, 4)), np.empty(50)]
-    vertex.transform_vertices(0, 50, positions, normals, m, np.linalg.inv(m[:3, :3]).T.copy(), clip_from_world,
-                              np.array([eye, forward]), 0, *out)
+    out = VertexBuffers(p_world=np.empty((50, 3)), n_world=np.empty((50, 3)), clip=np.empty((50, 4)),
+                        view_depth=np.empty(50))
+    transform = ObjectTransform(world_from_object=m, normal_matrix=np.linalg.inv(m[:3, :3]).T.copy(),
+                                clip_from_world=clip_from_world, eye_forward=np.array([eye, forward]))
+    vertex.transform_vertices(0, 50, positions, normals, transform, 0, out)
     for got, want in zip(out, ref.transform_vertices(positions, normals, m, clip_from_world, eye, forward)):
         assert np.allclose(got, want, atol=1e-12)
 

@@ -20,6 +20,24 @@ from typing import NamedTuple
 import numpy as np
 
 
+class ObjectTransform(NamedTuple):
+    """How one object's vertices go to world and clip space (kernels/vertex.py)."""
+
+    world_from_object: np.ndarray   # (4, 4) float64
+    normal_matrix: np.ndarray       # (3, 3) float64: the inverse transpose of its 3x3 part (any scale)
+    clip_from_world: np.ndarray     # (4, 4) float64
+    eye_forward: np.ndarray         # (2, 3) float64: the eye position and the unit view direction
+
+
+class VertexBuffers(NamedTuple):
+    """Every vertex of the frame, written by the vertex stage (V vertices)."""
+
+    p_world: np.ndarray         # (V, 3) float64
+    n_world: np.ndarray         # (V, 3) float64 unit normals
+    clip: np.ndarray            # (V, 4) float64 clip coordinates
+    view_depth: np.ndarray      # (V,) float64 distance along the view direction (-z_view)
+
+
 class RasterTriangles(NamedTuple):
     """The clipping stage's triangles: the scene's faces, then the pieces of the faces that
     crossed a clipping plane (each remembers its face and its corners' barycentrics in it)."""

@@ -14,7 +14,8 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+
+from .jit import allocating, inline
 
 BUCKETS = 4096          # srgb table: [0, 1] in equal buckets, at most one step of the byte in each
 
@@ -27,21 +28,21 @@ first + 1 (a value past the bucket if it does not). No bucket holds two steps.""
 F0, F1, F255, HALF, FBUCKETS = (np.float32(x) for x in (0.0, 1.0, 255.0, 0.5, BUCKETS))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _clamp(v):
     """v clamped to [0, 1], NaN to 0 (as numpy's nan_to_num then clip; min and max would keep NaN)."""
     v = v if v > F0 else F0
     return v if v < F1 else F1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _straight(c, a, behind):
     """A colour composited over the background with alpha a, back to straight colour (as
     Frame.rgba: (c - (1 - a) * background) / a, 0 where a = 0), in float32."""
     return (c - (F1 - a) * behind) / a if a > F0 else F0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _load_row(src, unpremultiply, background, c_in, c_out, values):
     """values (W * c_out,) = the row's clamped floats in output order: the first c_out
     channels of src (W * c_in,) (straight colour and alpha if unpremultiply)."""
@@ -61,7 +62,7 @@ def _load_row(src, unpremultiply, background, c_in, c_out, values):
             values[n] = _clamp(src[n])
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@allocating
 def encode_rows(lo, hi, pixels, srgb, unpremultiply, background, table, out):
     """Rows [lo, hi) of out (H, W, K) uint8 from pixels (H, W, C) float32: K = C, or K = 3
     of C = 4 (RGB of RGBA), or with ``unpremultiply`` K = C = 4 and out gets ``Frame.rgba()``

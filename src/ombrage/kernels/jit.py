@@ -20,7 +20,7 @@ option ``_nrt=False``; numba's own targets use it). A kernel only reads and writ
 its caller owns for the whole call, so counting references buys nothing, and it costs:
 numba counts a reference each time an array is taken out of a bundle (kernels/bundles.py)
 into a name that lives across a branch, two atomic operations that both threads contend
-for, per pixel (the opaque frame took three times as long). Such functions cannot allocate:
+for, per pixel (docs/performance.md). Such functions cannot allocate:
 the few that must (a tile's scratch buffers, the binning lists) are ``@allocating`` and
 hand what they allocate to a kernel. Without the option (a numba that lacks it), the
 kernels are compiled with reference counting: the same images, slower.

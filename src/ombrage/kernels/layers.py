@@ -58,7 +58,7 @@ def _sorted_insert(keys, n, p, key, n_layers):
     key and passing the larger on: a min and a max per slot, no branch that depends on
     the keys (a search that stops where the key belongs mispredicts about twice a
     fragment: that cost half as much again as this whole loop). A key behind all K of a
-    full pixel's is only counted: one test instead of K steps (the ten-sphere frame -2 %)."""
+    full pixel's is only counted: one test instead of K steps."""
     used = min(n[p], n_layers)
     n[p] += 1
     if used == n_layers and key > keys[p, used - 1]:
@@ -84,14 +84,16 @@ def _effects(halos, target, surface):
 
 
 @helper
-def _collect(raster, layers, back_of, k, tile, keys, n, q):
-    """Rasterizes tile k's layered triangles into the pixels' sorted slots: keys (TILE *
-    TILE, K) the K nearest (z, triangle) keys in front of the opaque surface, n the count
-    of such fragments and q the sum of their alpha_q, pixel (a, b) of the tile at a * TILE + b.
+def _collect(raster, layers, back_of, k, tile, slots):
+    """Rasterizes tile k's layered triangles into the pixels' sorted slots = (keys, n, q):
+    keys (TILE * TILE, K) the K nearest (z, triangle) keys in front of the opaque surface, n
+    the count of such fragments and q the sum of their alpha_q, pixel (a, b) of the tile at
+    a * TILE + b.
 
     Front faces first, then back faces: at a pixel a closed surface's front is nearer than
     its back, so more of the fragments past the K nearest come once the K are there and
     are only counted (``_sorted_insert``); the slots are the same whatever the order."""
+    keys, n, q = slots
     setup, n_direct, parent = raster.setup, raster.triangles.n_direct, raster.triangles.parent
     edges, bias, zplane, bbox = setup.edges, setup.bias, setup.zplane, setup.bbox
     start, items = raster.bins.start, raster.bins.items
@@ -120,9 +122,10 @@ def _collect(raster, layers, back_of, k, tile, keys, n, q):
 
 
 @helper
-def _resolve_row(raster, layers, i, tile, keys, n, kept, need_depth):
+def _resolve_row(raster, layers, i, tile, slots, kept, need_depth):
     """The kept fragments of row i of the tile: face, barycentrics and (if need_depth) view
     depth into kept = (lf (TILE, K) uint32, lb (TILE, K, 3) float32, ld (TILE, K) float32)."""
+    keys, n, q = slots
     lf, lb, ld = kept
     ti0, ti1, tj0, tj1 = tile
     a = i - ti0
@@ -215,7 +218,7 @@ def _front_to_back(b, count, q_all, kept, shaded, layers, surface, halos, target
     lf, lb, ld = kept
     lc, lx = shaded
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
-    face_material, back_of, q_face = surface.face_material, surface.back_of, layers.q_face   # before any
+    face_material, back_of, q_face = surface.face_material, surface.back_of, layers.q_face
     ox, oy, oz, dx, dy, dz, stretch, end = ray
     used = min(count, layers.n_layers)
     if any_halo:
@@ -268,14 +271,15 @@ def _write_pixel(target, i, j, tr, c, g, want, acc):
 
 
 @helper
-def _shade_row(i, tile, n, kept, out, layers, surface, lighting, textures, halos, target):
+def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, halos, target):
     """Shades every kept fragment of row i (both faces lit, each on the side it shows) into
     out = (lc (TILE, K, 4) colour and opacity, lx (TILE, K | 1, 12) terms if wanted);
     the surfaces of halo volumes are not lit."""
+    keys, n, q = slots
     lf, lb, ld = kept
     lc, lx = out
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
-    face_material, back_of = surface.face_material, surface.back_of      # before any branch (bundles.py)
+    face_material, back_of = surface.face_material, surface.back_of
     ti0, ti1, tj0, tj1 = tile
     height, width = target.color.shape[0], target.color.shape[1]
     for j in range(tj0, tj1 + 1):
@@ -296,11 +300,13 @@ def _shade_row(i, tile, n, kept, out, layers, surface, lighting, textures, halos
 
 
 @helper
-def _composite_row(i, k, tile, n, q, kept, shaded, layers, surface, lighting, halos, inside, target, acc):
+def _composite_row(i, k, tile, slots, row, layers, surface, lighting, halos, target):
     """Composites row i of tile k over the target; returns how many of its pixels had more
-    than K fragments."""
+    than K fragments. row = (kept, shaded, inside, acc), the row's scratch."""
+    keys, n, q = slots
+    kept, shaded, inside, acc = row
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
-    glow_tile, opaque_depth = layers.glow_tile, layers.opaque_depth      # before any branch (bundles.py)
+    glow_tile, opaque_depth = layers.glow_tile, layers.opaque_depth
     eye, ortho, forward = lighting.eye, lighting.ortho, lighting.forward
     ti0, ti1, tj0, tj1 = tile
     height, width = target.color.shape[0], target.color.shape[1]
@@ -347,18 +353,19 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, h
               np.empty((TILE, n_layers if want else 1, 12), dtype=np.float32))
     inside = np.empty(max(halo.shape[0], 1))                        # depth where the ray entered volume m
     acc = np.empty(12)
+    slots = (keys, n, q)
     for k in range(tile0, tile1):
         if raster.bins.start[k] == raster.bins.start[k + 1] and not layers.glow_tile[k]:
             continue                                                # nothing to composite here
         tile = tile_bounds(k, raster.bins.tiles_x, height, width)
         ti0, ti1, tj0, tj1 = tile
-        _collect(raster, layers, surface.back_of, k, tile, keys, n, q)
+        _collect(raster, layers, surface.back_of, k, tile, slots)
         for m in range(inside.shape[0]):
             inside[m] = -1.0
         over = 0
         for i in range(ti0, ti1 + 1):
-            _resolve_row(raster, layers, i, tile, keys, n, kept, any_halo or n_glow > 0)
-            _shade_row(i, tile, n, kept, shaded, layers, surface, lighting, textures, halos, target)
-            over += _composite_row(i, k, tile, n, q, kept, shaded, layers, surface, lighting, halos, inside,
-                                   target, acc)
+            _resolve_row(raster, layers, i, tile, slots, kept, any_halo or n_glow > 0)
+            _shade_row(i, tile, slots, kept, shaded, layers, surface, lighting, textures, halos, target)
+            over += _composite_row(i, k, tile, slots, (kept, shaded, inside, acc), layers, surface, lighting, halos,
+                                   target)
         overflow[k] = over

@@ -15,9 +15,8 @@ from .jit import allocating, helper, inline, kernel
 
 SUBPIXEL = 256          # fixed-point steps per pixel
 HALF = SUBPIXEL // 2    # a pixel centre's offset
-TILE = 64               # tile side in pixels: against 32, the ten-sphere frames -5 % (opaque and
-                        # transparent: fewer triangles straddle tiles), bunny and ogre -1 to -3 %;
-                        # 128 slows the transparent frame (a tile's layer slots outgrow L2)
+TILE = 64               # tile side in pixels: fewer triangles straddle tiles than at 32, and a
+                        # tile's layer slots still fit in L2 (docs/performance.md)
 
 
 @inline

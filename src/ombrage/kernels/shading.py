@@ -174,7 +174,7 @@ def _unit(x, y, z):
 @inline
 def view_vector(p, lighting):
     """V: the unit vector from point p to the eye (against the view direction if orthographic)."""
-    eye, forward = lighting.eye, lighting.forward      # before the branch (see bundles.py)
+    eye, forward = lighting.eye, lighting.forward
     if lighting.ortho:
         return -forward[0], -forward[1], -forward[2]
     return _unit(eye[0] - p[0], eye[1] - p[1], eye[2] - p[2])

@@ -94,7 +94,7 @@ def sample(texels, levels, info, tex, u, v, rho2):
     Trilinear: lambda = log2 rho = 0.5 log2 rho2, clamped to [0, levels - 1]; the levels
     floor(lambda) and the next, blended by the fraction of lambda. floor(lambda) is found
     by comparing rho2 with powers of 4, not from the logarithm: the texel address then
-    does not wait for a log2 (a long dependency chain per pixel that cost 70 % more time).
+    does not wait for a log2 (a long dependency chain per pixel).
     """
     first, count = info[tex, T_FIRST_LEVEL], info[tex, T_LEVEL_COUNT]
     filt, wrap = info[tex, T_FILTER], info[tex, T_WRAP]
@@ -233,7 +233,7 @@ def texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures):
     """What the maps and vertex colours of face f's material give at pixel (i, j) of a
     width x height frame, barycentrics (w0, w1, w2) in the face: a 10-tuple, k_ad (3) that
     multiplies p_a and p_d, k_s (3) p_s, k_e (3) the emission, then the opacity factor."""
-    faces, maps, m = surface.faces, textures.maps, surface.face_material[f]     # arrays before any branch
+    faces, maps, m = surface.faces, textures.maps, surface.face_material[f]
     texels, levels, info, forms = textures.texels, textures.levels, textures.info, textures.forms
     uv, vcolor = textures.uv, textures.vcolor
     a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]

@@ -8,16 +8,14 @@ from .jit import helper, kernel
 
 
 @kernel
-def transform_vertices(lo, hi, positions, normals, world_from_object, normal_matrix, clip_from_world,
-                       eye_forward, offset, p_world, n_world, clip, view_depth):
-    """Transforms one object's vertices into rows offset.. of the output arrays.
-
-    positions, normals: (N, 3) float64 object space; world_from_object, clip_from_world
-    (4, 4); normal_matrix (3, 3) = inverse transpose of the 3x3 part; eye_forward (2, 3):
-    the eye position and the unit view direction. Writes p_world, n_world (unit) (V, 3),
-    clip (V, 4) and view_depth (V,) = distance along the view direction (-z_view).
+def transform_vertices(lo, hi, positions, normals, transform, offset, out):
+    """Transforms vertices lo..hi-1 of one object into rows offset + lo.. of ``out``
+    (VertexBuffers): positions, normals (N, 3) float64 in object space; transform an
+    ObjectTransform. Normals go through the normal matrix and are renormalised.
     """
-    m, c, g = world_from_object, clip_from_world, normal_matrix
+    m, c, g = transform.world_from_object, transform.clip_from_world, transform.normal_matrix
+    eye_forward = transform.eye_forward
+    p_world, n_world, clip, view_depth = out.p_world, out.n_world, out.clip, out.view_depth
     for i in range(lo, hi):
         o = offset + i
         x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]

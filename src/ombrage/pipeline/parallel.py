@@ -1,18 +1,15 @@
 """Running a kernel over disjoint ranges on several threads.
 
-The big kernels loop over a range [lo, hi) with no ``prange`` (numba's parallel loops
-triple their compile time) and are compiled with ``nogil=True``: Python threads run them
-side by side on disjoint rows or tiles, so there is no race and the result does not
-depend on the thread count. (They keep ``parallel=True``, which without a prange makes
-numba warn, but runs them about 8 times faster: it turns their small array
-allocations into plain loops; a whole-array operation such as ``a[:] = 0`` it turns into
-a parallel region of its own, so the kernels write those as loops.) The thread count is
-numba's (``numba.set_num_threads``).
+The kernels loop over a range [lo, hi) with no ``prange`` (numba's parallel loops
+triple their compile time) and are compiled without the GIL (kernels/jit.py): Python
+threads run them side by side on disjoint rows or tiles, so there is no race and the
+result does not depend on the thread count. The thread count is numba's
+(``numba.set_num_threads``).
 
 The calling thread and threads - 1 helpers take the chunks in turn from a shared
-counter; the helpers are started once per process and thread count and kept (starting
-them and handing each chunk over as a task cost about 0.9 ms a call, several times a
-frame); a forked child starts its own.
+counter; the helpers are started once per process and thread count and kept, because
+starting threads, or handing each chunk over as a task, costs more than many a kernel
+(docs/performance.md); a forked child starts its own.
 """
 
 from __future__ import annotations

@@ -58,10 +58,8 @@ KEPT_BYTES = 32 << 20               # a per-frame triangle array up to this size
 def _buffer(name: str | None, shape: tuple, dtype, limit: int | None = KEPT_BYTES) -> np.ndarray:
     """An array for this frame's use only: a view of the calling thread's array of that name,
     grown when too small, so that a frame does not page-fault fresh memory for it (glibc hands
-    large blocks back to the kernel between frames: a 1920x1080 opaque frame faulted about
-    7000 times for its fragments, 15 % of its time; the ten-sphere transparent frame 6000
-    times, 2500 of them for its triangle set-up). Frames of several sizes (samples 1 and 4,
-    a thumbnail and a full view) share the largest one's memory. Fresh if name is None or
+    large blocks back to the kernel between frames; docs/performance.md). Frames of several
+    sizes (samples 1 and 4, a thumbnail and a full view) share the largest one's memory. Fresh if name is None or
     the array is over ``limit`` bytes (None: no limit)."""
     dtype = np.dtype(dtype)
     size = int(np.prod(shape))

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..kernels.blending import Q_SCALE
+from ..kernels.bundles import ObjectTransform, VertexBuffers
 from ..kernels.vertex import transform_vertices
 from ..layout import (
     ALPHA_MASK,
@@ -97,15 +98,17 @@ def gather(objects, view: View) -> Geometry:
     vertex_material = np.empty(n_v, dtype=np.int32)
     uv, vcolor = np.zeros((n_v, 2)), np.ones((n_v, 3))
     eye_forward = np.ascontiguousarray([view.eye, view.forward], dtype=np.float64)
+    out = VertexBuffers(p_world=p_world, n_world=n_world, clip=clip, view_depth=view_depth)
     v0 = f0 = 0
     for index, (obj, (nv, nf)) in enumerate(zip(objects, counts)):
         mesh = obj.mesh
         _check_mesh(mesh, f"objects[{index}]")
         m = obj.world_from_object()
         normal_matrix = _scaled(np.linalg.inv(m[:3, :3]).T)
-        parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), m,
-                     normal_matrix, view.clip_from_world, eye_forward, v0, p_world, n_world, clip, view_depth,
-                     grain=20_000)
+        transform = ObjectTransform(world_from_object=m, normal_matrix=normal_matrix,
+                                    clip_from_world=view.clip_from_world, eye_forward=eye_forward)
+        parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), transform, v0,
+                     out, grain=20_000)
         faces[f0:f0 + nf] = mesh.faces + v0
         face_material[f0:f0 + nf] = index
         vertex_material[v0:v0 + nv] = index
