@@ -81,7 +81,8 @@ def read_meshio(path):
     import meshio
 
     mesh = meshio.read(path)
-    triangles = sum(len(c.data) * (c.data.shape[1] - 2) for c in mesh.cells if c.type in ("triangle", "quad", "polygon"))
+    triangles = sum(len(c.data) * (c.data.shape[1] - 2) for c in mesh.cells
+                    if c.type in ("triangle", "quad", "polygon"))
     data = mesh.point_data
     return _kept(triangles, len(mesh.points), any("normal" in k.lower() for k in data),
                  any("uv" in k.lower() or "tex" in k.lower() for k in data),

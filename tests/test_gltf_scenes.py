@@ -329,7 +329,12 @@ def test_camera_by_name(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no camera named 'side'" in err and "'front', 'far'" in err and err.count("\n") == 1
     assert not (tmp_path / "o.png").exists()
-    assert main(["render", str(path), "-o", str(tmp_path / "o.png"), "--camera", "far", "--width", "40"]) == 0
+    assert main(["render", str(path), "-o", str(tmp_path / "o.png"), "--camera", "far", "--width", "40",
+                 "--height", "30"]) == 0                  # another size: the camera stays the author's
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        want = ombrage.render(ombrage.load_scene(path, camera="far"), width=40, height=30).image()
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "o.png")), want)
 
 
 def test_without_camera_or_lights_it_is_a_bare_mesh_as_before(tmp_path):

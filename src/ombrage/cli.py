@@ -52,8 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"ombrage {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     render = commands.add_parser("render", help="render a scene file or a bare mesh to an image",
-                                 description="Render SCENE (.toml/.json) or MESH (.obj .ply .stl .off .glb .gltf; "
-                                 "auto-framed, default lights) to OUT (.png, .npy or .exr). Flags override the file.")
+                                 description="Render SCENE (.toml/.json), a glTF scene (.glb .gltf: its nodes, camera "
+                                 "and lights) or MESH (.obj .ply .stl .off; auto-framed, default lights) to OUT "
+                                 "(.png, .npy or .exr). Flags override the file.")
     render.add_argument("input", metavar="SCENE|MESH")
     render.add_argument("-o", "--output", required=True, metavar="OUT", help="image file to write (.png, .npy, .exr)")
     render.add_argument("--width", type=_positive_int, help="image width in pixels")
@@ -121,7 +122,7 @@ def _render(args) -> None:
         flag = (key if key in overrides else
                 next((k for k in size if k in overrides), None) if key in ("width", "samples") else None)
         raise SceneError(error.what, "" if flag else scene.source, f"--{flag}" if flag else error.where) from None
-    if source.suffix.lower() not in (".toml", ".json") and ("width" in overrides or "height" in overrides):
+    if scene.framed and ("width" in overrides or "height" in overrides):      # a bare mesh: framed anew
         scene.render.width = overrides.pop("width", scene.render.width)
         scene.render.height = overrides.pop("height", scene.render.height)
         scene.frame_objects()

@@ -184,6 +184,9 @@ class Scene:
     render: RenderSettings = field(default_factory=RenderSettings)
     source: str = ""
     inputs: tuple = field(default=(), compare=False, repr=False)
+    # the camera frames the objects (a bare mesh, a glTF without a camera): another image
+    # size frames them anew (the command line's --width, --height)
+    framed: bool = field(default=False, compare=False, repr=False)
 
     def validated(self) -> "Scene":
         """A copy of the scene with every value checked and converted to Python numbers
@@ -228,6 +231,7 @@ class Scene:
                     RenderSettings(**settings))
         if camera is None:
             scene.frame_objects()
+            scene.framed = True
         return scene
 
     def _repr_png_(self) -> bytes:

@@ -495,6 +495,7 @@ def scene_from_mesh(path: Path, files: InputFiles | None = None, **settings) -> 
     scene = Scene(objects, Scene.default_lights(), Camera(),
                   RenderSettings(**settings), str(path), inputs=tuple(files.read))
     scene.frame_objects()
+    scene.framed = True
     scene.check()
     return scene
 
@@ -533,6 +534,7 @@ def _gltf_scene(path, files: InputFiles | None, camera: str | None, srgb: bool) 
                   render, str(path), inputs=tuple(files.read))
     if chosen is None:
         scene.frame_objects()
+        scene.framed = True
     for i, obj in enumerate(scene.objects):
         obj.check(f"objects[{i}]")
     scene.check()
