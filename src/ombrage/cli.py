@@ -391,7 +391,10 @@ def _main(argv) -> int:
         try:
             from .convert import run as _convert
             from .explore.cli import run as _explore
-            {"render": _render, "figures": _figures, "explore": _explore, "convert": _convert}[args.command](args)
+            said = {"render": _render, "figures": _figures, "explore": _explore,
+                    "convert": _convert}[args.command](args)
+            for line in said if args.command == "convert" else ():
+                _say(_one_line(line))
             status = 0
         except OmbrageError as error:
             _say(f"error: {_one_line(error.line())}")

@@ -2,12 +2,11 @@
 
 The written file renders in ombrage as the scene does, bit for bit; what other glTF
 viewers will not show of it (io/gltf_writer.limits: halos, ambient lights, the course's
-attenuations, Phong reflection...) is said, one ``note:`` line each, on stderr.
+attenuations, Phong reflection...) is said, one ``note:`` line each, on stderr (by cli.py).
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 __all__ = ["add_parser", "run", "convert"]
@@ -52,10 +51,11 @@ def convert(source, output, camera: str | None = None) -> list:
     return limits(scene)
 
 
-def run(args) -> None:
+def run(args) -> list:
+    """Converts; returns the lines for the command line to print (cli.py prints)."""
     notes = convert(args.input, args.output, args.camera)
-    for line in notes:
-        print(f"note: {args.output}: other glTF viewers will not show {line}", file=sys.stderr)
+    lines = [f"note: {args.output}: other glTF viewers will not show {line}" for line in notes]
     if notes:
-        print(f"note: {args.output}: ombrage renders it as the scene all the same (it reads the course's values "
-              "back from the file's extras)", file=sys.stderr)
+        lines.append(f"note: {args.output}: ombrage renders it as the scene all the same (it reads the course's "
+                     "values back from the file's extras)")
+    return lines
