@@ -440,3 +440,43 @@ def test_a_scene_file_with_a_gltf_writes_back_as_the_same_scene(tmp_path):
     assert again.camera == scene.camera and again.lights == scene.lights and again.render == scene.render
     assert np.array_equal(ombrage.render(scene, width=48, height=32).color,
                           ombrage.render(again, width=48, height=32).color)
+
+
+def test_a_spoilt_gltf_is_always_one_clear_error(tmp_path):
+    """Random values put in random places of a valid glTF (its structure, its extensions):
+    it loads, or it is one OmbrageError saying what is wrong in ombrage's words, never a
+    Python exception's name (found by this test: a list as a type or a material's table)."""
+    import copy
+    import random
+
+    from ombrage.errors import OmbrageError
+
+    base = json.loads(_lamp_scene(tmp_path).read_text())
+    values = [None, -1, 0, 7, 1e308, -0.5, "x", [], {}, [1, 2], True, [0, 0, 0, 0], {"index": 99}]
+
+    def places(node, prefix=()):
+        items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+        for key, value in items:
+            yield prefix + (key,)
+            yield from places(value, prefix + (key,))
+    spots = [p for p in places(base) if p[0] != "buffers"]
+    rng = random.Random(7)
+    for _ in range(300):
+        doc = copy.deepcopy(base)
+        for _ in range(rng.randint(1, 2)):
+            place = rng.choice(spots)
+            holder = doc
+            try:
+                for key in place[:-1]:
+                    holder = holder[key]
+                holder[place[-1]] = rng.choice(values)
+            except (KeyError, IndexError, TypeError):
+                pass
+        path = tmp_path / "f.gltf"
+        path.write_text(json.dumps(doc))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ombrage.load_scene(path)
+        except OmbrageError as error:
+            assert "Error" not in error.what, (error.line(), place)

@@ -1,12 +1,15 @@
-"""glTF 2.0 (.gltf, .glb) made ready for trimesh: read, checked and resolved here.
+"""glTF 2.0 (.gltf, .glb) read as a scene: checked, resolved and mapped onto the course's.
 
-trimesh turns a glTF into meshes well, but it opens the files a glTF names by itself,
-decodes its images without the decompression-bomb check, ignores sparse accessors, and
-reports a broken GLB as a missing Python module. So ombrage reads the container itself:
-the GLB header and chunks are checked, the JSON parsed, every buffer and image file read
-through ``InputFiles`` (the one file policy: regular files, size limits, confinement),
-every image's size checked before it is decoded, and every sparse accessor written out
-dense. trimesh then gets a .gltf document whose every file is served from memory.
+trimesh turns a glTF into meshes, but it opens the files a glTF names by itself, decodes
+its images without the decompression-bomb check, ignores sparse accessors, texture
+transforms, samplers, cameras and KHR_lights_punctual, and reports a broken GLB as a
+missing Python module. So ombrage reads glTF itself: the GLB header and chunks are
+checked, the JSON parsed, every buffer and image file read through ``InputFiles`` (the one
+file policy: regular files, size limits, confinement), every image's size checked before
+it is decoded, every sparse accessor written out dense (``read_document``); then the
+default scene's node hierarchy, primitives, materials, cameras and lights are read
+(``read_scene``) by the rules of docs/gltf.md. What ombrage's own writer
+(io/gltf_writer.py) left in the ``extras`` is read back exactly.
 """
 
 from __future__ import annotations
@@ -140,6 +143,11 @@ def _parse_json(text: bytes) -> dict:
     return doc
 
 
+def _lookup(table: dict, key):
+    """table[key], or None (for a key of any JSON type: a list is no error here)."""
+    return table.get(key) if isinstance(key, (int, str)) and not isinstance(key, bool) else None
+
+
 def _list(doc: dict, key: str) -> list:
     items = doc.get(key, [])
     if not isinstance(items, list) or not all(isinstance(item, dict) for item in items):
@@ -253,7 +261,7 @@ def _check_image(data, name: str) -> None:
 def _accessor_array(doc: dict, buffers: list, view, offset, count: int, component, width: int,
                     where: str) -> np.ndarray:
     """(count, width) values of componentType ``component`` at bufferView ``view``."""
-    if component not in COMPONENT_TYPES:
+    if _lookup(COMPONENT_TYPES, component) is None:
         raise _Bad(f"{where}: unknown componentType {cut(component)}")
     dtype = np.dtype(COMPONENT_TYPES[component])
     data = _view_bytes(doc, buffers, view, where)
@@ -273,11 +281,12 @@ def _check_bufferless(doc: dict, stored: int) -> None:
     vertices), before anything is allocated for them."""
     claimed = 0
     for i, accessor in enumerate(_list(doc, "accessors")):
-        count, width = accessor.get("count"), COMPONENTS.get(accessor.get("type"))
+        count, width = accessor.get("count"), _lookup(COMPONENTS, accessor.get("type"))
         if not isinstance(count, int) or isinstance(count, bool) or count < 0 or width is None:
             raise _Bad(f"accessors[{i}]: bad count or type")
         if "bufferView" not in accessor:
-            claimed += count * width * np.dtype(COMPONENT_TYPES.get(accessor.get("componentType"), "f4")).itemsize
+            item = np.dtype(_lookup(COMPONENT_TYPES, accessor.get("componentType")) or "f4").itemsize
+            claimed += count * width * item
             if claimed > max(1 << 20, 16 * stored):
                 raise _Bad(f"accessors[{i}] claims {count} values with no data for them: the file ends early")
 
@@ -292,8 +301,8 @@ def _densify_sparse(doc: dict, buffers: list, resolver: dict) -> None:
         if sparse is None:
             continue
         where, count = f"accessors[{i}]", accessor.get("count")
-        width, component = COMPONENTS.get(accessor.get("type")), accessor.get("componentType")
-        if not isinstance(count, int) or count < 0 or width is None or component not in COMPONENT_TYPES:
+        width, component = _lookup(COMPONENTS, accessor.get("type")), accessor.get("componentType")
+        if not isinstance(count, int) or count < 0 or width is None or _lookup(COMPONENT_TYPES, component) is None:
             raise _Bad(f"{where}: bad count, type or componentType")
         if "bufferView" in accessor:
             values = _accessor_array(doc, buffers, accessor["bufferView"], accessor.get("byteOffset", 0), count,
@@ -339,8 +348,8 @@ def accessor(d: Document, index, where: str, widths=None, floats: bool = True) -
     if not _is_index(index, len(accessors)):
         raise d.bad(f"{where}: accessor {cut(index)} does not exist")
     a, at = accessors[index], f"accessors[{index}]"
-    count, width, component = a.get("count"), COMPONENTS.get(a.get("type")), a.get("componentType")
-    if width is None or component not in COMPONENT_TYPES:
+    count, width, component = a.get("count"), _lookup(COMPONENTS, a.get("type")), a.get("componentType")
+    if width is None or _lookup(COMPONENT_TYPES, component) is None:
         raise d.bad(f"{at}: bad type or componentType")
     if widths is not None and width not in widths:
         raise d.bad(f"{where}: accessor {index} has {width} components, expected {' or '.join(map(str, widths))}")
@@ -375,7 +384,7 @@ def _view_array(d: Document, view, dtype, shape, where: str) -> np.ndarray:
 # --- the node hierarchy ----------------------------------------------------------------
 
 def _numbers(value, size: int, default, what: str, d: Document) -> np.ndarray:
-    if value is None:
+    if value is None and default is not None:
         return np.asarray(default, np.float64)
     try:
         out = np.asarray(value, np.float64)
@@ -414,6 +423,8 @@ def walk(d: Document) -> list:
         if not _is_index(choice, len(scenes)):
             raise d.bad(f"scene {cut(choice)} does not exist")
         roots = scenes[choice].get("nodes", [])
+        if not isinstance(roots, list):
+            raise d.bad(f"scenes[{choice}].nodes must be an array of node indices")
     else:
         children = {c for n in nodes for c in (n.get("children") or []) if isinstance(c, int)}
         roots = [i for i in range(len(nodes)) if i not in children]
@@ -629,16 +640,15 @@ def _material(d: Document, index, warning):
     if not _is_index(index, len(materials)):
         raise d.bad(f"material {cut(index)} does not exist")
     mat, where = materials[index], f"materials[{index}]"
-    pbr = mat.get("pbrMetallicRoughness") or {}
-    ext = mat.get("extensions") or {}
+    pbr, ext = _table(mat, "pbrMetallicRoughness", where, d), _table(mat, "extensions", where, d)
     base = _numbers(pbr.get("baseColorFactor"), 4, (1, 1, 1, 1), f"{where}.baseColorFactor", d)
     metallic = _factor(pbr.get("metallicFactor"), 1.0, f"{where}.metallicFactor", d)
     roughness = _factor(pbr.get("roughnessFactor"), 1.0, f"{where}.roughnessFactor", d)
-    spec = ext.get("KHR_materials_specular") or {}
-    ior = _factor((ext.get("KHR_materials_ior") or {}).get("ior"), 1.5, f"{where}.ior", d, 1.0, 1e6)
+    spec = _table(ext, "KHR_materials_specular", where, d)
+    ior = _factor(_table(ext, "KHR_materials_ior", where, d).get("ior"), 1.5, f"{where}.ior", d, 1.0, 1e6)
     f0 = (((ior - 1) / (ior + 1)) ** 2 * _factor(spec.get("specularFactor"), 1.0, f"{where}.specularFactor", d)
           * _numbers(spec.get("specularColorFactor"), 3, (1, 1, 1), f"{where}.specularColorFactor", d))
-    strength = _factor((ext.get("KHR_materials_emissive_strength") or {}).get("emissiveStrength"), 1.0,
+    strength = _factor(_table(ext, "KHR_materials_emissive_strength", where, d).get("emissiveStrength"), 1.0,
                        f"{where}.emissiveStrength", d, 0.0, 1e30)
     mode = mat.get("alphaMode", "OPAQUE")
     if mode not in ("OPAQUE", "MASK", "BLEND"):
@@ -653,7 +663,8 @@ def _material(d: Document, index, warning):
     texcoord, transform = 0, None
     maps = {"texture": pbr.get("baseColorTexture"), "emission_map": mat.get("emissiveTexture")}
     exact = _extras(mat) or {}
-    maps.update({k: {"index": v} for k, v in (exact.get("maps") or {}).items() if k in ("specular_map", "opacity_map")})
+    maps.update({k: {"index": v} for k, v in _table(exact, "maps", where, d).items()
+                 if k in ("specular_map", "opacity_map")})
     first = None
     for key, info in maps.items():
         if info is None:
@@ -671,6 +682,16 @@ def _material(d: Document, index, warning):
     return out, texcoord, transform
 
 
+def _table(item: dict, key: str, where: str, d: Document) -> dict:
+    """``item[key]``, a JSON object ({} if absent)."""
+    value = item.get(key)
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise d.bad(f"{where}.{key} must be an object")
+    return value
+
+
 def _same_matrix(a, b) -> bool:
     return (a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))
 
@@ -683,7 +704,7 @@ def _texture(d: Document, info, where: str):
         raise d.bad(f"{where}: texture {cut(info.get('index') if isinstance(info, dict) else info)} does not exist")
     tex = textures[info["index"]]
     texcoord, transform = info.get("texCoord", 0), None
-    tt = (info.get("extensions") or {}).get("KHR_texture_transform")
+    tt = _table(info, "extensions", where, d).get("KHR_texture_transform")
     if isinstance(tt, dict):
         texcoord, transform = tt.get("texCoord", texcoord), _uv_matrix(tt, where, d)
     sampler = {}
@@ -712,9 +733,12 @@ def _sampling(sampler: dict, where: str, d: Document) -> tuple:
     bilinear or nearest (the magnification filter decides when there is none); ombrage
     wraps both axes alike: wrapS's mode (a warning when wrapT differs)."""
     min_filter, mag_filter = sampler.get("minFilter"), sampler.get("magFilter")
+    if not all(isinstance(v, (int, type(None))) for v in (min_filter, mag_filter)):
+        raise d.bad(f"{where}: a sampler's filters must be integers")
     filter = MIN_FILTERS.get(min_filter, "nearest" if mag_filter == 9728 else "trilinear")
     wrap_s, wrap_t = sampler.get("wrapS", 10497), sampler.get("wrapT", 10497)
-    if wrap_s not in WRAP_MODES or wrap_t not in WRAP_MODES:
+    if not isinstance(wrap_s, int) or not isinstance(wrap_t, int) or wrap_s not in WRAP_MODES \
+            or wrap_t not in WRAP_MODES:
         raise d.bad(f"{where}: unknown wrap mode {cut(wrap_s if wrap_s not in WRAP_MODES else wrap_t)}")
     if wrap_t != wrap_s:
         warnings.warn(f"{d.file}: {where}: wraps its two axes differently ({WRAP_MODES[wrap_s]}, "
@@ -771,7 +795,7 @@ def camera(d: Document, index, world: np.ndarray, where: str) -> Camera:
     cam, at = cameras[index], f"cameras[{index}]"
     position, forward, up = _pose(world)
     kind = cam.get("type")
-    props = cam.get(kind) if kind in ("perspective", "orthographic") else None
+    props = cam.get(kind) if isinstance(kind, str) and kind in ("perspective", "orthographic") else None
     if not isinstance(props, dict):
         raise d.bad(f"{at} must be 'perspective' or 'orthographic' with its parameters")
     common = dict(position=position, target=tuple(np.add(position, forward).tolist()), up=up)
@@ -789,8 +813,8 @@ def camera(d: Document, index, world: np.ndarray, where: str) -> Camera:
 
 
 def _light_list(d: Document) -> list:
-    ext = (d.doc.get("extensions") or {}).get("KHR_lights_punctual") or {}
-    lights = ext.get("lights", []) if isinstance(ext, dict) else []
+    ext = _table(_table(d.doc, "extensions", "the document", d), "KHR_lights_punctual", "extensions", d)
+    lights = ext.get("lights", [])
     if not isinstance(lights, list) or not all(isinstance(light, dict) for light in lights):
         raise d.bad("KHR_lights_punctual.lights must be an array of objects")
     return lights
@@ -813,7 +837,7 @@ def light(d: Document, index, world: np.ndarray, where: str):
     if kind == "point":
         return PointLight(**positional)
     if kind == "spot":
-        cone = item.get("spot") or {}
+        cone = _table(item, "spot", at, d)
         outer = _factor(cone.get("outerConeAngle"), np.pi / 4, f"{at}.spot.outerConeAngle", d, 0.0, np.pi / 2)
         inner = _factor(cone.get("innerConeAngle"), 0.0, f"{at}.spot.innerConeAngle", d, 0.0, outer)
         return SpotLight(direction=direction, cutoff=float(np.degrees(outer)),
@@ -847,7 +871,7 @@ def read_scene(d: Document, warning) -> GltfScene:
             name = str(cameras[cam].get("name") or node.get("name") or f"camera {cam}") \
                 if _is_index(cam, len(cameras)) else ""
             scene.cameras.append((name, camera(d, cam, world, where)))
-        punctual = (node.get("extensions") or {}).get("KHR_lights_punctual")
+        punctual = _table(node, "extensions", where, d).get("KHR_lights_punctual")
         if isinstance(punctual, dict) and "light" in punctual:
             scene.lights.append(light(d, punctual["light"], world, where))
             item = _light_list(d)[punctual["light"]]
