@@ -32,29 +32,36 @@ def test_transform_vertices_matches_the_twin():
 
 
 @pytest.mark.parametrize("reflection", ["lambert", "phong", "blinn-phong"])
-def test_light_sums_match_the_twin_for_every_light_type(reflection):
+@pytest.mark.parametrize("shininess", [(17.0,), (32.0,), (12.5,), (17.0, 8.0, 12.5)])
+def test_light_sums_match_the_readable_form_for_every_light_type(reflection, shininess):
+    # one whole exponent shared by the batch (its powers squared over all the columns at
+    # once, odd and even), one that is not whole, and several materials (per column)
     rng = np.random.default_rng(9)
     lights = [ombrage.AmbientLight(), ombrage.PointLight(position=(1, 2, 1), attenuation=(1, 0.3, 0.2)),
               ombrage.PointLight(position=(-1, 1, 2), direction=(1, -1, -1), exponent=3.0),
               ombrage.DirectionalLight(direction=(0.3, -1, -0.2), color=(0.2, 0.5, 1.0)),
               ombrage.SpotLight(position=(0, 2, 0), cutoff=50, exponent=4),
+              ombrage.SpotLight(position=(0.5, 2, 0.5), cutoff=70, exponent=2.5),
               ombrage.AreaLight(position=(0, 1.5, 1), samples=4)]
-    p = rng.uniform(-0.5, 0.5, (200, 3))
-    n = rng.normal(size=(200, 3))
+    p = rng.uniform(-0.5, 0.5, (600, 3))
+    n = rng.normal(size=(600, 3))
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     eye = np.array([0.2, 0.3, 3.0])
     v = (eye - p) / np.linalg.norm(eye - p, axis=1, keepdims=True)
-    material = Material(diffuse=(1, 1, 1), specular=(1, 1, 1), shininess=17.0)
+    materials = [Material(diffuse=(1, 1, 1), specular=(1, 1, 1), shininess=s) for s in shininess]
+    material_id = (np.arange(600) % len(materials)).astype(np.int32)
     packed = pack_lights(lights)
-    out = np.empty((200, 6))
+    out = np.empty((600, 6))
     lighting = Lighting(lights=packed.table, ambient=packed.ambient, shading=PHONG_SHADING,
                         reflection=REFLECTION_MODELS[reflection], two_sided=False, eye=eye, ortho=False,
                         forward=np.zeros(3))
-    shading.shade_points(0, 200, p, n, np.zeros(200, np.int32), material.packed()[None], lighting, out)
-    diffuse, specular = equation.light_sums(p, n, v, lights, reflection, 17.0)   # the readable form
-    assert np.allclose(out[:, :3], diffuse, atol=1e-12)
-    assert np.allclose(out[:, 3:], specular, atol=1e-12)
-    assert diffuse.max() > 0.1 and (reflection == "lambert" or specular.max() > 0.01)
+    shading.light_points(0, 600, p, n, material_id, np.array([m.packed() for m in materials]), lighting, out)
+    for m, material in enumerate(materials):
+        at = material_id == m
+        diffuse, specular = equation.light_sums(p[at], n[at], v[at], lights, reflection, material.shininess)
+        assert np.allclose(out[at, :3], diffuse, atol=1e-12)        # the readable form
+        assert np.allclose(out[at, 3:], specular, atol=1e-12)
+        assert diffuse.max() > 0.1 and (reflection == "lambert" or specular.max() > 0.01)
 
 
 def test_supersampling_filters_match_numpy():

@@ -9,7 +9,7 @@ from analytic import camera_rays, hit_plane
 import ombrage
 from ombrage.kernels import clipping as kclip
 from ombrage.kernels import raster as kr
-from ombrage.kernels.bundles import Bins, FragmentBuffers, Raster, TriangleSetup
+from ombrage.kernels.bundles import Bins, FragmentBuffers, Raster, ScreenVertices, TriangleSetup
 from ombrage.pipeline.clipping import RasterInput, clip_faces, clip_planes
 from ombrage.pipeline.raster import rasterize
 
@@ -149,10 +149,13 @@ def kernel_raster(ri: RasterInput, width, height, cull=False, perspective_correc
     t = len(ri.tris)
     setup = TriangleSetup(edges=np.empty((t, 3, 3), np.int64), bias=np.empty((t, 3), np.int64),
                           inv_area2=np.empty(t, np.float64), zplane=np.empty((t, 3)), bbox=np.empty((t, 4), np.int32))
-    kr.setup_triangles(0, t, ri.clip, ri.tris, ri.skip, width, height, cull, setup)
+    screen = ScreenVertices(xy=np.empty((len(ri.clip), 2), np.int64), z=np.empty(len(ri.clip)))
+    kr.snap_vertices(0, len(ri.clip), ri.clip, width, height, screen)
+    kr.setup_triangles(0, t, screen, ri.tris, ri.skip, width, height, cull, setup)
     tiles_x, tiles_y = -(-width // kr.TILE), -(-height // kr.TILE)
     start, items = kr.bin_triangles(setup.bbox, tiles_x, tiles_y)
-    raster = Raster(triangles=ri.triangles(), setup=setup, bins=Bins(start=start, items=items, tiles_x=tiles_x))
+    raster = Raster(triangles=ri.triangles(), setup=setup,
+                    bins=Bins(start=start, items=items, tiles_x=tiles_x, order=np.arange(len(start) - 1)))
     out = FragmentBuffers(face=np.empty((height, width), np.int32), bary=np.empty((height, width, 3), np.float32),
                           depth=np.empty((height, width), np.float32), zndc=np.empty((height, width), np.float32))
     kr.rasterize_tiles(0, len(start) - 1, raster, perspective_correct, out)
@@ -203,7 +206,9 @@ def test_classify_and_clip_match_the_python_twin():
     planes = clip_planes(64, 64)
     planes[2:, 3] = 1.2                               # a tight guard band so that every plane cuts
     code = np.empty(len(tris), np.uint8)
-    kclip.classify(0, len(tris), clip, tris, planes, code)
+    codes = np.empty(len(clip), np.uint8)
+    kclip.outcodes(0, len(clip), clip, planes, codes)
+    kclip.classify(0, len(tris), codes, tris, code)
     assert np.array_equal(code, ref.classify(clip, tris, planes))
     verts = np.concatenate([clip[tris], rng.random((len(tris), 3, 4))], axis=2)
     pieces, source = kclip.clip_triangles(verts, planes)

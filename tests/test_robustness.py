@@ -446,15 +446,15 @@ def test_samples_flag_that_makes_the_render_too_large_is_named(tmp_path, capsys,
 def test_a_render_larger_than_the_free_memory_is_refused_before_allocating(tmp_path, capsys, old_output,
                                                                             monkeypatch):
     monkeypatch.setattr(cli, "_available_memory", lambda: 1 << 20)            # 1 MiB left
-    scene = write(tmp_path / "s.toml", "[render]\nwidth = 200\nheight = 100\n" + SPHERE)
+    scene = write(tmp_path / "s.toml", "[render]\nwidth = 400\nheight = 300\n" + SPHERE)
     before = sorted(tmp_path.iterdir())
     status, err = run(capsys, "render", scene, "-o", old_output)
     line = assert_failed(tmp_path, before, old_output, status, err)
-    assert line == (f"error: {scene}: render.width: 200x100 would need about 0.0 GiB of memory, "
+    assert line == (f"error: {scene}: render.width: 400x300 would need about 0.0 GiB of memory, "
                     "but only 0.0 GiB is available")
-    status, err = run(capsys, "render", scene, "-o", old_output, "--width", "400", "--samples", "4")
+    status, err = run(capsys, "render", scene, "-o", old_output, "--width", "800", "--samples", "4")
     line = assert_failed(tmp_path, before, old_output, status, err)
-    assert line.startswith("error: --width: 400x100 with 4 samples per pixel would need about")
+    assert line.startswith("error: --width: 800x300 with 4 samples per pixel would need about")
     assert cli._available_memory() == 1 << 20
     monkeypatch.undo()
     assert cli._available_memory() is None or cli._available_memory() > 1 << 20

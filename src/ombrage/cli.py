@@ -165,18 +165,14 @@ INPUT_KINDS = {"scene file": "the scene file", "mesh file": "a mesh", "material 
 
 
 # The pre-flight memory estimate: bytes per sample (width x height x samples), per output
-# pixel and per texture texel, each at least the peak resident memory measured for it (the
-# peak beyond the resident memory after a warm-up render of the same kind, in a fresh
-# process: /proc/self/status VmHWM after clear_refs; 2 threads; a sphere and a plane;
-# 500x400 to 2000x2000, 1 to 9 samples). tests/test_robustness.py checks the estimate
-# against such measurements, within 2x. Measured, bytes a sample: 76 without AOVs as PNG,
-# 56 as .npy, 45 at 4 samples; 88 with depth; 124 with a lighting component (106-112 as
-# .npy); 197 with normal; 245 with normal and a component, or all six.
-BYTES_PER_SAMPLE = 48        # colour, depth, fragments, shading (45 a sample at 4 samples)
-BYTES_PER_NORMAL_SAMPLE = 150  # --aov normal: interpolated normals (197 - 45 at 4 samples)
+# pixel and per texture texel, each at least the peak resident memory measured for it
+# beyond a warm-up render, within 2x (tests/test_robustness.py checks both; the
+# measurements are in docs/performance.md, Memory).
+BYTES_PER_SAMPLE = 30           # colour, depth, the 8-bit image, a tile's buffers per thread
+BYTES_PER_NORMAL_SAMPLE = 180   # --aov normal: the fragments kept for it, the interpolated normals
 BYTES_PER_COMPONENT_SAMPLE = 56  # any of emission, ambient, diffuse, specular: all four at once
-BYTES_PER_OUTPUT_PIXEL = {".png": 36, ".exr": 36, ".npy": 12}  # encoding the image (PNG 31, .npy 11)
-BYTES_PER_DEPTH_PIXEL = {".png": 14, ".exr": 14, ".npy": 4}   # --aov depth, normalised for a PNG (12)
+BYTES_PER_OUTPUT_PIXEL = {".png": 6, ".exr": 36, ".npy": 24}   # encoding the image
+BYTES_PER_DEPTH_PIXEL = {".png": 16, ".exr": 14, ".npy": 4}    # --aov depth, normalised for a PNG
 # Textures: every texel of every texture costs this much more while a frame is rendered
 # (RGBA float32 levels, packed for the kernels; measured 16-67 bytes a texel, 1000^2 and
 # 3000^2 PNG textures, grey to RGBA, nearest to trilinear). To be lowered when the kernels
@@ -255,6 +251,8 @@ def _check_finite(frame, out: Path) -> None:
         if bad.any():
             warnings.warn(f"{out}: {int(bad.any(axis=-1).sum()) if a.ndim == 3 else int(bad.sum())} "
                           f"{name} pixels were not finite (a bug in ombrage): written as 0", UserWarning)
+            if a is frame.color:                  # the renderer's colour is read-only (Frame.image8)
+                frame.color = a = a.copy()
             a[bad] = 0.0
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io.images import to_bytes, write_image
+from .io.images import to_bytes, write_image, write_png8
 
 __all__ = ["Frame", "AOVS"]
 
@@ -27,6 +27,19 @@ class Frame:
     aovs: dict = field(default_factory=dict)
     encoding: str = "linear"
     background: tuple = (0.0, 0.0, 0.0)
+    image8: np.ndarray | None = field(default=None, repr=False)   # (H, W, 3) uint8, see image()
+
+    def __post_init__(self) -> None:
+        if self.image8 is not None:       # written with the colour: keep the two the same
+            self.color.flags.writeable = False
+            self._image8_of = self.color
+
+    def _own_image8(self, encoding: str | None, alpha: bool) -> bool:
+        """Whether image8, the 8-bit image the renderer wrote beside the colour, is image()'s
+        answer: the frame's own encoding, no alpha, and the colour still the array it was
+        made from, read-only (an array set in its place, or made writable, is encoded anew)."""
+        return (self.image8 is not None and not alpha and (encoding or self.encoding) == self.encoding
+                and self.color is getattr(self, "_image8_of", None) and not self.color.flags.writeable)
 
     def rgba(self) -> np.ndarray:
         """(H, W, 4) float32 for compositing over other images: the scene without its
@@ -41,12 +54,17 @@ class Frame:
         memory, the bytes ``save`` writes to an 8-bit PNG (RGB over the background, or
         ``rgba()`` if ``alpha``; ``encoding`` defaults to the frame's). One pass over the
         pixels (kernels/encode.py), split over ``threads`` (default: numba's count)."""
+        if self._own_image8(encoding, alpha):
+            return self.image8
         background = self.background if alpha else None
         return to_bytes(self.color, encoding or self.encoding, 4 if alpha else 3, background, threads)
 
     def save(self, path, encoding: str | None = None, bits: int = 8, alpha: bool = False) -> None:
         """Writes the colour (RGB over the background, or ``rgba()`` if ``alpha``) to a
         .png, .npy or .exr file."""
+        if bits == 8 and Path(path).suffix.lower() == ".png" and self._own_image8(encoding, alpha):
+            write_png8(path, self.image8)
+            return
         pixels = self.rgba() if alpha else self.color[..., :3]
         write_image(path, pixels, encoding or self.encoding, bits)
 

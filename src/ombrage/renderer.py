@@ -11,11 +11,10 @@ import numpy as np
 from .errors import SceneError
 from .frame import AOVS, Frame
 from .kernels.resolve import box_filter, min_filter
-from .pipeline import shading
+from .pipeline import opaque, shading
 from .pipeline.blending import composite, light_glows
 from .pipeline.clipping import clip
 from .pipeline.parallel import parallel_for
-from .pipeline.raster import rasterize
 from .pipeline.vertex import View, gather
 from .scene import Scene
 
@@ -107,27 +106,28 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     view = View.of(scene.camera, s.width, s.height)
     geo = gather(scene.objects, view)                                   # vertex stage: Geometry
     tris = clip(geo, view)                                              # clipping: RasterInput
-    frags = rasterize(tris, s.width, s.height, s.cull_backfaces, s.perspective_correct,     # Fragments of
-                      select=~tris.layered if tris.layered.any() else None, scratch=True)    # opaque surfaces
     glows = light_glows(scene.lights, view)
     layers = bool(tris.layered.any() or len(glows))
     look = shading.prepare(geo, scene.lights, s, view, layers)          # what shading reads: Shading
-    want = any(a in COMPONENTS for a in aovs)
-    image = shading.shade(frags, look, s.background, want)             # the opaque image: Target
+    wants = opaque.Wants(image=not layers and s.samples == 1, zndc=layers, fragments="normal" in aovs,
+                         components=any(a in COMPONENTS for a in aovs))
+    image = opaque.render(tris, look, s, wants)                         # raster + shading: Target
     if layers:
-        composite(tris, frags, geo, look, s, view, glows, image)        # blending, over the image
+        composite(tris, geo, look, s, view, glows, image)               # blending, over the image
     out = {name: image.components[index] for index, name in enumerate(COMPONENTS) if name in aovs}
     if "normal" in aovs:
-        out["normal"] = _normals(frags, geo)
-    return Frame(image.color, frags.depth, out, s.encoding, tuple(s.background))
+        out["normal"] = _normals(image.face, image.bary, geo)
+    return Frame(image.color, image.depth, out, s.encoding, tuple(s.background),
+                 image8=image.image if wants.image else None)
 
 
-def _normals(frags, geo) -> np.ndarray:
-    """(H, W, 3) float32 interpolated unit world normals (0 where empty)."""
-    normal = np.zeros(frags.bary.shape, np.float32)
-    covered = frags.face >= 0
-    corners = geo.n_world[geo.faces[frags.face[covered]]]               # (P, 3, 3)
-    n = np.einsum("pk,pkc->pc", frags.bary[covered].astype(np.float64), corners)
+def _normals(face, bary, geo) -> np.ndarray:
+    """(H, W, 3) float32 interpolated unit world normals (0 where empty), from the Fragments'
+    face (H, W) and barycentrics (H, W, 3)."""
+    normal = np.zeros(bary.shape, np.float32)
+    covered = face >= 0
+    corners = geo.n_world[geo.faces[face[covered]]]                     # (P, 3, 3)
+    n = np.einsum("pk,pkc->pc", bary[covered].astype(np.float64), corners)
     length = np.linalg.norm(n, axis=1, keepdims=True)
     normal[covered] = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
     return normal

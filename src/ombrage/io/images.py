@@ -213,10 +213,7 @@ def write_image(path, pixels: np.ndarray, encoding: str = "linear", bits: int = 
     if bits not in (8, 16):
         raise ImageError(f"PNG bit depth must be 8 or 16, got {bits!r}", file=str(path))
     if bits == 8:
-        from PIL import Image
-        q = to_bytes(pixels, encoding)
-        image = Image.fromarray(q[..., 0] if q.shape[2] == 1 else q)
-        atomic_write(path, lambda tmp: image.save(tmp, format="PNG"))
+        write_png8(path, to_bytes(pixels, encoding))
     else:
         values = np.clip(np.nan_to_num(pixels, nan=0.0), 0.0, 1.0)
         if encoding == "srgb":
@@ -228,6 +225,14 @@ def write_image(path, pixels: np.ndarray, encoding: str = "linear", bits: int = 
             q = np.repeat(q[..., None], 3, axis=2)
         data = _png16(q)
         atomic_write(path, lambda tmp: Path(tmp).write_bytes(data))
+
+
+def write_png8(path, data: np.ndarray) -> None:
+    """Writes (H, W, C) uint8 bytes (C = 1, 3 or 4) as an 8-bit PNG, atomically."""
+    from PIL import Image
+
+    image = Image.fromarray(data[..., 0] if data.shape[2] == 1 else data)
+    atomic_write(Path(path), lambda tmp: image.save(tmp, format="PNG"))
 
 
 def _write_exr(path: Path, pixels: np.ndarray) -> None:

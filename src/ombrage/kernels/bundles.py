@@ -51,6 +51,13 @@ class RasterTriangles(NamedTuple):
     n_vertices: int             # raster vertices below this are the scene's vertices
 
 
+class ScreenVertices(NamedTuple):
+    """The raster vertices on screen (raster.snap_vertices)."""
+
+    xy: np.ndarray              # (V', 2) int64 fixed point, 1/SUBPIXEL pixel, y down
+    z: np.ndarray               # (V',) float64 z_ndc
+
+
 class TriangleSetup(NamedTuple):
     """Each triangle's screen set-up in fixed point (written by raster.setup_triangles)."""
 
@@ -67,6 +74,8 @@ class Bins(NamedTuple):
     start: np.ndarray           # (tiles + 1,) int64: tile k's triangles are items[start[k]:start[k + 1]]
     items: np.ndarray           # (N,) int32 triangle ids, in increasing order within a tile
     tiles_x: int                # tiles per row
+    order: np.ndarray           # (tiles,) int64 the tiles, most triangles first: threads taking them in
+                                # this order finish together (the image does not depend on it)
 
 
 class Raster(NamedTuple):
@@ -112,6 +121,25 @@ class Lighting(NamedTuple):
     forward: np.ndarray         # (3,) float64 unit view direction
 
 
+class Batch(NamedTuple):
+    """Fragments (or points) shaded together, one column each (kernels/shading.py); scratch
+    that a kernel allocates once (B columns) and fills before each use."""
+
+    face: np.ndarray            # (B,) int64 the face of each fragment
+    material: np.ndarray        # (B,) int64 its material
+    back: np.ndarray            # (B,) uint8 1: lit on its back side
+    w: np.ndarray               # (3, B) float64 its barycentrics in the face
+    p: np.ndarray               # (3, B) float64 its position (world)
+    n: np.ndarray               # (3, B) float64 its unit normal
+    v: np.ndarray               # (3, B) float64 the unit vector to the eye
+    factors: np.ndarray         # (10, B) float64 texture and vertex-colour factors (texture.texture_factors)
+    light: np.ndarray           # (6, B) float64 p_d * diffuse light (3), p_s * specular light (3)
+    scratch: np.ndarray         # (8, B) float64, within one light's pass
+    out: np.ndarray             # (16, B) float64 colour (3), opacity, then the 12 terms (shading.TERMS)
+    column: np.ndarray          # (B,) int64 where the fragment goes: its pixel's column, its layer slot
+    depth: np.ndarray           # (B,) float32 its view depth
+
+
 class Textures(NamedTuple):
     """Texture maps and vertex colours (None for a frame with neither)."""
 
@@ -125,11 +153,22 @@ class Textures(NamedTuple):
 
 
 class Target(NamedTuple):
-    """Where shading writes: the frame's colour, and its lighting components if wanted."""
+    """Where the opaque frame is written (kernels/render.py), then composited over
+    (kernels/layers.py). An output not wanted is a small stand-in array, never written."""
 
     color: np.ndarray           # (H, W, 4) float32, clamped; alpha = coverage * opacity
-    components: np.ndarray      # (4, H, W, 3) float32 emission, ambient, diffuse, specular ((4, 1, 1, 3) if not wanted)
+    depth: np.ndarray           # (H, W) float32 view depth (+inf: empty)
+    zndc: np.ndarray            # (H, W) float32 the z-buffer value, for the layers (if want_zndc)
+    face: np.ndarray            # (H, W) int32 the Fragments' face (-1: empty), if want_fragments
+    bary: np.ndarray            # (H, W, 3) float32 their barycentrics, if want_fragments
+    components: np.ndarray      # (4, H, W, 3) float32 emission, ambient, diffuse, specular, if want_components
+    image: np.ndarray           # (H, W, 3) uint8 the colour's 8-bit image (kernels/encode.py), if want_image
+    want_zndc: bool
+    want_fragments: bool
     want_components: bool
+    want_image: bool
+    srgb: bool                  # the image is sRGB-encoded
+    srgb_table: tuple           # kernels.encode.Srgb8
     background: np.ndarray      # (3,) float64
 
 

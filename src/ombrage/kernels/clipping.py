@@ -17,29 +17,26 @@ MAX_PIECES = 7          # a triangle cut by 6 planes is a polygon of at most 9 v
 
 
 @kernel
-def classify(lo, hi, clip, tris, planes, code):
-    """code (T,) uint8: INSIDE every plane, OUTSIDE one plane entirely, or CROSSING.
-
-    clip: (V, 4) float64 vertices; tris: (T, 3) int32; planes: (P, 4) float64.
-    """
-    for t in range(lo, hi):
-        all_in = True
-        code[t] = INSIDE
+def outcodes(lo, hi, clip, planes, out):
+    """out (V,) uint8: for vertices lo..hi-1, bit p set where the vertex is outside plane p
+    (planes (P <= 8, 4) float64; a NaN coordinate counts as outside)."""
+    for v in range(lo, hi):
+        bits = 0
         for p in range(planes.shape[0]):
-            n_out = 0
-            for k in range(3):
-                v = tris[t, k]
-                d = (planes[p, 0] * clip[v, 0] + planes[p, 1] * clip[v, 1]
-                     + planes[p, 2] * clip[v, 2] + planes[p, 3] * clip[v, 3])
-                if not d >= 0.0:             # NaN counts as outside
-                    n_out += 1
-            if n_out == 3:
-                code[t] = OUTSIDE
-                break
-            if n_out > 0:
-                all_in = False
-        if code[t] == INSIDE and not all_in:
-            code[t] = CROSSING
+            d = (planes[p, 0] * clip[v, 0] + planes[p, 1] * clip[v, 1]
+                 + planes[p, 2] * clip[v, 2] + planes[p, 3] * clip[v, 3])
+            if not d >= 0.0:
+                bits |= 1 << p
+        out[v] = bits
+
+
+@kernel
+def classify(lo, hi, codes, tris, code):
+    """code (T,) uint8: INSIDE every plane, OUTSIDE one plane entirely (all three vertices
+    outside it), or CROSSING, from the vertices' outcodes (V,) uint8."""
+    for t in range(lo, hi):
+        a, b, c = codes[tris[t, 0]], codes[tris[t, 1]], codes[tris[t, 2]]
+        code[t] = OUTSIDE if a & b & c else (CROSSING if a | b | c else INSIDE)
 
 
 @allocating

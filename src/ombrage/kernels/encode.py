@@ -36,6 +36,16 @@ def _clamp(v):
 
 
 @inline
+def to_byte(v, srgb, table):
+    """The byte of one value v in [0, 1], float32: floor(v * 255 + 0.5), or its sRGB byte
+    from the table (``Srgb8``) if srgb."""
+    if srgb:
+        k = np.int32(v * FBUCKETS)                      # exact: BUCKETS is a power of 2
+        return table.first[k] + (1 if v >= table.step_at[k] else 0)
+    return np.int32(v * F255 + HALF)                    # v >= 0: truncation is the floor
+
+
+@inline
 def _straight(c, a, behind):
     """A colour composited over the background with alpha a, back to straight colour (as
     Frame.rgba: (c - (1 - a) * background) / a, 0 where a = 0), in float32."""

@@ -29,8 +29,8 @@ from ..layout import G_COLOR, G_DEPTH, H_COLOR, H_DENSITY
 from .blending import Q_SCALE, glow, pixel_ray
 from .jit import allocating, helper, inline
 from .raster import HALF, SUBPIXEL, TILE, covered_columns, resolve_fragment, tile_bounds, tile_span
-from .shading import TERMS, clamp01, shade_pixel
-from .texture import NO_FACTORS, texture_factors
+from .shading import TERMS, clamp01, new_batch, shade_batch
+from .texture import texture_factors
 
 
 @intrinsic
@@ -271,32 +271,42 @@ def _write_pixel(target, i, j, tr, c, g, want, acc):
 
 
 @helper
-def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, halos, target):
-    """Shades every kept fragment of row i (both faces lit, each on the side it shows) into
-    out = (lc (TILE, K, 4) colour and opacity, lx (TILE, K | 1, 12) terms if wanted);
-    the surfaces of halo volumes are not lit."""
+def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, halos, target, batch):
+    """Shades every kept fragment of row i (both faces lit, each on the side it shows), all
+    of them together as one batch (kernels/shading.py), into out = (lc (TILE, K, 4) colour
+    and opacity, lx (TILE, K | 1, 12) terms if wanted); the surfaces of halo volumes are
+    not lit."""
     keys, n, q = slots
     lf, lb, ld = kept
     lc, lx = out
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
-    face_material, back_of = surface.face_material, surface.back_of
+    face_material, back_of, n_layers = surface.face_material, surface.back_of, layers.n_layers
     ti0, ti1, tj0, tj1 = tile
     height, width = target.color.shape[0], target.color.shape[1]
+    count = 0
     for j in range(tj0, tj1 + 1):
         b = j - tj0
-        for s in range(min(n[(i - ti0) * TILE + b], layers.n_layers)):
+        for s in range(min(n[(i - ti0) * TILE + b], n_layers)):
             f = lf[b, s]
             if any_halo and halo[face_material[f], H_DENSITY] > 0.0:
                 continue
             w0, w1, w2 = np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2])
-            factors = NO_FACTORS
+            batch.face[count], batch.material[count], batch.back[count] = f, face_material[f], back_of[f]
+            batch.w[0, count], batch.w[1, count], batch.w[2, count] = w0, w1, w2
+            batch.column[count] = b * n_layers + s
             if textures is not None:           # numba compiles the helper without this when None
-                factors = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
-            shaded = shade_pixel(f, w0, w1, w2, back_of[f], surface, lighting, factors)
-            lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = shaded[0], shaded[1], shaded[2], shaded[3]
-            if want:
-                for c in range(12):
-                    lx[b, s, c] = shaded[TERMS + c]
+                k = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
+                for r in range(10):
+                    batch.factors[r, count] = k[r]
+            count += 1
+    shade_batch(batch, count, surface, lighting)
+    for c in range(count):
+        b, s = batch.column[c] // n_layers, batch.column[c] % n_layers
+        lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = batch.out[0, c], batch.out[1, c], batch.out[2, c], \
+            batch.out[3, c]
+        if want:
+            for r in range(12):
+                lx[b, s, r] = batch.out[TERMS + r, c]
 
 
 @helper
@@ -354,7 +364,9 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, h
     inside = np.empty(max(halo.shape[0], 1))                        # depth where the ray entered volume m
     acc = np.empty(12)
     slots = (keys, n, q)
-    for k in range(tile0, tile1):
+    batch = new_batch(TILE * n_layers)                # a row's kept fragments, shaded together
+    for n in range(tile0, tile1):
+        k = raster.bins.order[n]
         if raster.bins.start[k] == raster.bins.start[k + 1] and not layers.glow_tile[k]:
             continue                                                # nothing to composite here
         tile = tile_bounds(k, raster.bins.tiles_x, height, width)
@@ -365,7 +377,7 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, h
         over = 0
         for i in range(ti0, ti1 + 1):
             _resolve_row(raster, layers, i, tile, slots, kept, any_halo or n_glow > 0)
-            _shade_row(i, tile, slots, kept, shaded, layers, surface, lighting, textures, halos, target)
+            _shade_row(i, tile, slots, kept, shaded, layers, surface, lighting, textures, halos, target, batch)
             over += _composite_row(i, k, tile, slots, (kept, shaded, inside, acc), layers, surface, lighting, halos,
                                    target)
         overflow[k] = over

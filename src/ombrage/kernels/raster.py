@@ -26,13 +26,22 @@ def is_top_left(a, b):
     return a > 0 or (a == 0 and b > 0)
 
 
-@inline
-def _snap(clip, v, width, height):
-    """Vertex v's screen position in fixed point (perspective divide + viewport, y down)."""
-    inv_w = 1.0 / clip[v, 3]
-    x = np.int64(np.floor((clip[v, 0] * inv_w + 1.0) * 0.5 * width * SUBPIXEL + 0.5))
-    y = np.int64(np.floor((1.0 - clip[v, 1] * inv_w) * 0.5 * height * SUBPIXEL + 0.5))
-    return x, y
+@kernel
+def snap_vertices(lo, hi, clip, width, height, screen):
+    """Raster vertices lo..hi-1 on screen (ScreenVertices): their position in fixed point
+    (perspective divide + viewport, y down) and z_ndc, once per vertex rather than once per
+    corner of each triangle (a vertex is a corner of about six). Vertices behind the camera
+    (w <= 0) belong to no triangle that is drawn: they get 0."""
+    xy, z = screen.xy, screen.z
+    for v in range(lo, hi):
+        if not clip[v, 3] > 0.0:
+            xy[v, 0] = xy[v, 1] = 0
+            z[v] = 0.0
+            continue
+        inv_w = 1.0 / clip[v, 3]
+        xy[v, 0] = np.int64(np.floor((clip[v, 0] * inv_w + 1.0) * 0.5 * width * SUBPIXEL + 0.5))
+        xy[v, 1] = np.int64(np.floor((1.0 - clip[v, 1] * inv_w) * 0.5 * height * SUBPIXEL + 0.5))
+        z[v] = clip[v, 2] / clip[v, 3]
 
 
 @inline
@@ -44,23 +53,23 @@ def _edge(edges, bias, t, k, ax, ay, bx, by, sign):
 
 
 @kernel
-def setup_triangles(t0, t1, clip, tris, skip, width, height, cull_back, setup):
-    """Perspective divide, viewport, fixed-point snap and edge equations of triangles t0..t1-1.
+def setup_triangles(t0, t1, screen, tris, skip, width, height, cull_back, setup):
+    """The edge equations, depth plane and bounding box of triangles t0..t1-1.
 
-    clip: (V', 4) float64 clip coordinates (w > 0 for every vertex of a triangle not
-    skipped); tris: (T, 3) int32 vertex indices; skip: (T,) bool. Writes the arrays of
+    screen: ScreenVertices (``snap_vertices``); tris: (T, 3) int32 vertex indices; skip:
+    (T,) bool. Writes the arrays of
     ``setup`` (a TriangleSetup; see bundles.Raster for what each holds). A skipped, culled
     or degenerate triangle gets an empty bounding box and inv_area2 = 0.
     """
     edges, bias, zplane, bbox = setup.edges, setup.bias, setup.zplane, setup.bbox
+    xy, zv = screen.xy, screen.z
     for t in range(t0, t1):
         bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = 0, -1, 0, -1
         setup.inv_area2[t] = 0.0
         if skip[t]:
             continue
-        x0, y0 = _snap(clip, tris[t, 0], width, height)
-        x1, y1 = _snap(clip, tris[t, 1], width, height)
-        x2, y2 = _snap(clip, tris[t, 2], width, height)
+        v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
+        x0, y0, x1, y1, x2, y2 = xy[v0, 0], xy[v0, 1], xy[v1, 0], xy[v1, 1], xy[v2, 0], xy[v2, 1]
         area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
         # y points down on screen: counter-clockwise in NDC (a front face) has area < 0 here
         if area == 0 or (cull_back and area > 0):
@@ -73,8 +82,7 @@ def setup_triangles(t0, t1, clip, tris, skip, width, height, cull_back, setup):
         setup.inv_area2[t] = inv_area
         za, zb, zc = 0.0, 0.0, 0.0
         for k in range(3):
-            v = tris[t, k]
-            z = clip[v, 2] / clip[v, 3]
+            z = zv[tris[t, k]]
             za += edges[t, k, 0] * z
             zb += edges[t, k, 1] * z
             zc += edges[t, k, 2] * z
@@ -136,6 +144,17 @@ def _edge_run(w, step, lo, hi, j0):
 
 
 @inline
+def row_edges(edges, bias, t, i, j0):
+    """Triangle t's three edge functions, with the fill rule's bias, at the centre of pixel
+    (i, j0): the pixel is covered where all three are >= 0 (exact integers); each grows by
+    edges[t, k, 0] * SUBPIXEL a column."""
+    py, px = i * SUBPIXEL + HALF, j0 * SUBPIXEL + HALF
+    return (edges[t, 0, 0] * px + edges[t, 0, 1] * py + edges[t, 0, 2] + bias[t, 0],
+            edges[t, 1, 0] * px + edges[t, 1, 1] * py + edges[t, 1, 2] + bias[t, 1],
+            edges[t, 2, 0] * px + edges[t, 2, 1] * py + edges[t, 2, 2] + bias[t, 2])
+
+
+@inline
 def covered_columns(edges, bias, t, i, j0, j1):
     """The edge walk: the columns lo..hi of row i, within j0..j1, whose pixel centres
     triangle t covers (lo > hi: none). A triangle is convex, so they are one run; each edge
@@ -159,38 +178,62 @@ def tile_bounds(k, tiles_x, height, width):
 
 @helper
 def draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf):
-    """Z-buffers tile k's triangles into zbuf (TILE, TILE) float32 and tbuf (TILE, TILE) int32
-    (the nearest triangle). A fragment wins only when strictly nearer: on a tie the lower
-    triangle index stays, whatever the thread count or the order of the tiles."""
+    """Z-buffers tile k's triangles into zbuf (TILE * TILE,) float32 and tbuf (TILE * TILE,)
+    int32 (the nearest triangle; pixel (i, j) at ``tile_offset``). A fragment wins only when
+    strictly nearer: on a tie the lower triangle index stays, whatever the thread count or
+    the order of the tiles."""
     setup, bins = raster.setup, raster.bins
     edges, bias, zplane, bbox = setup.edges, setup.bias, setup.zplane, setup.bbox
     for n in range(bins.start[k], bins.start[k + 1]):
         t = bins.items[n]
         i0, i1, j0, j1 = tile_span(bbox, t, ti0, ti1, tj0, tj1)
         za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
+        a0, a1, a2 = edges[t, 0, 0] * SUBPIXEL, edges[t, 1, 0] * SUBPIXEL, edges[t, 2, 0] * SUBPIXEL
+        b0, b1, b2 = edges[t, 0, 1] * SUBPIXEL, edges[t, 1, 1] * SUBPIXEL, edges[t, 2, 1] * SUBPIXEL
+        e0, e1, e2 = row_edges(edges, bias, t, i0, j0)         # at the first row, then a row down each time
         for i in range(i0, i1 + 1):
-            lo, hi = covered_columns(edges, bias, t, i, j0, j1)
+            w0, w1, w2 = e0, e1, e2
+            e0, e1, e2 = e0 + b0, e1 + b1, e2 + b2
             zrow = zb * (i * SUBPIXEL + HALF) + zc
-            for j in range(lo, hi + 1):
+            row = (i - ti0) * TILE - tj0
+            for j in range(j0, j1 + 1):
+                # branch-free: a covered pixel's edge functions are all >= 0, and a nearer z wins
                 z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)
-                if z < zbuf[i - ti0, j - tj0]:
-                    zbuf[i - ti0, j - tj0] = z
-                    tbuf[i - ti0, j - tj0] = t
+                q = np.uint64(row + j)
+                old = zbuf[q]
+                win = ((w0 | w1 | w2) >= 0) & (z < old)
+                zbuf[q] = z if win else old
+                tbuf[q] = t if win else tbuf[q]
+                w0 += a0
+                w1 += a1
+                w2 += a2
+
+
+@inline
+def tile_offset(i, j, ti0, tj0):
+    """Pixel (i, j)'s place in its tile's flat buffers, unsigned: numba then indexes without
+    testing for a negative index (a signed index costs a test and a branch per access)."""
+    return np.uint64((i - ti0) * TILE + (j - tj0))
+
+
+@inline
+def frame_offset(i, j, width):
+    """Pixel (i, j)'s place in a frame's flat (H * W) arrays, unsigned (see tile_offset)."""
+    return np.uint64(i) * np.uint64(width) + np.uint64(j)
 
 
 @helper
 def clear_tile(zbuf, tbuf):
-    """Empties a tile's z-buffer and triangle ids."""
-    for a in range(TILE):
-        for b in range(TILE):
-            zbuf[a, b] = np.inf
-            tbuf[a, b] = -1
+    """Empties a tile's z-buffer and triangle ids (TILE * TILE,)."""
+    for q in range(TILE * TILE):
+        zbuf[q] = np.inf
+        tbuf[q] = -1
 
 
 @helper
 def raster_tile(k, raster, perspective_correct, out, zbuf, tbuf):
     """Rasterizes tile k into out (FragmentBuffers): its triangles into the tile's own
-    z-buffer zbuf (TILE, TILE) float32 and triangle ids tbuf (TILE, TILE) int32, then every
+    z-buffer zbuf and triangle ids tbuf (TILE * TILE,), then every
     pixel resolved once (``resolve_fragment``), and the z-buffer written to out.zndc (+inf
     where empty)."""
     face, bary, depth, zndc = out.face, out.bary, out.depth, out.zndc
@@ -199,8 +242,9 @@ def raster_tile(k, raster, perspective_correct, out, zbuf, tbuf):
     draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)
     for i in range(ti0, ti1 + 1):
         for j in range(tj0, tj1 + 1):
-            zndc[i, j] = zbuf[i - ti0, j - tj0]
-            t = tbuf[i - ti0, j - tj0]
+            q = tile_offset(i, j, ti0, tj0)
+            zndc[i, j] = zbuf[q]
+            t = tbuf[q]
             if t < 0:
                 face[i, j] = -1
                 bary[i, j, 0] = bary[i, j, 1] = bary[i, j, 2] = 0.0
@@ -214,8 +258,8 @@ def raster_tile(k, raster, perspective_correct, out, zbuf, tbuf):
 def rasterize_tiles(tile0, tile1, raster, perspective_correct, out):
     """Z-buffer rasterization of tiles tile0..tile1-1 into ``out`` (FragmentBuffers), one
     tile at a time (no pixel shared between tiles, so no races)."""
-    zbuf = np.empty((TILE, TILE), dtype=np.float32)
-    tbuf = np.empty((TILE, TILE), dtype=np.int32)
+    zbuf = np.empty(TILE * TILE, dtype=np.float32)
+    tbuf = np.empty(TILE * TILE, dtype=np.int32)
     for k in range(tile0, tile1):
         raster_tile(k, raster, perspective_correct, out, zbuf, tbuf)
 

@@ -1,13 +1,19 @@
-"""The lighting equation of the course, as numba evaluates it per point (a vertex, a facet's
-centre or a pixel): the fast path of the canonical, readable form in ``ombrage.reflection``
-(``lighting_terms``), which the tests check it against.
+"""The lighting equation of the course, as numba evaluates it: the fast path of the
+readable form in ``ombrage.lighting``, which the tests check it against.
 
     I = emission + p_a * I_a
       + sum_i F_a(d_i) * S_i * (p_d * I_i * max(0, N.L_i) + p_s * I_i * spec_i)
 
-``light_sums`` gives the two light sums (per channel) that p_d and p_s multiply;
-``shade_fragment`` the four terms at one fragment under flat, Gouraud or Phong shading;
-``shade_pixels`` the opaque image (deferred: each covered pixel once, whatever the overdraw).
+Fragments (or points) are shaded a *batch* at a time (a ``Batch``: one column per fragment,
+structure of arrays): the positions, normals and view vectors of the batch, then each
+light over the whole batch, then the terms. Loops over the columns of a batch are plain
+arithmetic with selects instead of branches, which the compiler vectorises (several
+fragments per instruction); shading a fragment alone cost several times as much
+(docs/performance.md). The arithmetic of each fragment is the same, in the same order,
+as the readable form's.
+
+``shade_batch`` gives a batch's colour and terms under flat, Gouraud or Phong shading;
+``light_points`` the light at points (vertices for Gouraud, facet centres for flat).
 Tables are read by their named columns (``ombrage.layout``).
 """
 
@@ -44,21 +50,49 @@ from ..layout import (
     PHONG,
     PHONG_SHADING,
 )
-from .jit import helper, inline, kernel
-from .texture import NO_FACTORS, texture_factors
+from .bundles import Batch
+from .jit import allocating, helper, inline, kernel
+
+BITS = 11       # enough squarings for any whole exponent up to 1024 (and half of one up to 2047)
+TERMS = 4       # a batch's out rows: r, g, b, opacity, then the 12 terms from this row
 
 
-@helper
-def _pow_whole(x, k):
-    """x**k for a whole k >= 0 by repeated squaring (0**0 = 1): a few products instead of
-    an exp and a log."""
+@allocating
+def new_batch(size):
+    """A Batch of ``size`` columns (scratch: what it holds is written before it is read)."""
+    return Batch(face=np.empty(size, np.int64), material=np.empty(size, np.int64), back=np.empty(size, np.uint8),
+                 w=np.empty((3, size)), p=np.empty((3, size)), n=np.empty((3, size)), v=np.empty((3, size)),
+                 factors=np.ones((10, size)), light=np.empty((6, size)), scratch=np.empty((8, size)),
+                 out=np.empty((16, size)), column=np.empty(size, np.int64), depth=np.empty(size, np.float32))
+
+
+@inline
+def _pow_bits(x, k):
+    """x**k for a whole k in [0, 2**BITS) by repeated squaring (0**0 = 1), in a fixed number
+    of steps with selects, so that a loop over a batch of them vectorises. The same products
+    as a loop that stops at the last bit (the later squarings leave the result alone)."""
     result = 1.0
-    while k > 0:
-        if k & 1:
-            result *= x
+    for _ in range(BITS):
+        result = result * x if k & 1 else result
         x *= x
         k >>= 1
     return result
+
+
+@inline
+def _powers(x, out, count, k):
+    """out[c] = x[c]**k for the first count columns and one whole k >= 0 (0**0 = 1): the
+    squarings of _pow_bits, bit by bit over all the columns at once (loops that vectorise;
+    x is left squared)."""
+    for c in range(count):
+        out[c] = 1.0
+    while k > 0:
+        if k & 1:
+            for c in range(count):
+                out[c] *= x[c]
+        for c in range(count):
+            x[c] *= x[c]
+        k >>= 1
 
 
 @helper
@@ -66,255 +100,301 @@ def _pow(x, n):
     """x**n for x in [0, 1], n >= 0, with 0**0 = 1 as C's pow; a whole n up to 1024 (the
     usual exponents) by repeated squaring."""
     if n <= 1024.0 and n == math.floor(n):
-        return _pow_whole(x, int(n))
+        return _pow_bits(x, int(n))
     if x <= 0.0:
         return 0.0
     return math.exp(n * math.log(x))
 
 
-@helper
-def _specular_power(c2, n, whole):
-    """cos**n from c2 = cos**2 (cos in [0, 1]): for a whole n (whole: n is one, up to
-    1024), (c2)**(n // 2), times cos if n is odd; else exp(n/2 log c2). From the square,
-    Blinn-Phong's cos = N.H / |H| needs no square root."""
-    if whole:
-        k = int(n)
-        r = _pow_whole(c2, k >> 1)
-        return r * math.sqrt(c2) if k & 1 else r
-    if c2 <= 0.0:
-        return 1.0 if n == 0.0 else 0.0
-    return math.exp(0.5 * n * math.log(c2))
+@inline
+def _is_whole(n):
+    """Whether the exponent n is whole and at most 1024 (then powers of it are squarings)."""
+    return n <= 1024.0 and n == math.floor(n)
 
 
 @inline
-def _specular(ndotl, n, l, v, shininess, whole, reflection):
-    """The specular factor spec of one light (0 for Lambert): max(0, R.V)^n or max(0, N.H)^n."""
-    nx, ny, nz = n
-    lx, ly, lz = l
-    vx, vy, vz = v
+def _specular_power(c, n, reflection):
+    """spec from c: for Phong, c = max(0, R.V) and spec = c**n; for Blinn-Phong, c = cos**2 of
+    the angle of N and H (no square root needed for it) and spec = c**(n // 2), times cos if
+    n is odd; exp(n/2 log c) for an exponent that is not whole."""
     if reflection == PHONG:
-        rx, ry, rz = 2.0 * ndotl * nx - lx, 2.0 * ndotl * ny - ly, 2.0 * ndotl * nz - lz
-        c = max(rx * vx + ry * vy + rz * vz, 0.0)
-        return _pow_whole(c, int(shininess)) if whole else _pow(c, shininess)
-    if reflection == BLINN_PHONG:
-        hx, hy, hz = lx + vx, ly + vy, lz + vz
-        nh, hh = nx * hx + ny * hy + nz * hz, hx * hx + hy * hy + hz * hz
-        c2 = nh * nh / hh if nh > 0.0 and hh > 0.0 else 0.0        # (N.H / |H|)**2
-        return _specular_power(c2, shininess, whole)
-    return 0.0
+        return _pow(c, n)
+    if _is_whole(n):
+        k = int(n)
+        r = _pow_bits(c, k >> 1)
+        return r * math.sqrt(c) if k & 1 else r
+    if c <= 0.0:
+        return 1.0 if n == 0.0 else 0.0
+    return math.exp(0.5 * n * math.log(c))
 
 
 @inline
-def _incidence(lights, k, p):
-    """Light k seen from point p: (l, f, lit) with l the unit vector to the light, f = F_a(d) S
-    its falloff and cone factor, lit False where it gives nothing (on the surface, outside
-    its cone)."""
+def _unit(x, y, z):
+    """(x, y, z) / its length, or 0 if it is 0 (a select, not a branch)."""
+    n = math.sqrt(x * x + y * y + z * z)
+    inv = 1.0 / n                       # one division, not three
+    return (x * inv, y * inv, z * inv) if n != 0.0 else (0.0, 0.0, 0.0)
+
+
+@helper
+def _view_vectors(batch, count, lighting):
+    """batch.v = the unit vectors from the batch's points to the eye (or against the view
+    direction, orthographic)."""
+    p, v, eye, forward = batch.p, batch.v, lighting.eye, lighting.forward
+    for c in range(count):
+        if lighting.ortho:
+            v[0, c], v[1, c], v[2, c] = -forward[0], -forward[1], -forward[2]
+        else:
+            v[0, c], v[1, c], v[2, c] = _unit(eye[0] - p[0, c], eye[1] - p[1, c], eye[2] - p[2, c])
+
+
+@helper
+def _directions(batch, count, lights, k):
+    """Light k seen from each point of the batch: scratch rows L (3, unit, towards the
+    light), its falloff F_a(d) S, and whether it gives light at all (1.0 or 0.0: not from
+    on the surface, d = 0, nor from outside its cone). Straight loops per kind of light."""
+    p, l, f, ok = batch.p, batch.scratch[0:3], batch.scratch[3], batch.scratch[4]
     ax, ay, az = lights[k, L_AXIS], lights[k, L_AXIS + 1], lights[k, L_AXIS + 2]
     if lights[k, L_KIND] == DIRECTIONAL:
-        return (-ax, -ay, -az), 1.0, True
-    lx, ly, lz = lights[k, L_POSITION] - p[0], lights[k, L_POSITION + 1] - p[1], lights[k, L_POSITION + 2] - p[2]
-    d = math.sqrt(lx * lx + ly * ly + lz * lz)
-    if d == 0.0:                                    # light on the surface
-        return (0.0, 0.0, 0.0), 0.0, False
-    inv_d = 1.0 / d
-    lx, ly, lz = lx * inv_d, ly * inv_d, lz * inv_d
-    att = lights[k, L_ATTENUATION] + (lights[k, L_ATTENUATION + 1] + lights[k, L_ATTENUATION + 2] * d) * d
-    f = 1.0 if att == 1.0 else 1.0 / max(att, 1e-30)           # no division without attenuation
-    if ax != 0.0 or ay != 0.0 or az != 0.0:
-        cos_a = -(lx * ax + ly * ay + lz * az)
-        if cos_a < lights[k, L_COS_CUTOFF]:         # outside the cone
-            return (lx, ly, lz), 0.0, False
-        f *= _pow(max(cos_a, 0.0), lights[k, L_EXPONENT])
-    return (lx, ly, lz), f, True
+        for c in range(count):
+            l[0, c], l[1, c], l[2, c], f[c], ok[c] = -ax, -ay, -az, 1.0, 1.0
+        return
+    x, y, z = lights[k, L_POSITION], lights[k, L_POSITION + 1], lights[k, L_POSITION + 2]
+    c0, c1, c2 = lights[k, L_ATTENUATION], lights[k, L_ATTENUATION + 1], lights[k, L_ATTENUATION + 2]
+    for c in range(count):
+        lx, ly, lz = x - p[0, c], y - p[1, c], z - p[2, c]
+        d = math.sqrt(lx * lx + ly * ly + lz * lz)
+        inv_d = 1.0 / d
+        l[0, c], l[1, c], l[2, c] = lx * inv_d, ly * inv_d, lz * inv_d
+        f[c] = 1.0 / max(c0 + (c1 + c2 * d) * d, 1e-30)     # 1 exactly without attenuation
+        ok[c] = 1.0 if d != 0.0 else 0.0                # a light on the surface gives nothing
+    if ax != 0.0 or ay != 0.0 or az != 0.0:             # a spot, or an anisotropic point light
+        exponent, cos_cutoff = lights[k, L_EXPONENT], lights[k, L_COS_CUTOFF]
+        base, power = batch.scratch[5], batch.scratch[6]
+        for c in range(count):
+            cos_a = -(l[0, c] * ax + l[1, c] * ay + l[2, c] * az)
+            ok[c] = ok[c] if cos_a >= cos_cutoff else 0.0
+            base[c] = max(cos_a, 0.0)
+        if _is_whole(exponent):
+            _powers(base, power, count, int(exponent))
+        else:
+            for c in range(count):
+                power[c] = _pow_fraction(base[c], exponent)
+        for c in range(count):
+            f[c] *= power[c]
 
 
 @inline
-def light_sums(p, n, v, shininess, reflection, lights):
-    """Sums over the lights at one point: (dr, dg, db, sr, sg, sb) with
-    d = sum F S I max(0, N.L) and s = sum F S I spec. p, n, v: (x, y, z) tuples, the point,
-    its unit normal and the unit vector to the eye; lights: (L, LIGHT_COLUMNS)."""
-    dr = dg = db = sr = sg = sb = 0.0
-    whole = shininess <= 1024.0 and shininess == math.floor(shininess)      # once, not per light
-    for k in range(lights.shape[0]):
-        l, f, lit = _incidence(lights, k, p)
-        if not lit:
-            continue
-        ndotl = n[0] * l[0] + n[1] * l[1] + n[2] * l[2]
-        if ndotl <= 0.0:
-            continue
-        rr, rg, rb = lights[k, L_RADIANCE], lights[k, L_RADIANCE + 1], lights[k, L_RADIANCE + 2]
-        dr += f * rr * ndotl
-        dg += f * rg * ndotl
-        db += f * rb * ndotl
-        if reflection == PHONG or reflection == BLINN_PHONG:
-            s = f * _specular(ndotl, n, l, v, shininess, whole, reflection)
-            sr += s * rr
-            sg += s * rg
-            sb += s * rb
-    return dr, dg, db, sr, sg, sb
+def _pow_fraction(x, n):
+    """x**n for an exponent that is not whole (as _pow)."""
+    return math.exp(n * math.log(x)) if x > 0.0 else 0.0
 
 
 @helper
-def clamp01(x):
-    """x clamped to [0, 1], NaN to 0 (so no NaN pixel can come out)."""
-    if not x > 0.0:
-        return 0.0
-    return 1.0 if x > 1.0 else x
+def _light(batch, count, lights, k, reflection, materials, exponent, sums):
+    """Adds light k's F S I max(0, N.L) and F S I spec at each point of the batch to sums
+    (6, B): diffuse (3), specular (3). A point gets nothing from a light on it (d = 0),
+    outside its cone, or behind it (N.L <= 0). exponent: the batch's shininess if all its
+    materials share one that is whole (its powers are then squarings over the whole
+    batch), else -1."""
+    _directions(batch, count, lights, k)
+    n, v, material = batch.n, batch.v, batch.material
+    l, f, ok, c_spec = batch.scratch[0:3], batch.scratch[3], batch.scratch[4], batch.scratch[5]
+    rr, rg, rb = lights[k, L_RADIANCE], lights[k, L_RADIANCE + 1], lights[k, L_RADIANCE + 2]
+    for c in range(count):
+        lx, ly, lz = l[0, c], l[1, c], l[2, c]
+        nx, ny, nz, vx, vy, vz = n[0, c], n[1, c], n[2, c], v[0, c], v[1, c], v[2, c]
+        ndotl = nx * lx + ny * ly + nz * lz
+        lit = (ok[c] != 0.0) & (ndotl > 0.0)
+        ok[c] = 1.0 if lit else 0.0
+        sums[0, c] += f[c] * rr * ndotl if lit else 0.0
+        sums[1, c] += f[c] * rg * ndotl if lit else 0.0
+        sums[2, c] += f[c] * rb * ndotl if lit else 0.0
+        if reflection == PHONG:
+            rx, ry, rz = 2.0 * ndotl * nx - lx, 2.0 * ndotl * ny - ly, 2.0 * ndotl * nz - lz
+            c_spec[c] = max(rx * vx + ry * vy + rz * vz, 0.0)
+        else:
+            hx, hy, hz = lx + vx, ly + vy, lz + vz
+            nh, hh = nx * hx + ny * hy + nz * hz, hx * hx + hy * hy + hz * hz
+            c_spec[c] = nh * nh / hh if (nh > 0.0) & (hh > 0.0) else 0.0      # (N.H / |H|)**2
+    if reflection != PHONG and reflection != BLINN_PHONG:
+        return                                          # Lambert: no specular term
+    spec = batch.scratch[6]
+    _specular_powers(batch, count, materials, material, reflection, exponent, c_spec, spec)
+    for c in range(count):
+        s = f[c] * spec[c]
+        lit = ok[c] != 0.0
+        sums[3, c] += s * rr if lit else 0.0
+        sums[4, c] += s * rg if lit else 0.0
+        sums[5, c] += s * rb if lit else 0.0
+
+
+@inline
+def _specular_powers(batch, count, materials, material, reflection, exponent, c_spec, spec):
+    """spec[c] = the specular factor of c_spec[c] (``_specular_power``); with one whole
+    exponent for the batch, by squarings over all the columns at once."""
+    if exponent < 0:
+        for c in range(count):
+            spec[c] = _specular_power(c_spec[c], materials[material[c], M_SHININESS], reflection)
+        return
+    if reflection == PHONG:
+        _powers(c_spec, spec, count, exponent)
+        return
+    cos2 = batch.scratch[7]                             # Blinn-Phong: (cos**2)**(n // 2), times cos if n is odd
+    for c in range(count):
+        cos2[c] = c_spec[c]
+    _powers(c_spec, spec, count, exponent >> 1)
+    if exponent & 1:
+        for c in range(count):
+            spec[c] = spec[c] * math.sqrt(cos2[c])
+
+
+@inline
+def _shared_exponent(batch, count, materials):
+    """The shininess of every material of the batch, if they share one and it is whole, else -1."""
+    if count == 0:
+        return -1
+    n = materials[batch.material[0], M_SHININESS]
+    for c in range(1, count):
+        if materials[batch.material[c], M_SHININESS] != n:
+            return -1
+    return int(n) if _is_whole(n) else -1
 
 
 @helper
-def _unit(x, y, z):
-    n = math.sqrt(x * x + y * y + z * z)
-    if n == 0.0:
-        return 0.0, 0.0, 0.0
-    inv = 1.0 / n                       # one division, not three
-    return x * inv, y * inv, z * inv
+def _light_sums(batch, count, lighting, materials):
+    """batch.light = p_d * sum F S I max(0, N.L) (3) and p_s * sum F S I spec (3), over the
+    lights, at the batch's points (p, n, v)."""
+    sums = batch.light
+    for r in range(6):
+        for c in range(count):
+            sums[r, c] = 0.0
+    exponent = _shared_exponent(batch, count, materials)
+    for k in range(lighting.lights.shape[0]):
+        _light(batch, count, lighting.lights, k, lighting.reflection, materials, exponent, sums)
+    for c in range(count):
+        m = batch.material[c]
+        for r in range(3):
+            sums[r, c] = materials[m, M_DIFFUSE + r] * sums[r, c]
+            sums[3 + r, c] = materials[m, M_SPECULAR + r] * sums[3 + r, c]
 
 
 @inline
-def view_vector(p, lighting):
-    """V: the unit vector from point p to the eye (against the view direction if orthographic)."""
-    eye, forward = lighting.eye, lighting.forward
-    if lighting.ortho:
-        return -forward[0], -forward[1], -forward[2]
-    return _unit(eye[0] - p[0], eye[1] - p[1], eye[2] - p[2])
-
-
-@kernel
-def shade_points(lo, hi, p, n, material_id, materials, lighting, out):
-    """Diffuse and specular light at points lo..hi-1: out (N, 6) = p_d * d (3), p_s * s (3).
-
-    p, n: (N, 3) float64 positions and unit normals (world); material_id (N,) int32;
-    materials (M, MATERIAL_COLUMNS). Used per vertex (Gouraud) and per facet centre (flat).
-    """
-    lights, reflection = lighting.lights, lighting.reflection
-    for i in range(lo, hi):
-        m = material_id[i]
-        point = (p[i, 0], p[i, 1], p[i, 2])
-        dr, dg, db, sr, sg, sb = light_sums(point, (n[i, 0], n[i, 1], n[i, 2]), view_vector(point, lighting),
-                                            materials[m, M_SHININESS], reflection, lights)
-        out[i, 0], out[i, 1], out[i, 2] = (materials[m, M_DIFFUSE] * dr, materials[m, M_DIFFUSE + 1] * dg,
-                                           materials[m, M_DIFFUSE + 2] * db)
-        out[i, 3], out[i, 4], out[i, 5] = (materials[m, M_SPECULAR] * sr, materials[m, M_SPECULAR + 1] * sg,
-                                           materials[m, M_SPECULAR + 2] * sb)
-
-
-@inline
-def _interp3(arr, a, b, c, w0, w1, w2, o=0):
+def _interp3(arr, a, b, c, w0, w1, w2, o):
     """Barycentric interpolation of columns o..o+2 of arr at the face's vertices a, b, c."""
     return (w0 * arr[a, o] + w1 * arr[b, o] + w2 * arr[c, o],
             w0 * arr[a, o + 1] + w1 * arr[b, o + 1] + w2 * arr[c, o + 1],
             w0 * arr[a, o + 2] + w1 * arr[b, o + 2] + w2 * arr[c, o + 2])
 
 
-@inline
-def _phong_light(a, b, c, w0, w1, w2, back, m, surface, lighting):
-    """Phong shading (course 5.3): position and normal interpolated, the normal renormalised
-    (and flipped on a back face lit on its side), the lights evaluated at the pixel."""
-    p_world, n_world, materials, lights = surface.p_world, surface.n_world, surface.materials, lighting.lights
-    p = _interp3(p_world, a, b, c, w0, w1, w2)
-    v = view_vector(p, lighting)
-    nx, ny, nz = _unit(*_interp3(n_world, a, b, c, w0, w1, w2))
-    if back:
-        nx, ny, nz = -nx, -ny, -nz
-    dr, dg, db, sr, sg, sb = light_sums(p, (nx, ny, nz), v, materials[m, M_SHININESS], lighting.reflection, lights)
-    return (materials[m, M_DIFFUSE] * dr, materials[m, M_DIFFUSE + 1] * dg, materials[m, M_DIFFUSE + 2] * db,
-            materials[m, M_SPECULAR] * sr, materials[m, M_SPECULAR + 1] * sg, materials[m, M_SPECULAR + 2] * sb)
+@helper
+def _phong_points(batch, count, surface, lighting):
+    """Phong shading (course 5.3): each fragment's position and normal interpolated, the
+    normal renormalised (and flipped on a back face lit on its side), its view vector."""
+    faces, p_world, n_world = surface.faces, surface.p_world, surface.n_world
+    w, p, n = batch.w, batch.p, batch.n
+    for c in range(count):
+        f = batch.face[c]
+        a, b, d = faces[f, 0], faces[f, 1], faces[f, 2]
+        p[0, c], p[1, c], p[2, c] = _interp3(p_world, a, b, d, w[0, c], w[1, c], w[2, c], 0)
+        nx, ny, nz = _interp3(n_world, a, b, d, w[0, c], w[1, c], w[2, c], 0)
+        nx, ny, nz = _unit(nx, ny, nz)
+        flip = batch.back[c] != 0
+        n[0, c], n[1, c], n[2, c] = (-nx, -ny, -nz) if flip else (nx, ny, nz)
+    _view_vectors(batch, count, lighting)
 
 
 @helper
+def _table_light(batch, count, surface, lighting):
+    """batch.light from the lit tables: Gouraud interpolates the light of the face's vertices
+    (course 5.2), flat shading reads its facet's (5.1); the back columns for a back face."""
+    faces, w, light = surface.faces, batch.w, batch.light
+    for c in range(count):
+        f, side = batch.face[c], LIT_BACK * batch.back[c]
+        if lighting.shading == GOURAUD:
+            a, b, d = faces[f, 0], faces[f, 1], faces[f, 2]
+            vl = surface.vertex_light
+            light[0, c], light[1, c], light[2, c] = _interp3(vl, a, b, d, w[0, c], w[1, c], w[2, c], side + LIT_DIFFUSE)
+            light[3, c], light[4, c], light[5, c] = _interp3(vl, a, b, d, w[0, c], w[1, c], w[2, c],
+                                                             side + LIT_SPECULAR)
+        else:
+            fl = surface.face_light
+            for r in range(3):
+                light[r, c] = fl[f, side + LIT_DIFFUSE + r]
+                light[3 + r, c] = fl[f, side + LIT_SPECULAR + r]
+
+
+@inline
+def clamp01(x):
+    """x clamped to [0, 1], NaN to 0 (so no NaN pixel can come out)."""
+    return (1.0 if x > 1.0 else x) if x > 0.0 else 0.0
+
+
+@inline
 def _opacity(materials, m, factor):
     """The fragment's opacity: the material's times the maps' factor, after its alpha mode."""
     alpha = clamp01(materials[m, M_OPACITY] * factor)
-    if materials[m, M_ALPHA_MODE] == ALPHA_OPAQUE:
-        return 1.0
-    if materials[m, M_ALPHA_MODE] == ALPHA_MASK:
-        return 1.0 if alpha >= materials[m, M_ALPHA_CUTOFF] else 0.0
-    return alpha
+    mode = materials[m, M_ALPHA_MODE]
+    masked = 1.0 if alpha >= materials[m, M_ALPHA_CUTOFF] else 0.0
+    return 1.0 if mode == ALPHA_OPAQUE else (masked if mode == ALPHA_MASK else alpha)
 
 
-@inline
-def shade_fragment(f, w0, w1, w2, back, surface, lighting, factors):
-    """The lighting equation at one fragment: face f, barycentrics (w0, w1, w2) in it, back 1
-    if it is lit on its back side, ``factors`` the 10 texture and vertex-colour factors of
-    ``texture_factors`` there (all 1 without either). Returns the 13-tuple emission (3),
-    ambient (3), diffuse (3), specular (3) (unclamped: they add up to the colour) and the
-    opacity. Flat shading reads the light of the facet (surface.face_light), Gouraud the
-    interpolated light of the vertices (surface.vertex_light), Phong computes it here."""
-    faces, face_material, materials = surface.faces, surface.face_material, surface.materials
-    vertex_light, fl, ambient = surface.vertex_light, surface.face_light, lighting.ambient
-    a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
-    m = face_material[f]
-    side = LIT_BACK * back
+@helper
+def _terms(batch, count, materials, ambient):
+    """batch.out: each fragment's clamped colour (3), opacity, then its 12 terms, emission,
+    ambient, diffuse, specular (unclamped: they add up to the colour), from its light and
+    its texture and vertex-colour factors k (k_ad (3) multiply p_a and p_d, k_s (3) p_s,
+    k_e (3) the emission, then the opacity)."""
+    light, k, out = batch.light, batch.factors, batch.out
+    for c in range(count):
+        m = batch.material[c]
+        dr, dg, db = light[0, c] * k[0, c], light[1, c] * k[1, c], light[2, c] * k[2, c]
+        sr, sg, sb = light[3, c] * k[3, c], light[4, c] * k[4, c], light[5, c] * k[5, c]
+        ar = materials[m, M_AMBIENT] * ambient[0] * k[0, c]
+        ag = materials[m, M_AMBIENT + 1] * ambient[1] * k[1, c]
+        ab = materials[m, M_AMBIENT + 2] * ambient[2] * k[2, c]
+        er, eg, eb = materials[m, M_EMISSION] * k[6, c], materials[m, M_EMISSION + 1] * k[7, c], \
+            materials[m, M_EMISSION + 2] * k[8, c]
+        out[0, c], out[1, c], out[2, c] = clamp01(er + ar + dr + sr), clamp01(eg + ag + dg + sg), \
+            clamp01(eb + ab + db + sb)
+        out[3, c] = _opacity(materials, m, k[9, c])
+        for r, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
+            out[TERMS + r, c] = x
+
+
+@helper
+def shade_batch(batch, count, surface, lighting):
+    """The first ``count`` fragments of the batch (face, w, back, material and factors
+    filled) shaded: batch.out, their colour and terms (see ``_terms``)."""
     if lighting.shading == PHONG_SHADING:
-        dr, dg, db, sr, sg, sb = _phong_light(a, b, c, w0, w1, w2, back, m, surface, lighting)
-    elif lighting.shading == GOURAUD:
-        dr, dg, db = _interp3(vertex_light, a, b, c, w0, w1, w2, side + LIT_DIFFUSE)
-        sr, sg, sb = _interp3(vertex_light, a, b, c, w0, w1, w2, side + LIT_SPECULAR)
+        _phong_points(batch, count, surface, lighting)
+        _light_sums(batch, count, lighting, surface.materials)
     else:
-        dr, dg, db = fl[f, side + LIT_DIFFUSE], fl[f, side + LIT_DIFFUSE + 1], fl[f, side + LIT_DIFFUSE + 2]
-        sr, sg, sb = fl[f, side + LIT_SPECULAR], fl[f, side + LIT_SPECULAR + 1], fl[f, side + LIT_SPECULAR + 2]
-    k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = factors
-    dr, dg, db, sr, sg, sb = dr * k0, dg * k1, db * k2, sr * k3, sg * k4, sb * k5
-    ar = materials[m, M_AMBIENT] * ambient[0] * k0
-    ag = materials[m, M_AMBIENT + 1] * ambient[1] * k1
-    ab = materials[m, M_AMBIENT + 2] * ambient[2] * k2
-    er, eg, eb = materials[m, M_EMISSION] * k6, materials[m, M_EMISSION + 1] * k7, materials[m, M_EMISSION + 2] * k8
-    return er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, _opacity(materials, m, k9)
+        _table_light(batch, count, surface, lighting)
+    _terms(batch, count, surface.materials, lighting.ambient)
 
 
-@inline
-def shade_pixel(f, w0, w1, w2, back, surface, lighting, factors):
-    """``shade_fragment``, then the colour: a flat 16-tuple, the clamped colour (r, g, b),
-    the opacity, then the 12 unclamped terms that add up to the colour (emission, ambient,
-    diffuse, specular, 3 each, from index ``TERMS``). Shared by the opaque pass and the layers.
-    (The callers get ``factors`` from texture_factors under their own ``textures is not
-    None`` test: numba prunes it before it inlines anything, bundles.py.)"""
-    er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(f, w0, w1, w2, back, surface, lighting,
-                                                                          factors)
-    return (clamp01(er + ar + dr + sr), clamp01(eg + ag + dg + sg), clamp01(eb + ab + db + sb), alpha,
-            er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)
+@allocating
+def light_points(lo, hi, p, n, material_id, materials, lighting, out):
+    """Diffuse and specular light at points lo..hi-1: out (N, 6) = p_d * d (3), p_s * s (3).
 
-
-TERMS = 4       # shade_pixel's terms start at this index
-
-
-@kernel
-def shade_pixels(row0, row1, frags, surface, lighting, textures, target):
-    """Deferred shading of rows row0..row1-1: each covered pixel once, whatever the overdraw.
-
-    frags: FragmentBuffers (face and bary are read); surface, lighting, textures: the
-    bundles (textures None: no material of the frame has a map or vertex colours). Writes
-    target.color (clamped; alpha = coverage * opacity; the background where empty) and, if
-    target.want_components, target.components (unclamped: they add up to the colour
-    before clamping).
-    """
-    face, bary, color, components = frags.face, frags.bary, target.color, target.components
-    background, want = target.background, target.want_components
-    two_sided, back_of = lighting.two_sided, surface.back_of
-    height, width = face.shape
-    for i in range(row0, row1):
-        for j in range(width):
-            f = face[i, j]
-            if f < 0:
-                color[i, j, 0], color[i, j, 1], color[i, j, 2] = background[0], background[1], background[2]
-                color[i, j, 3] = 0.0
-                if want:
-                    for c in range(4):
-                        components[c, i, j, 0] = components[c, i, j, 1] = components[c, i, j, 2] = 0.0
-                continue
-            w0, w1, w2 = np.float64(bary[i, j, 0]), np.float64(bary[i, j, 1]), np.float64(bary[i, j, 2])
-            factors = NO_FACTORS
-            if textures is not None:           # numba compiles the kernel without this when None
-                factors = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
-            shaded = shade_pixel(f, w0, w1, w2, back_of[f] if two_sided else 0, surface, lighting, factors)
-            color[i, j, 0], color[i, j, 1], color[i, j, 2], color[i, j, 3] = shaded[0], shaded[1], shaded[2], shaded[3]
-            if want:
-                for c in range(4):
-                    for ch in range(3):
-                        components[c, i, j, ch] = shaded[TERMS + 3 * c + ch]
-
-
+    p, n: (N, 3) float64 positions and unit normals (world); material_id (N,) int32;
+    materials (M, MATERIAL_COLUMNS). Used per vertex (Gouraud) and per facet centre (flat),
+    a batch of points at a time."""
+    size = 256
+    batch = new_batch(size)
+    for first in range(lo, hi, size):
+        count = min(size, hi - first)
+        for c in range(count):
+            i = first + c
+            batch.material[c] = material_id[i]
+            for r in range(3):
+                batch.p[r, c], batch.n[r, c] = p[i, r], n[i, r]
+        _view_vectors(batch, count, lighting)
+        _light_sums(batch, count, lighting, materials)
+        for c in range(count):
+            for r in range(6):
+                out[first + c, r] = batch.light[r, c]
 @inline
 def _face_cross(p_world, a, b, c):
     """G = (B - A) x (C - A): the counter-clockwise normal of the face a, b, c, twice its
@@ -348,4 +428,5 @@ def face_frames(lo, hi, p_world, faces, centre, normal):
         a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
         for r in range(3):
             centre[f, r] = (p_world[a, r] + p_world[b, r] + p_world[c, r]) / 3.0
-        normal[f, 0], normal[f, 1], normal[f, 2] = _unit(*_face_cross(p_world, a, b, c))
+        gx, gy, gz = _face_cross(p_world, a, b, c)
+        normal[f, 0], normal[f, 1], normal[f, 2] = _unit(gx, gy, gz)

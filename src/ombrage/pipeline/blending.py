@@ -14,7 +14,7 @@ from ..kernels.raster import TILE
 from ..layout import GLOW_COLUMNS, H_DENSITY, HALO_COLUMNS
 from .clipping import RasterInput
 from .parallel import parallel_for
-from .raster import Fragments, prepare
+from .raster import prepare
 from .shading import Shading
 from .vertex import Geometry, View
 
@@ -59,9 +59,9 @@ def glow_tiles(glows: np.ndarray, view: View, tiles_x: int, n_tiles: int) -> np.
     return reach
 
 
-def composite(ri: RasterInput, opaque: Fragments, geo: Geometry, look: Shading, settings, view: View,
-              glows: np.ndarray, target: Target) -> None:
-    """Composites, in place over target (the opaque image), the triangles flagged
+def composite(ri: RasterInput, geo: Geometry, look: Shading, settings, view: View, glows: np.ndarray,
+              target: Target) -> None:
+    """Composites, in place over target (the opaque image, with its z-buffer), the triangles flagged
     ``ri.layered`` (transparent or halo), both faces, lit on the side they show, and the
     light glows (rows of ``light_glows``). look: the frame's Shading record (prepared with
     layers=True); settings: the RenderSettings (max_layers, perspective_correct).
@@ -73,7 +73,7 @@ def composite(ri: RasterInput, opaque: Fragments, geo: Geometry, look: Shading, 
     n_tiles = len(raster.bins.start) - 1
     empty = len(geo.faces) == 0                     # the kernel wants arrays it can index
     q_face = np.zeros(1, np.int64) if empty else geo.alpha_q[geo.face_material]
-    layers = Layers(opaque_zndc=opaque.zndc, opaque_depth=opaque.depth,
+    layers = Layers(opaque_zndc=target.zndc, opaque_depth=target.depth,
                     alpha_q=np.zeros(0, np.int64) if empty else q_face[ri.face_of_triangles()], q_face=q_face,
                     n_layers=settings.max_layers if layered.any() else 1,
                     perspective_correct=bool(settings.perspective_correct),

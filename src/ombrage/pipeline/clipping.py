@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.bundles import RasterTriangles
-from ..kernels.clipping import CROSSING, INSIDE, classify, clip_triangles
+from ..kernels.clipping import CROSSING, INSIDE, classify, clip_triangles, outcodes
 from .parallel import parallel_for
 
 __all__ = ["RasterInput", "clip", "clip_faces", "clip_planes"]
@@ -68,8 +68,10 @@ def clip_planes(width: int, height: int) -> np.ndarray:
 def clip_faces(clip: np.ndarray, view_depth: np.ndarray, faces: np.ndarray, planes: np.ndarray) -> RasterInput:
     """Classifies every face, clips those that cross a plane (usually none)."""
     n_v, n_f = len(clip), len(faces)
+    codes = np.empty(n_v, dtype=np.uint8)
+    parallel_for(outcodes, n_v, clip, planes, codes, grain=20_000)
     code = np.empty(n_f, dtype=np.uint8)
-    parallel_for(classify, n_f, clip, faces, planes, code)
+    parallel_for(classify, n_f, codes, faces, code, grain=20_000)
     skip = code != INSIDE
     crossing = np.flatnonzero(code == CROSSING).astype(np.int32)
     if len(crossing) == 0:

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels.bundles import Bins, FragmentBuffers, Raster, TriangleSetup
-from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, setup_triangles
+from ..kernels.bundles import Bins, FragmentBuffers, Raster, ScreenVertices, TriangleSetup
+from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, setup_triangles, snap_vertices
 from .clipping import RasterInput
 from .parallel import parallel_for
 
@@ -86,10 +86,16 @@ def prepare(ri: RasterInput, width: int, height: int, cull_backfaces: bool, sele
                           zplane=_buffer(kept and f"{kept}.zplane", (n_t, 3), np.float64),
                           bbox=_buffer(kept and f"{kept}.bbox", (n_t, 4), np.int32))
     skip = ri.skip if select is None else ri.skip | ~select
-    parallel_for(setup_triangles, n_t, ri.clip, ri.tris, skip, width, height, cull_backfaces, setup)
+    n_v = len(ri.clip)
+    screen = ScreenVertices(xy=_buffer(kept and f"{kept}.xy", (n_v, 2), np.int64),
+                            z=_buffer(kept and f"{kept}.z", (n_v,), np.float64))
+    parallel_for(snap_vertices, n_v, ri.clip, width, height, screen, grain=20_000)
+    parallel_for(setup_triangles, n_t, screen, ri.tris, skip, width, height, cull_backfaces, setup)
     tiles_x, tiles_y = -(-width // TILE), -(-height // TILE)
     start, items = bin_triangles(setup.bbox, tiles_x, tiles_y)
-    return Raster(triangles=ri.triangles(), setup=setup, bins=Bins(start=start, items=items, tiles_x=tiles_x))
+    order = np.argsort(-np.diff(start), kind="stable")
+    return Raster(triangles=ri.triangles(), setup=setup,
+                  bins=Bins(start=start, items=items, tiles_x=tiles_x, order=order))
 
 
 def rasterize(ri: RasterInput, width: int, height: int, cull_backfaces: bool,

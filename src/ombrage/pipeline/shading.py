@@ -3,8 +3,8 @@
 flat: lighting once per facet, at its centre, with its geometric normal (5.1); gouraud:
 lighting per vertex, colours interpolated (5.2); phong: normals and positions
 interpolated, lighting per pixel (5.3). ``prepare`` gathers once per frame what the
-kernels read (the Shading record, used by this stage and by blending); ``shade`` lights
-the opaque fragments.
+kernels read: the Shading record, which pipeline/opaque.py (the opaque surfaces, tile by
+tile) and pipeline/blending.py (the layers) light their fragments with.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels import shading as k
-from ..kernels.bundles import Lighting, Surface, Target, Textures
+from ..kernels.bundles import Lighting, Surface, Textures
 from ..kernels.texture import uv_forms
 from ..layout import (
     FLAT,
@@ -29,10 +29,9 @@ from ..layout import (
 from ..lights import pack_lights
 from ..texture import pack_textures
 from .parallel import parallel_for
-from .raster import Fragments
 from .vertex import Geometry, View
 
-__all__ = ["Shading", "prepare", "shade", "face_sides", "unsigned"]
+__all__ = ["Shading", "prepare", "face_sides", "unsigned"]
 
 
 @dataclass(frozen=True)
@@ -62,23 +61,6 @@ def prepare(geo: Geometry, lights, settings, view: View, layers: bool) -> Shadin
     return Shading(surface=surface, lighting=lighting, textures=_textures(geo))
 
 
-def shade(frags: Fragments, look: Shading, background, want_components: bool = False) -> Target:
-    """The opaque image: a Target with color (H, W, 4) float32 and, if wanted, the lighting
-    components (4, H, W, 3) float32 (emission, ambient, diffuse, specular)."""
-    height, width = frags.face.shape
-    target = Target(color=np.empty((height, width, 4), np.float32),
-                    components=np.empty((4, height, width, 3) if want_components else (4, 1, 1, 3), np.float32),
-                    want_components=bool(want_components), background=np.asarray(background, np.float64))
-    if frags.blank:                                     # nothing to shade: the background, alpha 0
-        target.color[0] = np.array([*target.background[:3], 0.0], np.float32)
-        target.color[1:] = target.color[0]              # whole rows at a time: a fast copy
-        if want_components:
-            target.components[...] = 0.0
-        return target
-    parallel_for(k.shade_pixels, height, frags.buffers(), look.surface, look.lighting, look.textures, target)
-    return target
-
-
 def _lit_tables(geo: Geometry, lighting: Lighting, both_sides: bool) -> tuple:
     """(face_light, vertex_light) (N, LIT_COLUMNS): the light flat shading reads per face (at
     its centre, with its geometric normal) and Gouraud per vertex, p_d * d and p_s * s for
@@ -97,10 +79,10 @@ def _lit_points(p, n, material_id, geo: Geometry, lighting: Lighting, both_sides
     """(N, LIT_COLUMNS) float64: p_d*d and p_s*s for normal n, then the same for -n if both_sides."""
     out = np.zeros((len(p), LIT_COLUMNS))
     side = np.empty((len(p), LIT_BACK))
-    parallel_for(k.shade_points, len(p), p, n, material_id, geo.materials, lighting, side, grain=4_000)
+    parallel_for(k.light_points, len(p), p, n, material_id, geo.materials, lighting, side, grain=4_000)
     out[:, :LIT_BACK] = side
     if both_sides:
-        parallel_for(k.shade_points, len(p), p, np.ascontiguousarray(-n), material_id, geo.materials, lighting, side,
+        parallel_for(k.light_points, len(p), p, np.ascontiguousarray(-n), material_id, geo.materials, lighting, side,
                      grain=4_000)
         out[:, LIT_BACK:] = side
     return out

@@ -1,0 +1,179 @@
+"""The opaque frame, tile by tile: each TILE x TILE tile is rasterized into a z-buffer of
+its own (``raster.draw_tile``), then each of its pixels is resolved, shaded, and its
+finished values written (colour, depth, and what else the frame asks for: its 8-bit image,
+its z-buffer for the layers, its fragments, its lighting components), while the tile is
+still in the cache. A frame thus never writes a frame-sized buffer of fragments nor reads
+one back (``raster.rasterize_tiles`` rasterizes alone, into Fragments, for tools and tests).
+
+The frame's arrays are written through flat views at unsigned offsets (``frame_offset``):
+numba indexes those without a test for negative indices, which made the writes of the
+background, most of a frame's pixels, several times slower (docs/performance.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .encode import to_byte
+from .jit import allocating, helper, inline
+from .raster import TILE, clear_tile, draw_tile, frame_offset, resolve_fragment, tile_bounds, tile_offset
+from .shading import TERMS, new_batch, shade_batch
+from .texture import texture_factors
+
+U1, U2, U3, U4 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
+
+
+@inline
+def _flat(out):
+    """The Target's arrays as flat views (color (H*W*4,), depth, zndc, face (H*W,), bary,
+    image (H*W*3,), components (4 * H*W*3,)); a stand-in stays as small as it is."""
+    return (out.color.reshape(out.color.size), out.depth.reshape(out.depth.size), out.zndc.reshape(out.zndc.size),
+            out.face.reshape(out.face.size), out.bary.reshape(out.bary.size), out.image.reshape(out.image.size),
+            out.components.reshape(out.components.size))
+
+
+@inline
+def _put_empty(flat, p, background, plane, wants):
+    """Pixel p (frame offset) where no opaque surface is: the background, alpha 0, depth
+    +inf, no fragment, no lighting."""
+    color, depth, zndc, face, bary, image, components = flat
+    want_zndc, want_fragments, want_components = wants
+    color[U4 * p], color[U4 * p + U1], color[U4 * p + U2], color[U4 * p + U3] = background
+    depth[p] = np.inf
+    if want_zndc:
+        zndc[p] = np.inf
+    if want_fragments:
+        face[p] = -1
+        bary[U3 * p] = bary[U3 * p + U1] = bary[U3 * p + U2] = 0.0
+    if want_components:
+        for c in range(4):
+            base = np.uint64(c) * plane + U3 * p
+            components[base] = components[base + U1] = components[base + U2] = 0.0
+
+
+@inline
+def _put_shaded(flat, p, batch, c, depth_value, plane, want_components):
+    """Pixel p's colour and depth, from column c of the shaded batch (and its terms if wanted)."""
+    color, depth, zndc, face, bary, image, components = flat
+    out = batch.out
+    color[U4 * p], color[U4 * p + U1], color[U4 * p + U2], color[U4 * p + U3] = out[0, c], out[1, c], out[2, c], \
+        out[3, c]
+    depth[p] = depth_value
+    if want_components:
+        for k in range(4):
+            base = np.uint64(k) * plane + U3 * p
+            for ch in range(3):
+                components[base + np.uint64(ch)] = out[TERMS + 3 * k + ch, c]
+
+
+@helper
+def _fill(out, flat, tile):
+    """The background in every pixel of the tile (one with no triangle)."""
+    ti0, ti1, tj0, tj1 = tile
+    width = out.depth.shape[1]
+    b = out.background
+    background = (np.float32(b[0]), np.float32(b[1]), np.float32(b[2]), np.float32(0.0))
+    plane = np.uint64(out.depth.size * 3)
+    wants = (out.want_zndc, out.want_fragments, out.want_components)
+    for i in range(ti0, ti1 + 1):
+        for j in range(tj0, tj1 + 1):
+            _put_empty(flat, frame_offset(i, j, width), background, plane, wants)
+    _tile_image(out, flat, tile)
+
+
+@inline
+def _tile_image(out, flat, tile):
+    """The tile's 8-bit image from its float32 colour (as kernels/encode.py converts it); a
+    pass of its own after the colour's (in the same loop, the compiler optimised both worse)."""
+    if out.want_image:
+        ti0, ti1, tj0, tj1 = tile
+        color, image, srgb, table = flat[0], flat[5], out.srgb, out.srgb_table
+        width = out.depth.shape[1]
+        for i in range(ti0, ti1 + 1):
+            for j in range(tj0, tj1 + 1):
+                p = frame_offset(i, j, width)
+                for ch in range(3):
+                    image[U3 * p + np.uint64(ch)] = to_byte(color[U4 * p + np.uint64(ch)], srgb, table)
+
+
+@helper
+def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, tbuf, zbuf, batch):
+    """Row i of a drawn tile: the background where no triangle is; each covered pixel's
+    fragment resolved into the next column of the batch, with its texture factors (and its
+    z-buffer value and fragment written, if wanted). Returns how many columns it filled."""
+    ti0, ti1, tj0, tj1 = tile
+    height, width = out.depth.shape
+    b = out.background
+    background = (np.float32(b[0]), np.float32(b[1]), np.float32(b[2]), np.float32(0.0))
+    plane = np.uint64(out.depth.size * 3)
+    wants = (out.want_zndc, out.want_fragments, out.want_components)
+    two_sided, back_of, face_material = lighting.two_sided, surface.back_of, surface.face_material
+    zndc, face, bary = flat[2], flat[3], flat[4]
+    count = 0
+    for j in range(tj0, tj1 + 1):
+        q, p = tile_offset(i, j, ti0, tj0), frame_offset(i, j, width)
+        t = tbuf[q]
+        if t < 0:
+            _put_empty(flat, p, background, plane, wants)
+            continue
+        f, l0, l1, l2, d = resolve_fragment(i, j, t, raster, perspective_correct)
+        # the barycentrics rounded to float32, as a frame's Fragments hold them
+        w0, w1, w2 = np.float64(np.float32(l0)), np.float64(np.float32(l1)), np.float64(np.float32(l2))
+        if out.want_fragments:
+            face[p] = f
+            bary[U3 * p], bary[U3 * p + U1], bary[U3 * p + U2] = w0, w1, w2
+        if out.want_zndc:
+            zndc[p] = zbuf[q]
+        batch.face[count], batch.material[count] = f, face_material[f]
+        batch.back[count] = back_of[f] if two_sided else 0
+        batch.w[0, count], batch.w[1, count], batch.w[2, count] = w0, w1, w2
+        batch.column[count], batch.depth[count] = j, d
+        if textures is not None:           # numba compiles the kernel without this when None
+            k = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
+            for r in range(10):
+                batch.factors[r, count] = k[r]
+        count += 1
+    return count
+
+
+@helper
+def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, zbuf, tbuf, batch):
+    """Row i of a drawn tile: its covered pixels shaded together (kernels/shading.py), then
+    each one's colour and depth written; the background where no triangle is."""
+    width = out.depth.shape[1]
+    count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, tbuf, zbuf,
+                         batch)
+    shade_batch(batch, count, surface, lighting)
+    plane = np.uint64(out.depth.size * 3)
+    for c in range(count):
+        _put_shaded(flat, frame_offset(i, batch.column[c], width), batch, c, batch.depth[c], plane,
+                    out.want_components)
+
+
+@helper
+def render_tile(k, raster, perspective_correct, surface, lighting, textures, out, zbuf, tbuf, batch):
+    """Tile k of the opaque frame: rasterized, then every pixel resolved, shaded, written."""
+    height, width = out.depth.shape
+    tile = tile_bounds(k, raster.bins.tiles_x, height, width)
+    ti0, ti1, tj0, tj1 = tile
+    flat = _flat(out)
+    if raster.bins.start[k] == raster.bins.start[k + 1]:          # no triangle: the background only
+        _fill(out, flat, tile)
+        return
+    clear_tile(zbuf, tbuf)
+    draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)
+    for i in range(ti0, ti1 + 1):
+        _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, zbuf, tbuf, batch)
+    _tile_image(out, flat, tile)
+
+
+@allocating
+def render_tiles(tile0, tile1, raster, perspective_correct, surface, lighting, textures, out):
+    """Tiles order[tile0:tile1] of the opaque frame into ``out`` (Target); no pixel is
+    shared between tiles, so threads may render any of them side by side."""
+    zbuf = np.empty(TILE * TILE, dtype=np.float32)
+    tbuf = np.empty(TILE * TILE, dtype=np.int32)
+    batch = new_batch(TILE)                         # a row of fragments, shaded together
+    for n in range(tile0, tile1):
+        render_tile(raster.bins.order[n], raster, perspective_correct, surface, lighting, textures, out, zbuf, tbuf,
+                    batch)

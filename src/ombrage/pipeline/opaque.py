@@ -1,0 +1,66 @@
+"""The opaque surfaces of a frame, rasterized and shaded in one pass, tile by tile
+(kernels/render.py): what the rasterization and shading stages do, without a frame-sized
+buffer of fragments between them.
+
+``render`` returns the frame's Target: colour and depth, and what else was asked for:
+the 8-bit image, the z-buffer (which the blending stage reads), the Fragments (for the
+normal AOV), the lighting components.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kernels.bundles import Target
+from ..kernels.render import render_tiles
+from .clipping import RasterInput
+from .parallel import parallel_for
+from .raster import _buffer, prepare
+from .shading import Shading
+
+__all__ = ["Wants", "render"]
+
+
+@dataclass(frozen=True)
+class Wants:
+    """What a frame needs besides its colour and depth."""
+
+    image: bool = False             # its 8-bit image, in the frame's encoding
+    zndc: bool = False              # its z-buffer (transparent layers or light glows follow)
+    fragments: bool = False         # its Fragments (the normal AOV)
+    components: bool = False        # its lighting components (AOVs)
+
+
+def render(ri: RasterInput, look: Shading, settings, wants: Wants) -> Target:
+    """The opaque surfaces of a frame (the triangles not flagged ``ri.layered``) at
+    settings.width x settings.height."""
+    width, height = settings.width, settings.height
+    target = _target(width, height, settings, wants)
+    select = ~ri.layered if ri.layered is not None and ri.layered.any() else None
+    raster = prepare(ri, width, height, settings.cull_backfaces, select, kept="opaque")
+    parallel_for(render_tiles, len(raster.bins.start) - 1, raster, bool(settings.perspective_correct),
+                 look.surface, look.lighting, look.textures, target)
+    return target
+
+
+def _target(width: int, height: int, settings, wants: Wants) -> Target:
+    """The frame's output arrays: fresh ones for what the Frame keeps, the thread's kept ones
+    for the z-buffer and the fragments (used within the frame only); stand-ins elsewhere."""
+    from ..io.images import srgb8_table
+
+    def wanted(on, shape, dtype, kept=None):
+        if not on:
+            return np.empty((1,) * len(shape), dtype)       # a stand-in of the right type
+        return _buffer(kept, shape, dtype, limit=None) if kept else np.empty(shape, dtype)
+
+    return Target(color=np.empty((height, width, 4), np.float32), depth=np.empty((height, width), np.float32),
+                  zndc=wanted(wants.zndc, (height, width), np.float32, "frame.zndc"),
+                  face=wanted(wants.fragments, (height, width), np.int32, "frame.face"),
+                  bary=wanted(wants.fragments, (height, width, 3), np.float32, "frame.bary"),
+                  components=wanted(wants.components, (4, height, width, 3), np.float32),
+                  image=wanted(wants.image, (height, width, 3), np.uint8),
+                  want_zndc=wants.zndc, want_fragments=wants.fragments, want_components=wants.components,
+                  want_image=wants.image, srgb=settings.encoding == "srgb", srgb_table=srgb8_table(),
+                  background=np.asarray(settings.background, np.float64))
