@@ -91,9 +91,7 @@ def _strip_extras(data: bytes) -> bytes:
         + text + rest
 
 
-def test_the_gltf_core_alone_renders_close_to_the_scene(tmp_path):
-    """A scene that glTF can express (no note): read without ombrage's extras, as another
-    viewer reads it, it renders within a few 8-bit steps of the scene's image."""
+def _hand_scene():
     objects = [ombrage.SceneObject(ombrage.primitives.sphere(0.6, segments=48, rings=24),
                                    ombrage.Material(ambient=(0.8, 0.3, 0.2), diffuse=(0.8, 0.3, 0.2),
                                                     specular=(0.2, 0.2, 0.2), shininess=40.0),
@@ -106,18 +104,37 @@ def test_the_gltf_core_alone_renders_close_to_the_scene(tmp_path):
               ombrage.SpotLight(position=(-1, 2, 0.5), direction=(0.4, -1, -0.2), cutoff=35, inner_cutoff=20,
                                 exponent=0, attenuation=(0, 0, 1), intensity=3.0),
               ombrage.DirectionalLight(direction=(-0.3, -1, -0.5), intensity=0.3)]
-    scene = ombrage.Scene(objects, lights, ombrage.Camera(position=(0.5, 1.2, 3.5), target=(0, -0.1, 0)),
-                          ombrage.RenderSettings(width=120, height=90))
+    return ombrage.Scene(objects, lights, ombrage.Camera(position=(0.5, 1.2, 3.5), target=(0, -0.1, 0)),
+                         ombrage.RenderSettings(width=120, height=90))
+
+
+# the gallery's scenes that glTF can express (convert has no note for them), and one more
+EXPRESSIBLE = [p for p in FIGURES if not limits(_quiet_load(p))]
+
+
+@pytest.mark.parametrize("source", EXPRESSIBLE + [None], ids=[p.stem for p in EXPRESSIBLE] + ["hand-built"])
+def test_the_gltf_core_alone_renders_close_to_the_scene(tmp_path, source):
+    """A scene that glTF can express (no note): read without ombrage's extras, as another
+    viewer reads it, it renders within a few 8-bit steps of the scene's image."""
+    scene = _hand_scene() if source is None else _quiet_load(source)
     assert limits(scene) == []
     core = tmp_path / "core.glb"
     core.write_bytes(_strip_extras(gltf_bytes(scene)))
     read = _quiet_load(core)
-    assert read.objects[0].material.shininess == pytest.approx(40.0)
-    assert read.objects[0].material.specular == pytest.approx([0.2] * 3)
+    if source is None:
+        assert read.objects[0].material.shininess == pytest.approx(40.0)
+        assert read.objects[0].material.specular == pytest.approx([0.2] * 3)
     a = ombrage.render(scene).image().astype(int)
-    b = ombrage.render(read, width=120, height=90).image().astype(int)
+    b = ombrage.render(read, width=scene.render.width, height=scene.render.height).image().astype(int)
     diff = np.abs(a - b).max(axis=2)
     assert a.max() > 100 and np.mean(diff) < 0.5 and np.mean(diff > 2) < 0.01
+
+
+def test_a_background_is_noted():
+    """glTF has no background: a scene with one is not expressible (the core alone renders
+    the gallery's fig04 exactly on its objects, 8 to 10 steps off on its background)."""
+    scene = _quiet_load(FIGURES[0].parent / "fig04_directional.toml")
+    assert [line.split(":")[0] for line in limits(scene)] == ["background = [0.03, 0.03, 0.04]"]
 
 
 def test_other_readers_read_the_written_file(tmp_path):

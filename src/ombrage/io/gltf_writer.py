@@ -294,6 +294,8 @@ def limits(scene) -> list:
                    "Blinn-Phong")
     if s.shading != "phong":
         out.append(f"shading = {s.shading!r}: viewers shade per pixel (Phong shading)")
+    if tuple(s.background) != (0.0, 0.0, 0.0):
+        out.append(f"background = {list(s.background)}: glTF has none (viewers draw their own)")
     for i, light in enumerate(scene.lights):
         where = f"lights[{i}]"
         if isinstance(light, AmbientLight):
