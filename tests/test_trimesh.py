@@ -46,22 +46,25 @@ def test_a_trimesh_mesh_equals_the_same_mesh_from_a_file(tmp_path):
 
 
 def test_a_textured_trimesh_mesh_equals_its_obj_file(tmp_path):
-    """UVs (trimesh's convention is ombrage's) and the texture image come in."""
+    """UVs (trimesh's convention is ombrage's), the texture image and the material come in:
+    the mesh renders the very image of the OBJ + MTL + PNG that trimesh writes of it."""
     image = Image.fromarray(np.random.default_rng(2).integers(0, 256, (8, 8, 3), dtype=np.uint8))
     box = trimesh.creation.box()
-    uv = np.random.default_rng(3).random((len(box.vertices), 2))
+    uv = np.random.default_rng(3).integers(0, 257, (len(box.vertices), 2)) / 256     # exact in the OBJ's digits
     box.visual = trimesh.visual.TextureVisuals(uv=uv, image=image)
     obj = ombrage.SceneObject(mesh=box)
-    assert obj.material.texture is not None
     assert np.array_equal(obj.material.texture.data[..., :3], np.asarray(image, np.float32) / 255)
-    box.export(tmp_path / "b.obj")
+    assert obj.mesh.uvs is not None and np.array_equal(obj.mesh.uvs, uv)
+    box.export(tmp_path / "b.obj")                                   # b.obj, material.mtl, material_0.png
     scene_file = tmp_path / "s.toml"
-    scene_file.write_text('[[objects]]\nmesh = "b.obj"\n')
+    scene_file.write_text('[[objects]]\nmesh = "b.obj"\nfit = false\n')
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from_file = ombrage.load_scene(scene_file).objects[0].mesh
-    assert np.allclose(np.sort(obj.mesh.uvs, axis=0), np.sort(from_file.uvs, axis=0), atol=1e-6)
-    assert obj.mesh.uvs is not None and np.allclose(obj.mesh.uvs, uv)
+        from_file = ombrage.load_scene(scene_file).objects[0]
+    _same_mesh(obj.mesh, from_file.mesh)
+    assert from_file.material.texture is not None
+    a, b = _render(obj), _render(from_file)
+    assert np.array_equal(a, b) and len(np.unique(a[..., :3].reshape(-1, 3), axis=0)) > 20   # texels seen
 
 
 def test_an_explicit_material_wins_and_the_mesh_keeps_its_arrays():
@@ -76,12 +79,18 @@ def test_scene_from_trimesh_places_each_node_by_its_transform():
     source = trimesh.Scene()
     m = trimesh.transformations.rotation_matrix(0.7, [0, 1, 0])
     m[:3, 3] = [2, 0, 0]
-    source.add_geometry(sphere, node_name="ball", transform=m)
+    parent = trimesh.transformations.rotation_matrix(-0.4, [1, 0, 0]) @ np.diag([2.0, 2.0, 2.0, 1.0])
+    parent[:3, 3] = [0, 1, 0]
+    source.graph.update(frame_to="table", frame_from=source.graph.base_frame, matrix=parent)
+    sphere.visual.vertex_colors = np.random.default_rng(4).integers(0, 256, (len(sphere.vertices), 4), np.uint8)
+    source.add_geometry(sphere, node_name="ball", parent_node_name="table", transform=m)   # nested
     source.add_geometry(box, node_name="crate")
     scene = ombrage.Scene.from_trimesh(source)
     by_name = {o.name: o for o in scene.objects}
     assert set(by_name) == {"ball", "crate"}
-    assert np.allclose(by_name["ball"].mesh.positions, sphere.vertices @ m[:3, :3].T + m[:3, 3])
+    world = parent @ m                                               # composed down the graph
+    assert np.allclose(by_name["ball"].mesh.positions, sphere.vertices @ world[:3, :3].T + world[:3, 3])
+    assert np.array_equal(by_name["ball"].mesh.colors, sphere.visual.vertex_colors[:, :3] / 255.0)
     assert np.array_equal(by_name["crate"].mesh.positions, box.vertices)
     assert len(scene.lights) == 2 and ombrage.render(scene, width=32, height=24).color[..., 3].max() == 1.0
     single = ombrage.Scene.from_trimesh(sphere, lights=[ombrage.AmbientLight(intensity=1.0)])
