@@ -15,6 +15,7 @@ import ombrage
 from ombrage.cli import main
 from ombrage.errors import MeshError, SceneError
 from ombrage.io.gltf import shininess_of, specular_of
+from ombrage.io.meshes import load_mesh
 
 DOWN = [1, 0, 0, 0, 0, 0, -1, 0, 0, 1, 0, 0, 0, 0, 0, 1]     # a node matrix whose -Z points down (-Y), +Y to -Z
 
@@ -480,3 +481,16 @@ def test_a_spoilt_gltf_is_always_one_clear_error(tmp_path):
                 ombrage.load_scene(path)
         except OmbrageError as error:
             assert "Error" not in error.what, (error.line(), place)
+
+
+def test_a_mirroring_node_keeps_the_front_of_its_triangles(tmp_path):
+    """glTF: a node whose transform has a negative determinant turns its triangles over, so
+    that the face seen from +Z stays the front (counter-clockwise) and its normals follow."""
+    g = Gltf()
+    normals = np.tile(np.float32([0, 0, 1]), (4, 1))
+    g.node(mesh=g.mesh(QUAD, QUAD_FACES, normals=normals), scale=[-1, 1, 1], translation=[0.5, 0, 0])
+    part = load_mesh(g.write(tmp_path / "m.gltf"))[0]
+    assert np.array_equal(part.positions, QUAD * [-1, 1, 1] + [0.5, 0, 0])
+    p = part.positions[part.faces]
+    assert (np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2] > 0).all()
+    assert np.allclose(part.normals, [[0, 0, 1]] * 4)
