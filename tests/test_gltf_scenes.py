@@ -494,3 +494,22 @@ def test_a_mirroring_node_keeps_the_front_of_its_triangles(tmp_path):
     p = part.positions[part.faces]
     assert (np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2] > 0).all()
     assert np.allclose(part.normals, [[0, 0, 1]] * 4)
+
+
+def test_no_output_overwrites_the_files_a_scene_files_gltf_names(tmp_path, capsys):
+    """`[scene] gltf` reads the glTF's files under the scene's policy: its texture is an
+    input of the scene, which neither `render -o` nor `convert -o` may overwrite."""
+    (tmp_path / "albedo.png").write_bytes(_png(np.full((2, 2, 3), 200)))
+    g = Gltf()
+    g.doc["images"], g.doc["textures"] = [{"uri": "albedo.png"}], [{"source": 0}]
+    mat = g.material(pbrMetallicRoughness={"baseColorTexture": {"index": 0}})
+    g.node(mesh=g.mesh(QUAD, QUAD_FACES, uvs=np.zeros((4, 2)), material=mat))
+    g.write(tmp_path / "m.gltf")
+    (tmp_path / "s.toml").write_text('[scene]\ngltf = "m.gltf"\n')
+    saved = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    assert main(["render", str(tmp_path / "s.toml"), "-o", str(tmp_path / "albedo.png"), "--width", "8",
+                 "--height", "6"]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+    assert main(["convert", str(tmp_path / "s.toml"), "-o", str(tmp_path / "m.gltf")]) == 2
+    assert "an input of the scene" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == saved
