@@ -36,7 +36,6 @@ __all__ = ["Document", "read_document", "GltfPrimitive", "GltfScene", "read_scen
 GLB_MAGIC, JSON_CHUNK, BIN_CHUNK = b"glTF", 0x4E4F534A, 0x004E4942
 COMPONENT_TYPES = {5120: "i1", 5121: "u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
 COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
-GLB_BUFFER, SPARSE_BUFFER = "ombrage:glb-binary-chunk", "ombrage:dense-sparse-accessors"
 # The extensions ombrage reads (docs/gltf.md); a file that requires any other one is refused.
 SUPPORTED_EXTENSIONS = ("KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_materials_specular",
                         "KHR_materials_ior", "KHR_texture_transform")
@@ -82,10 +81,10 @@ def read_document(src, warning) -> Document:
         if missing:
             raise MeshError(f"it requires the extension {cut(str(missing))}, which ombrage does not support (it "
                             f"reads {', '.join(SUPPORTED_EXTENSIONS)})", src.file)
-        buffers = _buffers(doc, binary, src, {})
+        buffers = _buffers(doc, binary, src)
         images = _images(doc, buffers, src, warning)
         _check_bufferless(doc, len(data) + sum(len(b) for b in buffers))
-        _densify_sparse(doc, buffers, {})
+        _densify_sparse(doc, buffers)
     except _Bad as e:
         raise MeshError(f"not a valid {kind} file ({e})", src.file) from None
     return Document(doc, buffers, images, src.file, kind)
@@ -178,16 +177,16 @@ def _named_file(uri: str, src, kind: str) -> bytes:
         raise MeshError(f"the file '{cut(uri)}' it refers to {why}", src.file) from None
 
 
-def _buffers(doc: dict, binary, src, resolver: dict) -> list:
-    """Every buffer's bytes (checked against its byteLength); each one is also put in
-    ``resolver`` under the URI the document then gives it."""
+def _buffers(doc: dict, binary, src) -> list:
+    """Every buffer's bytes (checked against its byteLength): the GLB's binary chunk, a
+    data: URI's or a file's."""
     out = []
     for i, buffer in enumerate(_list(doc, "buffers")):
         uri = buffer.get("uri")
         if uri is None:
             if i != 0 or binary is None:
                 raise _Bad(f"buffers[{i}] has no uri and there is no binary chunk for it")
-            data, uri = binary, GLB_BUFFER
+            data = binary
         elif not isinstance(uri, str):
             raise _Bad(f"buffers[{i}].uri must be a string")
         elif uri.startswith("data:"):
@@ -197,8 +196,6 @@ def _buffers(doc: dict, binary, src, resolver: dict) -> list:
         length = buffer.get("byteLength")
         if not isinstance(length, int) or isinstance(length, bool) or not 0 <= length <= len(data):
             raise _Bad(f"buffers[{i}].byteLength {cut(length)} does not fit its {len(data)} bytes")
-        buffer["uri"] = uri if not uri.startswith("data:") else f"ombrage:buffer-{i}"
-        resolver[buffer["uri"]] = data
         out.append(data)
     return out
 
@@ -291,10 +288,10 @@ def _check_bufferless(doc: dict, stored: int) -> None:
                 raise _Bad(f"accessors[{i}] claims {count} values with no data for them: the file ends early")
 
 
-def _densify_sparse(doc: dict, buffers: list, resolver: dict) -> None:
+def _densify_sparse(doc: dict, buffers: list) -> None:
     """Writes every sparse accessor out dense (its base values, zeros if it has none,
-    with the sparse values put at their indices) in one new buffer: trimesh ignores
-    ``sparse``, so it reads the values the file means."""
+    with the sparse values put at their indices) in one new buffer, once, when the file
+    is read: every later read of the accessor is then a plain one."""
     dense, views = bytearray(), doc.setdefault("bufferViews", [])
     for i, accessor in enumerate(_list(doc, "accessors")):
         sparse = accessor.get("sparse")
@@ -326,9 +323,8 @@ def _densify_sparse(doc: dict, buffers: list, resolver: dict) -> None:
         accessor.pop("sparse")
         accessor.update(bufferView=len(views) - 1, byteOffset=0)
     if dense:
-        doc.setdefault("buffers", []).append({"uri": SPARSE_BUFFER, "byteLength": len(dense)})
-        resolver[SPARSE_BUFFER] = bytes(dense)
-        buffers.append(resolver[SPARSE_BUFFER])
+        doc.setdefault("buffers", []).append({"byteLength": len(dense)})
+        buffers.append(bytes(dense))
 
 
 # --- accessors -------------------------------------------------------------------------
