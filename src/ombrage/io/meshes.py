@@ -293,6 +293,48 @@ def _obj_face(parts, line, tables, corners) -> None:
             k += 1
 
 
+# "f" lines whose corners are all of one form, positive indices: (pattern, numbers per
+# corner, the corner arrays (v, vt, vn) they go to)
+_UNIFORM_FACES = ((re.compile(r"\s*f(?:\s+\d+/\d+/\d+)+\s*"), 3, (0, 1, 2)),      # v/vt/vn
+                  (re.compile(r"\s*f(?:\s+\d+//\d+)+\s*"), 2, (0, 2)),            # v//vn
+                  (re.compile(r"\s*f(?:\s+\d+/\d+)+\s*"), 2, (0, 1)))             # v/vt
+
+
+class _FaceLines:
+    """"f" lines of per-corner indices of one uniform form ("v/vt/vn", "v//vn", "v/vt"),
+    kept until a line of another form (or the end, or 4096 lines) and then parsed
+    together by numpy into the corner arrays: twice as fast as ``_obj_face`` a line at a
+    time (docs/meshes.md). Any other line is read after a flush, so that the corners stay
+    in the file's order."""
+
+    def __init__(self, corners, file):
+        self.corners, self.file, self.lines, self.form = corners, file, [], None
+
+    def add(self, no: int, line: str) -> bool:
+        """Keeps the line and returns True if it is of a uniform form; else flushes and
+        returns False."""
+        form = next((f for f in _UNIFORM_FACES if f[0].fullmatch(line)), None)
+        if form is not self.form or len(self.lines) >= 4096:
+            self.flush()
+            self.form = form
+        if form is not None:
+            self.lines.append((no, line))
+        return form is not None
+
+    def flush(self) -> None:
+        if not self.lines:
+            return
+        _, per, columns = self.form
+        nums = np.array(" ".join(line for _, line in self.lines).replace("/", " ").replace("f", " ").split(),
+                        np.int64)
+        if nums.size and nums.max() > np.iinfo(np.int32).max:          # as array("i") says it, with the line
+            no = next(no for no, line in self.lines if max(map(int, re.findall(r"\d+", line))) >= 2 ** 31)
+            raise MeshError("bad 'f' line: an index too large", self.file, f"line {no}")
+        for k, column in enumerate(columns):
+            self.corners[column].frombytes(nums[k::per].astype(np.int32).tobytes())
+        self.lines = []
+
+
 def _parse_obj(src: _Source):
     """Stream the OBJ into compact arrays (no copy of the text is kept in memory)."""
     file = src.file
@@ -300,6 +342,7 @@ def _parse_obj(src: _Source):
     cv, ct, cn = (array("i") for _ in range(3))  # per corner: raw v / vt / vn numbers
     counts = array("i")  # per polygon: its number of corners
     runs, libs = [], []  # (first polygon, material name); mtllib names
+    faces = _FaceLines((cv, ct, cn), file)
     try:
         with src.text() as fh:
             for no, line in _obj_lines(fh):
@@ -316,9 +359,10 @@ def _parse_obj(src: _Source):
                         n = len(parts) - 1
                         if n < 3:
                             raise _FormatError(f"a face has {n} vertices, needs at least 3")
-                        if "/" not in line and "-" not in line:  # the common "f 1 2 3"
+                        if "/" not in line and "-" not in line:     # the common "f 1 2 3"
+                            faces.flush()
                             cv.extend(map(int, parts[1:]))
-                        else:
+                        elif not faces.add(no, line):
                             _obj_face(parts, line, (v, vt, vn), (cv, ct, cn))
                         counts.append(n)
                     elif key == "vt":
@@ -341,6 +385,7 @@ def _parse_obj(src: _Source):
                     what = e if isinstance(e, (_FormatError, OverflowError)) else (
                         "expected vertex indices (integers)" if key == "f" else "expected numbers")
                     raise MeshError(f"bad '{key}' line: {what}", file, f"line {no}") from None
+        faces.flush()
     except UnicodeDecodeError:
         _text(src, "OBJ")  # raises, naming the line
     if not counts:
@@ -379,8 +424,8 @@ def _read_obj(src: _Source) -> list[MeshPart]:
     extra = [None, None]  # uvs, normals per output vertex
     corner = idx[0]
     if idx[1] is not None or idx[2] is not None:  # split v used with several vt/vn
-        keys = np.stack([i for i in idx if i is not None], axis=1)
-        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+        uniq, inv = _unique_corners([i for i in idx if i is not None], [len(t) for t, i in zip(tables, idx)
+                                                                        if i is not None])
         first = np.r_[True, uniq[1:, 0] != uniq[:-1, 0]]  # one copy per v keeps its place
         slot = uniq[:, 0].copy()
         slot[~first] = nv + np.arange(np.count_nonzero(~first))
@@ -415,6 +460,23 @@ def _read_obj(src: _Source) -> list[MeshPart]:
         parts.append(_part(file, name or p.stem, positions[keep], f.reshape(-1, 3), pick[2],
                            pick[1], pick[0], materials.get(name)))
     return parts
+
+
+def _unique_corners(columns, sizes) -> tuple:
+    """np.unique(np.stack(columns, axis=1), axis=0, return_inverse=True) for index columns
+    in [0, size): the same rows, in the same (lexicographic) order, from one int64 key per
+    corner, (v * size_vt + vt) * size_vn + vn, where those keys fit (a 1-D unique is many
+    times faster than one over rows)."""
+    if float(np.prod([max(size, 1) for size in sizes], dtype=np.float64)) >= 2.0 ** 62:
+        return np.unique(np.stack(columns, axis=1), axis=0, return_inverse=True)
+    key = np.zeros(len(columns[0]), np.int64)
+    for column, size in zip(columns, sizes):
+        key = key * max(size, 1) + column
+    uniq_key, inv = np.unique(key, return_inverse=True)
+    uniq = np.empty((len(uniq_key), len(columns)), np.int64)
+    for k in range(len(columns) - 1, -1, -1):
+        uniq_key, uniq[:, k] = np.divmod(uniq_key, max(sizes[k], 1))
+    return uniq, inv
 
 
 _MTL_COLOURS = {"Ka": "ambient", "Kd": "diffuse", "Ks": "specular", "Ke": "emission"}
