@@ -6,6 +6,7 @@ Skipped, with the reason, where /usr/bin/chromium or the playwright package is m
 
 import base64
 import io
+import os
 import warnings
 from pathlib import Path
 
@@ -232,14 +233,16 @@ def test_latest_wins_under_a_burst_of_events(page):
     assert page.locator('input[type=number][name="objects[0].material.shininess"]').input_value() == "100"
 
 
-def test_compare_presets_and_screenshots(page):
-    page.screenshot(path=str(DOCS / "explorer.png"))
+def test_compare_presets_and_screenshots(page, tmp_path):
+    # the docs' pictures are refreshed on request only: a test run leaves the clone unchanged
+    shots = DOCS if os.environ.get("OMBRAGE_DOC_SCREENSHOTS") else tmp_path
+    page.screenshot(path=str(shots / "explorer.png"))
     n = frames(page)
     page.select_option("#compare-key", "render.shading")
     n = wait_idle(page, n)
     assert page.get_attribute("#view", "data-panels") == "3"
     assert page.inner_text("#compare-labels").count("render.shading") == 3
-    page.screenshot(path=str(DOCS / "explorer-compare.png"))
+    page.screenshot(path=str(shots / "explorer-compare.png"))
     page.select_option("#compare-key", "")
     n = wait_idle(page, n)
     page.select_option("#presets", "fig08_n_020")

@@ -67,3 +67,25 @@ def test_a_forked_child_runs_with_threads_of_its_own():
     if child.exitcode is None:                                 # hung: it waits for threads it has not
         child.kill()
     assert child.exitcode == 0 and queue.get(timeout=5) == 100
+
+
+@pytest.mark.parametrize("n", [1, 5, 80, 510])
+def test_dealt_tiles_give_every_chunk_its_share_of_the_work(n):
+    # tiles sorted by work, most first (as pipeline/raster.prepare sorts them): cut in order,
+    # the first chunk would hold the heaviest tiles; dealt, every chunk of parallel_for holds
+    # about as much work as any other
+    from ombrage.pipeline.parallel import chunk_count, dealt
+    previous = numba.get_num_threads()
+    numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+    try:
+        work = np.sort(np.random.default_rng(n).pareto(1.0, n))[::-1]
+        order = np.arange(n)
+        out = dealt(order)
+        assert sorted(out) == list(order)
+        chunks = chunk_count(n)
+        bounds = [n * c // chunks for c in range(chunks + 1)]
+        loads = [work[out[bounds[c]:bounds[c + 1]]].sum() for c in range(chunks)]
+        if chunks > 1:
+            assert max(loads) <= work[0] + sum(work) / chunks        # one heavy tile at most above the mean
+    finally:
+        numba.set_num_threads(previous)

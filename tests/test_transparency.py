@@ -192,10 +192,11 @@ def test_surfaces_only_compositing_equals_the_general_loop(max_layers):
     np.testing.assert_array_equal(plain.color, general.color)
 
 
-def test_an_all_transparent_frame_skips_the_opaque_pass_and_gives_the_same_image(monkeypatch):
-    # nothing opaque: rasterization returns blank Fragments without drawing, shading fills
-    # the background; the frame, its depth and every AOV equal those of the full passes
-    from ombrage.pipeline import raster
+def test_an_all_transparent_frame_draws_nothing_in_the_opaque_pass(monkeypatch):
+    # nothing opaque: the opaque pass bins no triangle (every tile is only filled with the
+    # background), and the layers alone make the frame; an opaque object out of view, which
+    # the opaque pass sets up and bins nowhere either, changes nothing
+    from ombrage.pipeline import opaque
     lights = [ombrage.AmbientLight(intensity=0.3), ombrage.PointLight(position=(0.5, 0.5, 2.0),
                                                                     halo=LightHalo(radius=0.4, intensity=0.5))]
     shiny = ombrage.Material(diffuse=(0.6, 0.3, 0.2), specular=(0.3, 0.3, 0.3), opacity=0.5)
@@ -203,26 +204,22 @@ def test_an_all_transparent_frame_skips_the_opaque_pass_and_gives_the_same_image
                quad(0.3, glass((0.0, 0.4, 0.8), 0.3), offset=(0.3, 0.1)),
                ombrage.SceneObject(primitives.sphere(0.3, 16, 9), ombrage.Material(halo=Halo(density=2.0)),
                                    translate=(-0.4, 0.3, 0.5))]
-    scene = ombrage.Scene(objects, lights, ORTHO, ombrage.RenderSettings(width=40, height=36, background=(0.1, 0.2, 0.3)))
+    settings = ombrage.RenderSettings(width=40, height=36, background=(0.1, 0.2, 0.3))
     aovs = ("depth", "normal", "emission", "ambient", "diffuse", "specular")
-    calls = []
-    blank = raster.Fragments.none
+    binned = []
+    prepare = opaque.prepare
 
-    def counted(width, height):
-        calls.append((width, height))
-        return blank(width, height)
+    def counted(*args, **kwargs):
+        raster = prepare(*args, **kwargs)
+        binned.append(len(raster.bins.items))
+        return raster
 
-    monkeypatch.setattr(raster.Fragments, "none", staticmethod(counted))
-    fast = ombrage.render(scene, aovs=aovs)
-    assert calls == [(40, 36)]                                      # the shortcut was taken
-
-    def drawn(width, height):                                       # the full passes, drawing nothing
-        frags = raster.Fragments.empty(width, height)
-        frags.face[:], frags.bary[:], frags.depth[:], frags.zndc[:] = -1, 0.0, np.inf, np.inf
-        return frags
-
-    monkeypatch.setattr(raster.Fragments, "none", staticmethod(drawn))
-    full = ombrage.render(scene, aovs=aovs)
+    monkeypatch.setattr(opaque, "prepare", counted)
+    fast = ombrage.render(ombrage.Scene(objects, lights, ORTHO, settings), aovs=aovs)
+    assert binned == [0]
+    away = ombrage.SceneObject(primitives.sphere(0.2, 8, 5), ombrage.Material(), translate=(50.0, 0.0, 0.0))
+    full = ombrage.render(ombrage.Scene(objects + [away], lights, ORTHO, settings), aovs=aovs)
+    assert binned == [0, 0]
     assert np.array_equal(fast.color, full.color) and np.array_equal(fast.depth, full.depth)
     for name in aovs[1:]:
         assert np.array_equal(fast.aovs[name], full.aovs[name]), name

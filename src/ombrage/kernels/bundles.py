@@ -74,8 +74,9 @@ class Bins(NamedTuple):
     start: np.ndarray           # (tiles + 1,) int64: tile k's triangles are items[start[k]:start[k + 1]]
     items: np.ndarray           # (N,) int32 triangle ids, in increasing order within a tile
     tiles_x: int                # tiles per row
-    order: np.ndarray           # (tiles,) int64 the tiles, most triangles first: threads taking them in
-                                # this order finish together (the image does not depend on it)
+    order: np.ndarray           # (tiles,) int64 the tiles in the order the threads take them: each
+                                # chunk its share of busy and idle tiles (pipeline/parallel.dealt;
+                                # the image does not depend on it)
 
 
 class Raster(NamedTuple):

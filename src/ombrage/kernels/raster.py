@@ -191,19 +191,24 @@ def draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf):
         a0, a1, a2 = edges[t, 0, 0] * SUBPIXEL, edges[t, 1, 0] * SUBPIXEL, edges[t, 2, 0] * SUBPIXEL
         b0, b1, b2 = edges[t, 0, 1] * SUBPIXEL, edges[t, 1, 1] * SUBPIXEL, edges[t, 2, 1] * SUBPIXEL
         e0, e1, e2 = row_edges(edges, bias, t, i0, j0)         # at the first row, then a row down each time
+        t32 = np.int32(t)
         for i in range(i0, i1 + 1):
             w0, w1, w2 = e0, e1, e2
             e0, e1, e2 = e0 + b0, e1 + b1, e2 + b2
             zrow = zb * (i * SUBPIXEL + HALF) + zc
             row = (i - ti0) * TILE - tj0
             for j in range(j0, j1 + 1):
-                # branch-free: a covered pixel's edge functions are all >= 0, and a nearer z wins
+                # a covered pixel's edge functions are all >= 0, and a strictly nearer z wins;
+                # written without a select on a loaded value, which the compiler turns into
+                # branches that mispredict on every short span (docs/performance.md)
                 z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)
                 q = np.uint64(row + j)
+                covered = (w0 | w1 | w2) >= 0
                 old = zbuf[q]
-                win = ((w0 | w1 | w2) >= 0) & (z < old)
-                zbuf[q] = z if win else old
-                tbuf[q] = t if win else tbuf[q]
+                win = -np.int32(covered & (z < old))          # all ones where it wins, else 0
+                zbuf[q] = min(z if covered else np.float32(np.inf), old)
+                t_old = tbuf[q]
+                tbuf[q] = t_old ^ ((t_old ^ t32) & win)
                 w0 += a0
                 w1 += a1
                 w2 += a2

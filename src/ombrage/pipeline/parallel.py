@@ -19,8 +19,9 @@ import threading
 from concurrent.futures import ThreadPoolExecutor, wait
 
 import numba
+import numpy as np
 
-__all__ = ["parallel_for"]
+__all__ = ["chunk_count", "dealt", "parallel_for"]
 
 CHUNKS_PER_THREAD = 8          # small enough chunks that uneven rows still balance
 
@@ -39,13 +40,30 @@ def _pool(threads: int) -> ThreadPoolExecutor:
         return pool
 
 
+def chunk_count(n: int, grain: int = 1) -> int:
+    """How many chunks ``parallel_for`` cuts range(n) into (1: it runs on the calling thread)."""
+    threads = numba.get_num_threads()
+    chunks = min(n // max(grain, 1), threads * CHUNKS_PER_THREAD)
+    return 1 if threads <= 1 or chunks < 2 else chunks
+
+
+def dealt(order: np.ndarray) -> np.ndarray:
+    """``order`` (most work first) dealt into parallel_for's chunks like cards: chunk c gets
+    order[c], order[c + chunks], ... So every chunk has its share of the heavy items and
+    of the light ones; cut in order, the first chunk held half the triangles of a frame,
+    and the thread that took it finished last (docs/performance.md)."""
+    chunks = chunk_count(len(order))
+    # the hands are as long as parallel_for's chunks, give or take one item: laid end to
+    # end, each chunk holds about one hand
+    return order if chunks == 1 else np.concatenate([order[c::chunks] for c in range(chunks)])
+
+
 def parallel_for(kernel, n: int, *args, grain: int = 1) -> None:
     """Calls ``kernel(lo, hi, *args)`` over chunks [lo, hi) covering range(n), of at least
     ``grain`` items each (a light kernel runs on the calling thread when n < 2 grain:
     handing it to the threads would cost more)."""
-    threads = numba.get_num_threads()
-    chunks = min(n // max(grain, 1), threads * CHUNKS_PER_THREAD)
-    if threads <= 1 or chunks < 2:
+    threads, chunks = numba.get_num_threads(), chunk_count(n, grain)
+    if chunks == 1:
         kernel(0, n, *args)
         return
     bounds = [n * c // chunks for c in range(chunks + 1)]

@@ -14,7 +14,7 @@ import numpy as np
 from ..kernels.bundles import Bins, FragmentBuffers, Raster, ScreenVertices, TriangleSetup
 from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, setup_triangles, snap_vertices
 from .clipping import RasterInput
-from .parallel import parallel_for
+from .parallel import dealt, parallel_for
 
 __all__ = ["Fragments", "prepare", "rasterize"]
 
@@ -93,7 +93,7 @@ def prepare(ri: RasterInput, width: int, height: int, cull_backfaces: bool, sele
     parallel_for(setup_triangles, n_t, screen, ri.tris, skip, width, height, cull_backfaces, setup)
     tiles_x, tiles_y = -(-width // TILE), -(-height // TILE)
     start, items = bin_triangles(setup.bbox, tiles_x, tiles_y)
-    order = np.argsort(-np.diff(start), kind="stable")
+    order = dealt(np.argsort(-np.diff(start), kind="stable"))
     return Raster(triangles=ri.triangles(), setup=setup,
                   bins=Bins(start=start, items=items, tiles_x=tiles_x, order=order))
 
