@@ -17,7 +17,8 @@ from .texture import Texture, checker, uv_grid
 
 _LAZY = {"render": (".renderer", "render"), "load_scene": (".io.scene_file", "load_scene"),
          "interpolation": (".interpolation", None), "primitives": (".primitives", None),
-         "explain": (".explain", "explain"), "explore": (".explore", "explore")}
+         "explain": (".explain", "explain"), "explore": (".explore", "explore"),
+         "animation": (".animation", None)}
 
 
 def __getattr__(name):
@@ -38,5 +39,5 @@ __all__ = [
     "AmbientLight", "PointLight", "DirectionalLight", "SpotLight", "AreaLight", "LightHalo", "Halo",
     "Texture", "checker", "uv_grid",
     "OmbrageError", "SceneError", "MeshError", "ImageError",
-    "load_scene", "render", "interpolation", "primitives", "explain", "explore", "__version__",
+    "load_scene", "render", "interpolation", "primitives", "explain", "explore", "animation", "__version__",
 ]

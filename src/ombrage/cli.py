@@ -54,8 +54,9 @@ def _parser() -> argparse.ArgumentParser:
     render = commands.add_parser("render", help="render a scene file or a bare mesh to an image",
                                  description="Render SCENE (.toml/.json) or MESH (.obj .ply .stl .off .glb .gltf; "
                                  "auto-framed, default lights) to OUT (.png, .npy or .exr). Flags override the file.")
-    render.add_argument("input", metavar="SCENE|MESH")
-    render.add_argument("-o", "--output", required=True, metavar="OUT", help="image file to write (.png, .npy, .exr)")
+    render.add_argument("input", metavar="SCENE|MESH", nargs="+", help="one input, or several with -o DIR/")
+    render.add_argument("-o", "--output", required=True, metavar="OUT",
+                        help="image file to write (.png, .npy, .exr), or a folder DIR/ (one PNG per input)")
     render.add_argument("--width", type=_positive_int, help="image width in pixels")
     render.add_argument("--height", type=_positive_int, help="image height in pixels")
     render.add_argument("--shading", choices=SHADINGS, help="flat, gouraud or phong")
@@ -67,6 +68,9 @@ def _parser() -> argparse.ArgumentParser:
                         help=f"also write these, comma-separated, as OUT-stem.NAME.suffix: {','.join(AOVS)}")
     render.add_argument("--alpha", action="store_true", help="write an alpha channel (coverage)")
     render.add_argument("--samples", type=int, choices=(1, 4, 9, 16), help="supersampling: samples per pixel")
+    from .cli_animate import add_job_flags
+    from .cli_animate import add_parser as add_animate
+    add_job_flags(render)
     figures = commands.add_parser("figures", help="render the course's figures into a gallery (PNG + index.html)",
                                   description="Render every figure of the course that can be rendered, each from "
                                   "its scene file (shipped with ombrage), into DIR with an index.html.")
@@ -74,26 +78,39 @@ def _parser() -> argparse.ArgumentParser:
     figures.add_argument("--only", default="", metavar="LIST", help="comma-separated figure ids, e.g. fig10,fig14")
     figures.add_argument("--width", type=_positive_int, help="override every figure's width (height keeps the aspect)")
     figures.add_argument("--list", action="store_true", help="list the figures and exit")
+    figures.add_argument("--quiet", action="store_true", help="no progress bar, no notices")
+    add_animate(commands)
     from .explore.cli import add_parser as add_explore
     add_explore(commands)
     return parser
 
 
 def _figures(args) -> None:
+    from .cli_animate import bar_for, notices
     from .gallery import build_gallery
+    from .progress import compile_notice
 
-    result = build_gallery(Path(args.output), only=[f.strip() for f in args.only.split(",") if f.strip()],
-                           width=args.width, list_only=args.list)
+    with bar_for(args, "figure", _say) as bar, compile_notice(bar.say, notices(args)):
+        result = build_gallery(Path(args.output), only=[f.strip() for f in args.only.split(",") if f.strip()],
+                               width=args.width, list_only=args.list, progress=bar)
     if args.list:
         print("\n".join(result))
 
 
 def _render(args) -> None:
+    from .cli_animate import notices, render_many
     from .errors import SceneError
     from .io.files import os_reason
     from .io.scene_file import load_scene
+    from .progress import compile_notice
     from .renderer import render
 
+    if len(args.input) > 1 or args.output.endswith(("/", os.sep)):
+        return render_many(args, _say)
+    if args.scheduler or args.workers:
+        raise SceneError("Dask renders many images: give several inputs and -o DIR/", where="--workers"
+                         if args.workers else "--scheduler")
+    args.input = args.input[0]
     out, source = Path(args.output), Path(args.input)
     aovs = list(dict.fromkeys(a.strip() for a in args.aov.split(",") if a.strip()))
     targets = [out] + [out.with_name(f"{out.stem}.{name}{out.suffix}") for name in aovs]
@@ -122,7 +139,8 @@ def _render(args) -> None:
         scene.render.width = overrides.pop("width", scene.render.width)
         scene.render.height = overrides.pop("height", scene.render.height)
         scene.frame_objects()
-    frame = render(scene, aovs=aovs, **overrides)
+    with compile_notice(_say, notices(args)):
+        frame = render(scene, aovs=aovs, **overrides)
     _check_finite(frame, out)
     _write_all(frame, out, aovs, args.bits, args.alpha)
 
@@ -373,6 +391,7 @@ def _main(argv) -> int:
     from .errors import OmbrageError
 
     subject = getattr(args, "input", None) or args.output
+    subject = subject[0] if isinstance(subject, list) else subject
     shown = set()
 
     def show(message, category, filename, lineno, file=None, line=None):
@@ -385,8 +404,10 @@ def _main(argv) -> int:
         warnings.simplefilter("always")
         warnings.showwarning = show
         try:
+            from .cli_animate import animate
             from .explore.cli import run as _explore
-            {"render": _render, "figures": _figures, "explore": _explore}[args.command](args)
+            {"render": _render, "figures": _figures, "explore": _explore,
+             "animate": lambda a: animate(a, _say)}[args.command](args)
             status = 0
         except OmbrageError as error:
             _say(f"error: {_one_line(error.line())}")
@@ -395,8 +416,8 @@ def _main(argv) -> int:
             named = f"{error.filename}: " if error.filename else f"{args.output}: cannot write: "
             _say(f"error: {_one_line(named + str(error.strerror or error))}")
             status = EXIT_BAD_INPUT
-        except KeyboardInterrupt:
-            _say("error: interrupted; nothing was written")
+        except KeyboardInterrupt as stop:             # a job's says what it kept (cli_animate.Interrupted)
+            _say(f"error: {getattr(stop, 'message', 'interrupted; nothing was written')}")
             status = EXIT_INTERRUPTED
         except MemoryError:
             _say(f"error: {subject}: not enough memory for this render")

@@ -28,6 +28,8 @@ specular_map, emission_map, opacity_map (an image file or a procedural table, se
 io/textures.py), texture_filter ("nearest", "bilinear", "trilinear"), texture_wrap
 ("repeat", "clamp", "mirror"); keys given override those of the mesh's own MTL/glTF
 material.
+``[animation]``: frames, fps, tracks (key, frames, values, interpolation) and orbit
+(degrees): checked here, read by ``ombrage.animation`` (docs/animation.md).
 
 Ranges where float64 and float32 cannot be right are errors with their reason: world
 coordinates (placed vertices, the camera, lights) at most 1e30 in magnitude and objects at
@@ -59,7 +61,7 @@ from .files import InputFiles
 from .meshes import load_mesh
 from .textures import texture_from_array, texture_from_file, texture_from_spec
 
-__all__ = ["load_scene", "scene_from_mesh", "read_document", "MESH_SUFFIXES"]
+__all__ = ["load_scene", "read_scene", "scene_from_mesh", "read_document", "MESH_SUFFIXES"]
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 
@@ -91,7 +93,7 @@ OBJECT_KEYS = {"mesh": str, "primitive": str, "fit": bool, "translate": VEC3, "r
 PRIMITIVE_KEYS = {name: {p: (int if isinstance(v.default, int) else float)
                          for p, v in inspect.signature(fn).parameters.items()}
                   for name, fn in PRIMITIVES.items()}
-TOP_KEYS = {"render": dict, "camera": dict, "lights": list, "objects": list}
+TOP_KEYS = {"render": dict, "camera": dict, "lights": list, "objects": list, "animation": dict}
 # (smallest, largest) value of each integer primitive parameter: enough faces to be a
 # shape, not so many that building the mesh exhausts memory.
 PRIMITIVE_INT_RANGE = {"segments": (3, 1024), "rings": (2, 1024), "divisions": (1, 1024), "subdivisions": (0, 7)}
@@ -239,12 +241,18 @@ def load_scene(path, *, confine=None) -> Scene:
     once links are resolved; a file outside is treated as a missing one (an error for
     what the scene file names and for glTF buffers, a warning for a mesh's MTL files and
     textures). Without it, relative names (upwards too) and absolute names work.
-    ``Scene.inputs`` lists every file read (docs/files.md).
+    ``Scene.inputs`` lists every file read (docs/files.md). An ``[animation]`` table is
+    checked too; the scene is the still one (``ombrage.animation.load`` reads the frames).
     """
+    return read_scene(path, confine=confine)[0]
+
+
+def read_scene(path, *, confine=None) -> tuple:
+    """(the scene, its ``ombrage.animation.Animation`` or None): ``load_scene``'s work."""
     path = Path(path)
     files = InputFiles(confine)
     if path.suffix.lower() in MESH_SUFFIXES:
-        return scene_from_mesh(path, files=files)
+        return scene_from_mesh(path, files=files), None
     if path.suffix.lower() not in (".toml", ".json"):
         raise SceneError(f"unknown file type {cut(path.suffix or '(none)')!r}: expected a scene (.toml, .json) "
                          f"or a mesh ({', '.join(MESH_SUFFIXES)})", str(path))
@@ -269,7 +277,12 @@ def load_scene(path, *, confine=None) -> Scene:
     scene.check()
     if not objects:
         warnings.warn(f"{path}: the scene has no objects: the image will be only the background", UserWarning)
-    return scene
+    animation = None
+    if "animation" in top:
+        from ..animation import from_table
+
+        animation = from_table(scene, top["animation"], str(path))
+    return scene, animation
 
 
 def _light(w: _Where, where: str, item):
