@@ -123,6 +123,7 @@ class Gallery:
     figures: list
     seconds: float
     width: int | None
+    animations: list = field(default_factory=list)      # animations.AnimationResult
 
     @property
     def checks(self) -> list:
@@ -149,10 +150,15 @@ def _select(only) -> list[Figure]:
 
 def listing() -> list[str]:
     """One line per figure: id, course section, English title, scene files."""
+    from .animations import ANIMATIONS, FOLDER
+
     lines = []
     for f in FIGURES:
         scenes = ", ".join(f"{s}.toml" for s in f.scenes) or "(plot only)"
         lines.append(f"{f.id:<13} §{f.section:<4} {f.title_en}: {scenes}")
+    for a in ANIMATIONS:
+        scenes = ", ".join(f"{FOLDER}/{s}.toml" for s in a.scenes)
+        lines.append(f"{a.id:<13} §{a.section:<4} {a.title_en} (animated): {scenes}")
     return lines
 
 
@@ -297,7 +303,8 @@ def _build_figure(fig: Figure, b: _Build) -> FigureResult:
     return result
 
 
-def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=None) -> Gallery | list[str]:
+def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=None,
+                  progress=None) -> Gallery | list[str]:
     """Renders the course's figures into ``folder``: FIG.png (panels side by side, with
     labels), panels/ (each panel exactly as ``ombrage render`` writes it), thumbs/,
     scenes/ (copies of the scene files and what they read) and index.html (captions in
@@ -306,13 +313,20 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
     only: figure ids (``--only``); width: every panel this wide, heights keeping their
     aspect (``--width``); list_only: only return the figure list (lines to print).
     source: the folder of the figure scenes (default: ``figures_folder()``, the package's).
+    progress: an object with ``start(total)`` and ``done()``, told of each figure.
+    The animated figures (animations.py) are GIFs: ID.gif.
     Returns a Gallery (its figures' results and checks). Raises SceneError for an
     unknown figure id or a scene file that cannot be rendered; a figure whose scene needs
     a key this version lacks, or a mesh that is not there, is skipped with a warning.
     """
-    figures = _select(only)
+    from .animations import ANIMATIONS
+
+    only = [o.strip() for o in (only.split(",") if isinstance(only, str) else only or ()) if o and o.strip()]
+    animated = [a for a in ANIMATIONS if not only or a.id in only]
+    still = [o for o in only if o not in {a.id for a in ANIMATIONS}]
+    figures = _select(still) if still or not only else []
     if list_only:
-        return [line for line in listing() if line.split()[0] in {f.id for f in figures}]
+        return [line for line in listing() if line.split()[0] in {f.id for f in figures} | {a.id for a in animated}]
     if width is not None and (isinstance(width, bool) or not isinstance(width, int) or width <= 0):
         raise SceneError(f"must be a positive integer, got {width!r}", where="--width")
     source = Path(source) if source is not None else figures_folder()
@@ -330,6 +344,8 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
     start = time.perf_counter()
     build = _Build(Renders(source, width), source, out, can_plot)
     results = []
+    if progress is not None:
+        progress.start(len(figures) + len(animated))
     for fig in figures:
         try:
             results.append(_build_figure(fig, build))
@@ -338,7 +354,10 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
                 raise
             warnings.warn(f"figure {fig.id} skipped: {error.line()}", UserWarning)
             results.append(FigureResult(fig, skipped=error.line()))
-    gallery = Gallery(out, results, time.perf_counter() - start, width)
+        if progress is not None:
+            progress.done()
+    moving = _build_animations(animated, build, progress)
+    gallery = Gallery(out, results, time.perf_counter() - start, width, moving)
     from .html import write_index
 
     write_index(gallery)
@@ -347,3 +366,18 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
         warnings.warn(f"{len(failed)} numeric check(s) failed: "
                       + "; ".join(f"{c.figure}: {c.name}: {c.message}" for c in failed), UserWarning)
     return gallery
+
+
+def _build_animations(animated, b: _Build, progress) -> list:
+    """The animated figures (animations.py), each a GIF."""
+    from .animations import build_animation
+
+    notes: list = []
+    results = []
+    for a in animated:
+        results.append(build_animation(a, b.source, b.out, b.renders.width,
+                                       lambda path, name: _copy_scene(b.source, name[:-len(".toml")],
+                                                                      b.out / "scenes", notes)))
+        if progress is not None:
+            progress.done()
+    return results

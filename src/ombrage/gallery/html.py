@@ -51,7 +51,8 @@ def page(gallery) -> str:
     h.append(f"<p>{len(rendered)} figure(s){size} en / in {gallery.seconds:.1f} s ; "
              f"contrôles numériques / numeric checks : {passed} / {len(checks)} OK.</p>\n")
     h.append("<nav>" + " ".join(f'<a href="#{escape(f.figure.id)}">{escape(f.figure.id)}</a>' for f in figs)
-             + "</nav>\n")
+             + "".join(f' <a href="#{escape(r.animated.id)}">{escape(r.animated.id)}</a>'
+                       for r in getattr(gallery, "animations", ())) + "</nav>\n")
     if checks:
         h.append("<h2 id=\"checks\">Contrôles numériques / Numeric checks</h2>\n<table>\n"
                  "<tr><th>figure</th><th>contrôle / check</th><th></th><th>mesure / measured</th></tr>\n")
@@ -92,6 +93,7 @@ def page(gallery) -> str:
             h.append(f"<p class=\"skipped\">{escape(note)}</p>\n")
         for c in f.checks:
             h.append(f"<p>{_status(c.status)} {escape(c.name)} : {escape(c.message)}</p>\n")
+    h.append(_animations(gallery))
     h.append("<p class=\"section\">Les commandes se lancent depuis ce dossier : <code>scenes/</code> contient les "
              "fichiers de scène et ce qu'ils lisent (maillages, textures). / Run the commands from this folder: "
              "<code>scenes/</code> holds the scene files and what they read (meshes, textures).</p>\n"
@@ -102,3 +104,24 @@ def page(gallery) -> str:
 def write_index(gallery) -> None:
     text = page(gallery)
     atomic_write(gallery.folder / "index.html", lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def _animations(gallery) -> str:
+    """The animated figures (GIFs), their captions, scene files and commands."""
+    h = []
+    for r in getattr(gallery, "animations", ()):
+        a = r.animated
+        h.append(f"<h2 id=\"{escape(a.id)}\">{escape(a.title_fr)} <small>/ {escape(a.title_en)} "
+                 "(animation)</small></h2>\n")
+        h.append(f"<p class=\"section\">Cours, section {escape(a.section)} : {escape(a.section_fr)} / "
+                 f"course section {escape(a.section)}: {escape(a.section_en)} "
+                 f"&middot; <code>ombrage figures --only {escape(a.id)}</code></p>\n")
+        h.append(f"<img class=\"figure\" src=\"{escape(r.image)}\" alt=\"{escape(a.title_en)}\">\n")
+        h.append(f"<p class=\"fr\" lang=\"fr\">{escape(a.caption_fr)}</p>\n")
+        h.append(f"<p class=\"en\" lang=\"en\">{escape(a.caption_en)}</p>\n<table>\n<tr><th>scène / scene</th>"
+                 "<th>ses images / its frames</th></tr>\n")
+        for link, command in zip(r.scene_links, r.commands):
+            h.append(f"<tr><td><a href=\"{escape(link)}\">{escape(link.rsplit('/', 1)[-1])}</a></td>"
+                     f"<td><code>{escape(command)}</code></td></tr>\n")
+        h.append("</table>\n")
+    return "".join(h)
