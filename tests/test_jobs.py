@@ -447,8 +447,8 @@ def test_figures_report_progress(tmp_path):
     with Image.open(tmp_path / "g" / "anim_shininess.gif") as gif:
         assert gif.n_frames == 48
     page = (tmp_path / "g" / "index.html").read_text()
-    assert 'src="anim_shininess.gif"' in page and "ombrage animate scenes/anim_shininess.toml" in page
-    assert (tmp_path / "g" / "scenes" / "anim_shininess.toml").is_file()
+    assert 'src="anim_shininess.gif"' in page and "ombrage animate scenes/animated/anim_shininess.toml" in page
+    assert (tmp_path / "g" / "scenes" / "animated" / "anim_shininess.toml").is_file()
 
 
 def test_the_gallery_s_animated_scenes_animate(tmp_path, capsys):
@@ -478,3 +478,22 @@ def test_no_dask_is_one_clear_line(tmp_path, scene, capsys, monkeypatch):
     assert status == 2
     assert err == 'error: --workers: needs Dask: pip install "ombrage[dask]" (the dask and distributed packages)\n'
     assert not (tmp_path / "f").exists()
+
+
+@pytest.mark.parametrize("flags", [[], ["--alpha"], ["--bits", "16"]])
+def test_every_format_of_a_frame_is_ombrage_render_s(tmp_path, scene, capsys, flags):
+    from ombrage.io.scene_writer import write_scene
+
+    out = tmp_path / "f"
+    assert cli(capsys, "animate", scene, "-o", f"{out}/", "--frames", "3", *flags) == (0, "")
+    still = write_scene(A.load(scene).scene_at(3), scene.with_name("still3.toml"))
+    assert cli(capsys, "render", still, "-o", tmp_path / "still3.png", *flags) == (0, "")
+    assert (out / "0003.png").read_bytes() == (tmp_path / "still3.png").read_bytes()
+
+
+def test_a_scene_without_animation_is_one_frame_and_says_so(tmp_path, capsys):
+    path = tmp_path / "still.toml"
+    path.write_text(SCENE.split("[animation]")[0].replace('texture = "tex.png"', ""))
+    status, err = cli(capsys, "animate", path, "-o", f"{tmp_path / 'f'}/")
+    assert status == 0 and frames_of(tmp_path / "f").keys() == {"0000.png"}
+    assert err == f"warning: {path}: nothing is animated (no [animation] tracks, no orbit): every frame is the still scene\n"

@@ -12,6 +12,7 @@ import dataclasses
 import os
 import shutil
 import sys
+import warnings
 from pathlib import Path
 
 from .errors import SceneError, cut
@@ -179,6 +180,9 @@ def animate(args, say) -> None:
         raise SceneError("an animation is a scene file (.toml or .json) with an [animation] table", str(source))
     cluster = _cluster(args)
     animation = anim.load(source)
+    if not animation.tracks and animation.orbit is None:
+        warnings.warn(f"{source}: nothing is animated (no [animation] tracks, no orbit): every frame is the "
+                      "still scene", UserWarning)
     animation.scene = _with_overrides(animation.scene, _overrides(args), reframe=False)
     start, stop = _frames(args.frames, animation.frames)
     job = animation_job(animation, start, stop, Output(".png", args.bits, args.alpha))

@@ -48,7 +48,7 @@ ANIMATIONS: tuple[Animated, ...] = (
         "Figure 8's sphere under a point light while Phong's exponent n goes from 1 to 200 (about geometrically). "
         "The highlight p_s I_l max(0, R.V)^n shrinks and sharpens: its brightest pixel stays p_s I_l (where R = V), "
         "only its spread changes.",
-        (("n", "anim_shininess"),),
+        (("Phong", "anim_shininess"),),
         caption_key="objects[0].material.shininess", caption_format="n = {:.1f}",
     ),
     Animated(

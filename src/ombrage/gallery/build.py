@@ -370,14 +370,17 @@ def build_gallery(folder: Path, only=(), width=None, list_only=False, *, source=
 
 def _build_animations(animated, b: _Build, progress) -> list:
     """The animated figures (animations.py), each a GIF."""
-    from .animations import build_animation
+    from .animations import FOLDER, build_animation
 
     notes: list = []
     results = []
+
+    def copy(path: Path, name: str) -> str:                 # into scenes/animated/, as in the package
+        _copy_scene(b.source / FOLDER, path.stem, b.out / "scenes" / FOLDER, notes)
+        return f"scenes/{FOLDER}/{path.stem}.toml"
+
     for a in animated:
-        results.append(build_animation(a, b.source, b.out, b.renders.width,
-                                       lambda path, name: _copy_scene(b.source, name[:-len(".toml")],
-                                                                      b.out / "scenes", notes)))
+        results.append(build_animation(a, b.source, b.out, b.renders.width, copy))
         if progress is not None:
             progress.done()
     return results

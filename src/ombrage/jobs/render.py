@@ -1,7 +1,8 @@
 """Rendering one task to the bytes of its file, here or on a worker.
 
 ``image_bytes`` is what both do: the frame's scene (the still scene with the task's
-changes), rendered, written by ``Frame.save`` as ``ombrage render`` writes it, read back.
+changes), rendered, encoded as ``ombrage render`` writes it (an 8-bit PNG in memory; other
+formats written by ``Frame.save`` to a scratch file and read back).
 A worker first rebuilds the still scene from its ``Bundle`` (``WorkerScenes``): the files
 laid out in a private temporary folder as they are on the client, the scene file loaded
 from there (confined to it: a worker reads nothing else), the folder removed; the loaded
@@ -10,6 +11,7 @@ scenes are kept (a few, the latest used), so an animation's mesh is parsed once 
 
 from __future__ import annotations
 
+import io
 import os
 import shutil
 import tempfile
@@ -40,6 +42,8 @@ def image_bytes(scene, task: Task, output: Output, threads: int | None = None, s
             raise
         raise label_error(error, task.label, scene.source) from None
     _zero_non_finite(frame, task)
+    if output.suffix == ".png" and output.bits == 8:
+        return _png8(frame, output.alpha)
     folder = tempfile.mkdtemp(prefix="ombrage-frame-", dir=scratch)
     try:
         path = Path(folder) / f"frame{output.suffix}"
@@ -47,6 +51,20 @@ def image_bytes(scene, task: Task, output: Output, threads: int | None = None, s
         return path.read_bytes()
     finally:
         shutil.rmtree(folder, ignore_errors=True)
+
+
+def _png8(frame, alpha: bool) -> bytes:
+    """The bytes ``Frame.save`` writes to an 8-bit PNG (io/images.write_image: the same
+    ``to_bytes``, the same Pillow call), made in memory: no scratch file to write and sync
+    (tests/test_animation.py and test_jobs.py compare them with ``ombrage render``'s)."""
+    from PIL import Image
+
+    from ..io.images import to_bytes
+
+    pixels = frame.rgba() if alpha else frame.color[..., :3]
+    buffer = io.BytesIO()
+    Image.fromarray(to_bytes(pixels, frame.encoding)).save(buffer, format="PNG")
+    return buffer.getvalue()
 
 
 def _zero_non_finite(frame, task: Task) -> None:

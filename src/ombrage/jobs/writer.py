@@ -204,26 +204,28 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
+# The signals that stop a program (the command line handles them as Ctrl-C: cli.STOP_SIGNALS)
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT", "SIGALRM",
+                                                        "SIGUSR1", "SIGUSR2", "SIGXCPU") if hasattr(signal, name))
+
+
 @contextlib.contextmanager
 def _signals_deferred():
-    """Holds back the signals that have a Python handler (Ctrl-C, and those the command
-    line handles) until the block is done, then hands the first one to its handler."""
+    """Holds back the stop signals that have a Python handler (Ctrl-C's, the command
+    line's) until the block is done, then hands each that came to its handler, in order."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     pending = []
     handlers = {}
-    for sig in signal.valid_signals():
+    for sig in STOP_SIGNALS:
         handler = signal.getsignal(sig)
         if callable(handler):
-            try:
-                handlers[sig] = signal.signal(sig, lambda signum, frame: pending.append(signum))
-            except (OSError, ValueError):
-                continue
+            handlers[sig] = signal.signal(sig, lambda signum, frame: pending.append(signum))
     try:
         yield
     finally:
         for sig, handler in handlers.items():
             signal.signal(sig, handler)
-        if pending:
-            handlers[pending[0]](pending[0], None)
+        for sig in dict.fromkeys(pending):
+            handlers[sig](sig, None)
