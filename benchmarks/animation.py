@@ -135,9 +135,12 @@ class HandCluster:
         quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         self.processes = [subprocess.Popen(dask + ["scheduler", "--host", "127.0.0.1", "--port", "0",
                                                    "--no-dashboard", "--scheduler-file", str(file)], **quiet)]
-        while not file.exists():
-            time.sleep(0.05)
-        self.address = json.loads(file.read_text())["address"]
+        while True:                                   # the file once it is there and whole
+            try:
+                self.address = json.loads(file.read_text())["address"]
+                break
+            except (OSError, ValueError, KeyError):
+                time.sleep(0.05)
         self.processes += [subprocess.Popen(dask + ["worker", self.address, "--nthreads", "1", "--no-dashboard",
                                                     "--host", "127.0.0.1"], **quiet) for _ in range(workers)]
         from distributed import Client

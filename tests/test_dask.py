@@ -69,6 +69,18 @@ degrees = 90.0
 """
 
 
+def scheduler_address(file: Path, timeout: float = 60) -> str:
+    """The address in the scheduler's file, once it is there and whole."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            return json.loads(file.read_text())["address"]
+        except (OSError, ValueError, KeyError):
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.1)
+
+
 class Cluster:
     """``dask scheduler`` and ``dask worker`` processes on 127.0.0.1 (stopped by ``close``)."""
 
@@ -79,10 +91,7 @@ class Cluster:
         self.scheduler = subprocess.Popen(dask + ["scheduler", "--host", "127.0.0.1", "--port", "0",
                                                   "--no-dashboard", "--scheduler-file", str(self.file)],
                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-        deadline = time.monotonic() + 60
-        while not self.file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        self.address = json.loads(self.file.read_text())["address"]
+        self.address = scheduler_address(self.file)
         self.workers = [subprocess.Popen(dask + ["worker", self.address, "--nthreads", "1", "--no-nanny",
                                                  "--no-dashboard", "--host", "127.0.0.1"],
                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)

@@ -497,3 +497,11 @@ def test_a_scene_without_animation_is_one_frame_and_says_so(tmp_path, capsys):
     status, err = cli(capsys, "animate", path, "-o", f"{tmp_path / 'f'}/")
     assert status == 0 and frames_of(tmp_path / "f").keys() == {"0000.png"}
     assert err == f"warning: {path}: nothing is animated (no [animation] tracks, no orbit): every frame is the still scene\n"
+
+
+def test_no_imageio_ffmpeg_is_one_clear_line_before_any_frame(tmp_path, scene, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)                 # import fails
+    status, err = cli(capsys, "animate", scene, "-o", tmp_path / "a.mp4")
+    assert status == 2 and err == (f"error: {tmp_path / 'a.mp4'}: writing .mp4 needs imageio-ffmpeg: pip install "
+                                   "\"ombrage[video]\" (or write a .gif or a folder)\n")
+    assert list(tmp_path.iterdir()) == [scene.parent]

@@ -160,7 +160,7 @@ def _protected(scenes) -> list:
 def animate(args, say) -> None:
     """``ombrage animate``."""
     from . import animation as anim
-    from .io.video import VIDEO_SUFFIXES
+    from .io.video import VIDEO_MISSING, VIDEO_SUFFIXES
     from .jobs import Output, animation_job
 
     source, out = Path(args.input), Path(args.output)
@@ -176,6 +176,11 @@ def animate(args, say) -> None:
         raise SceneError("is a directory, not a video file", str(out))
     if not folder and not out.parent.is_dir():
         raise SceneError(f"the output folder {str(out.parent)!r} does not exist", str(out))
+    if suffix == ".mp4" and not folder:
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:                       # before rendering anything
+            raise SceneError(VIDEO_MISSING, str(out)) from None
     if source.suffix.lower() not in (".toml", ".json"):
         raise SceneError("an animation is a scene file (.toml or .json) with an [animation] table", str(source))
     cluster = _cluster(args)
