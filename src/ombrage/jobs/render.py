@@ -59,11 +59,8 @@ def _png8(frame, alpha: bool) -> bytes:
     (tests/test_animation.py and test_jobs.py compare them with ``ombrage render``'s)."""
     from PIL import Image
 
-    from ..io.images import to_bytes
-
-    pixels = frame.rgba() if alpha else frame.color[..., :3]
     buffer = io.BytesIO()
-    Image.fromarray(to_bytes(pixels, frame.encoding)).save(buffer, format="PNG")
+    Image.fromarray(frame.image(alpha=alpha)).save(buffer, format="PNG")
     return buffer.getvalue()
 
 
@@ -73,6 +70,7 @@ def _zero_non_finite(frame, task: Task) -> None:
     if bad.any():
         warnings.warn(f"{task.name}: {int(bad.any(axis=-1).sum())} colour pixels were not finite (a bug in "
                       "ombrage): written as 0", UserWarning)
+        frame.color = frame.color.copy()      # the renderer's colour is read-only (Frame.image8)
         frame.color[bad] = 0.0
 
 
