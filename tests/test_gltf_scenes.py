@@ -513,3 +513,25 @@ def test_no_output_overwrites_the_files_a_scene_files_gltf_names(tmp_path, capsy
     assert main(["convert", str(tmp_path / "s.toml"), "-o", str(tmp_path / "m.gltf")]) == 2
     assert "an input of the scene" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == saved
+
+
+def test_many_inputs_keep_a_gltfs_camera_at_another_size(tmp_path):
+    """`ombrage render a.gltf b.gltf -o DIR/ --width W` renders each through its author's
+    camera (`--camera` too), as one input does; only an auto-framed scene is framed anew."""
+    g = Gltf()
+    g.node(mesh=g.mesh(QUAD, QUAD_FACES))
+    g.doc["cameras"] = [{"name": "front", "type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.1}},
+                        {"name": "far", "type": "perspective", "perspective": {"yfov": 0.3, "znear": 0.1}}]
+    g.node(camera=0, translation=[0.3, 0, 3])
+    g.node(camera=1, translation=[0, 0.2, 9])
+    a = g.write(tmp_path / "a.gltf")
+    b = tmp_path / "b.gltf"
+    b.write_text(a.read_text())
+    out = tmp_path / "out"
+    assert main(["render", str(a), str(b), "-o", f"{out}/", "--camera", "far", "--width", "40", "--height",
+                 "30"]) == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        want = ombrage.render(ombrage.load_scene(a, camera="far"), width=40, height=30).image()
+    for name in ("a.png", "b.png"):
+        assert np.array_equal(np.asarray(Image.open(out / name)), want)
