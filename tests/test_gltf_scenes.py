@@ -535,3 +535,24 @@ def test_many_inputs_keep_a_gltfs_camera_at_another_size(tmp_path):
         want = ombrage.render(ombrage.load_scene(a, camera="far"), width=40, height=30).image()
     for name in ("a.png", "b.png"):
         assert np.array_equal(np.asarray(Image.open(out / name)), want)
+
+
+@pytest.mark.parametrize("sampler, want", [
+    ({"minFilter": 9987, "magFilter": 9729}, ("trilinear", "repeat")),           # LINEAR_MIPMAP_LINEAR
+    ({"minFilter": 9984}, ("trilinear", "repeat")),                              # NEAREST_MIPMAP_NEAREST
+    ({"minFilter": 9729, "wrapS": 33648, "wrapT": 33648}, ("bilinear", "mirror")),
+    ({"minFilter": 9728, "wrapS": 33071, "wrapT": 33071}, ("nearest", "clamp")),
+    ({"magFilter": 9728}, ("nearest", "repeat")),
+    ({}, ("trilinear", "repeat")),
+])
+def test_samplers_map_onto_filters_and_wraps(tmp_path, sampler, want):
+    """docs/gltf.md's sampler rows: a mipmapped minification filter is trilinear, LINEAR
+    bilinear, NEAREST nearest; without one, magFilter NEAREST is nearest; wraps by name."""
+    g = Gltf()
+    g.doc["images"] = [{"bufferView": g.view(_png(np.full((2, 2, 3), 128))), "mimeType": "image/png"}]
+    g.doc["samplers"] = [sampler]
+    g.doc["textures"] = [{"source": 0, "sampler": 0}]
+    mat = g.material(pbrMetallicRoughness={"baseColorTexture": {"index": 0}})
+    g.node(mesh=g.mesh(QUAD, QUAD_FACES, uvs=np.zeros((4, 2)), material=mat))
+    texture = load_mesh(g.write(tmp_path / "s.gltf"))[0].material["texture"]
+    assert (texture.filter, texture.wrap) == want
