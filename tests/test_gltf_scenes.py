@@ -556,3 +556,20 @@ def test_samplers_map_onto_filters_and_wraps(tmp_path, sampler, want):
     g.node(mesh=g.mesh(QUAD, QUAD_FACES, uvs=np.zeros((4, 2)), material=mat))
     texture = load_mesh(g.write(tmp_path / "s.gltf"))[0].material["texture"]
     assert (texture.filter, texture.wrap) == want
+
+
+def test_texture_transform_rotation_turns_uvs_as_implementations_do(tmp_path):
+    """KHR_texture_transform's rotation r: u' = cos r u + sin r v, v' = -sin r u + cos r v in
+    glTF's UV space (v down), as Blender, Babylon.js, three.js and assimp read it (the GLSL
+    listing of the extension is transposed: KhronosGroup/glTF#1563)."""
+    g = Gltf()
+    g.doc["extensionsUsed"] = ["KHR_texture_transform"]
+    g.doc["images"] = [{"bufferView": g.view(_png(np.full((2, 2, 3), 128))), "mimeType": "image/png"}]
+    g.doc["textures"] = [{"source": 0}]
+    turn = {"KHR_texture_transform": {"rotation": np.pi / 2, "offset": [0.25, 0.5]}}
+    mat = g.material(pbrMetallicRoughness={"baseColorTexture": {"index": 0, "extensions": turn}})
+    uv = np.array([[1, 0], [0, 1], [0, 0], [0.5, 0.5]], np.float32)
+    g.node(mesh=g.mesh(QUAD, QUAD_FACES, uvs=uv, material=mat))
+    part = load_mesh(g.write(tmp_path / "t.gltf"))[0]
+    turned = np.column_stack([uv[:, 1], -uv[:, 0]]) + [0.25, 0.5]        # (v, -u) at r = pi/2, then T
+    assert np.allclose(part.uvs, np.column_stack([turned[:, 0], 1 - turned[:, 1]]), atol=1e-7)
