@@ -14,7 +14,7 @@ def sample(tex, uv, rho=None):
     pack = pack_textures([tex])
     uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
     out = np.empty((len(uv), 4))
-    sample_many(pack.texels, pack.levels, pack.info, 0, uv, np.ones(len(uv)) if rho is None else rho, out)
+    sample_many(pack, 0, uv, np.ones(len(uv)) if rho is None else rho, out)
     return out
 
 

@@ -111,7 +111,7 @@ def _render(args) -> None:
                                                "samples") if getattr(args, k) is not None}
     try:                                          # before framing or allocating anything
         settings = dataclasses.replace(scene.render, **overrides).validated()
-        _check_memory(settings, aovs, out.suffix.lower(), scene_texels(scene))
+        _check_memory(settings, aovs, out.suffix.lower(), scene_textures(scene))
     except SceneError as error:
         key = error.where.rpartition(".")[2]
         size = ("width", "height", "samples")
@@ -177,11 +177,13 @@ BYTES_PER_NORMAL_SAMPLE = 150  # --aov normal: interpolated normals (197 - 45 at
 BYTES_PER_COMPONENT_SAMPLE = 56  # any of emission, ambient, diffuse, specular: all four at once
 BYTES_PER_OUTPUT_PIXEL = {".png": 36, ".exr": 36, ".npy": 12}  # encoding the image (PNG 31, .npy 11)
 BYTES_PER_DEPTH_PIXEL = {".png": 14, ".exr": 14, ".npy": 4}   # --aov depth, normalised for a PNG (12)
-# Textures: every texel of every texture costs this much more while a frame is rendered
-# (RGBA float32 levels, packed for the kernels; measured 16-67 bytes a texel, 1000^2 and
-# 3000^2 PNG textures, grey to RGBA, nearest to trilinear). To be lowered when the kernels
-# store texels compactly.
-BYTES_PER_TEXEL = 70
+# Textures: a loaded texture holds its texels once, compactly (4 bytes a texel for an 8-bit
+# image, 8 for a 16-bit one, 16 for a float one: texture.py), already in memory when the
+# check runs. A frame adds what texture.pack_bytes counts, exactly from the sizes: the
+# mipmaps of a trilinear texture the first time (float32 RGBA, 16/3 bytes a texel of level 0),
+# their scratch strips, and the largest texture moved when a frame's several textures are
+# gathered into one buffer (once). Measured (tests/test_robustness.py, docs/performance.md):
+# the estimate is 1.0-1.3 times the peak.
 
 
 def _available_memory() -> int | None:
@@ -203,9 +205,10 @@ def _available_memory() -> int | None:
     return avail
 
 
-def memory_estimate(settings, aovs, suffix: str = ".png", texels: int = 0) -> int:
+def memory_estimate(settings, aovs, suffix: str = ".png", texture_bytes: int = 0) -> int:
     """Bytes a render of ``settings`` (checked) with ``aovs`` written as ``suffix`` needs
-    beyond what the loaded scene holds: at least its measured peak (see the constants)."""
+    beyond what the loaded scene holds: at least its measured peak (see the constants);
+    ``texture_bytes``: what its textures add (texture.pack_bytes)."""
     samples = settings.width * settings.height * settings.samples
     pixels = settings.width * settings.height
     per_sample = BYTES_PER_SAMPLE
@@ -216,30 +219,33 @@ def memory_estimate(settings, aovs, suffix: str = ".png", texels: int = 0) -> in
     per_pixel = BYTES_PER_OUTPUT_PIXEL.get(suffix, max(BYTES_PER_OUTPUT_PIXEL.values()))
     if "depth" in aovs:
         per_pixel += BYTES_PER_DEPTH_PIXEL.get(suffix, max(BYTES_PER_DEPTH_PIXEL.values()))
-    return samples * per_sample + pixels * per_pixel + texels * BYTES_PER_TEXEL
+    return samples * per_sample + pixels * per_pixel + texture_bytes
 
 
-def scene_texels(scene) -> int:
-    """The texels of every texture of the scene's materials (each texture counted once)."""
+def scene_textures(scene) -> list:
+    """Every texture of the scene's materials, each once."""
     seen = {}
     for obj in scene.objects:
         for texture in obj.material.maps():
             if texture is not None:
-                seen[id(texture)] = texture.data.shape[0] * texture.data.shape[1]
-    return sum(seen.values())
+                seen[id(texture)] = texture
+    return list(seen.values())
 
 
-def _check_memory(settings, aovs, suffix: str = ".png", texels: int = 0) -> None:
+def _check_memory(settings, aovs, suffix: str = ".png", textures=()) -> None:
     """Refuse, before allocating anything, a render bigger than the memory left."""
     from .errors import SceneError
+    from .texture import pack_bytes
 
-    need = memory_estimate(settings, aovs, suffix, texels)
+    texture_bytes = pack_bytes(list(textures))
+    need = memory_estimate(settings, aovs, suffix, texture_bytes)
     avail = _available_memory()
     if avail is not None and need > avail:
         size = f"{settings.width}x{settings.height}"
         if settings.samples > 1:
             size += f" with {settings.samples} samples per pixel"
-        if texels:
+        if texture_bytes:
+            texels = sum(h * w for h, w in {id(t.texels): t.shape for t in textures}.values())
             size += f" and {texels / 1e6:.1f} million texels of textures"
         raise SceneError(f"{size} would need about {need / 2**30:.1f} GiB of memory, but only "
                          f"{max(avail, 0) / 2**30:.1f} GiB is available", where="render.width")

@@ -435,7 +435,7 @@ def _maps(ctx: _Context, obj, m: int, f: int, corners, w, i: int, j: int) -> dic
             rho = uv_footprint(geo.clip, geo.uv, a, b, c, x_ndc, y_ndc, ctx.width, ctx.height,
                                int(pack.levels[0, 2]), int(pack.levels[0, 1]))
         rgba = np.zeros((1, 4))
-        sample_many(pack.texels, pack.levels, pack.info, 0, uv[None].astype(np.float64), np.array([rho]), rgba)
+        sample_many(pack, 0, uv[None].astype(np.float64), np.array([rho]), rgba)
         rgba = rgba[0]
         out["samples"][slot] = _vec(rgba)
         if slot == "texture":

@@ -46,10 +46,14 @@ T_FILTER = 2            # NEAREST, BILINEAR or TRILINEAR
 T_WRAP = 3              # REPEAT, CLAMP or MIRROR
 T_HAS_ALPHA = 4         # 0: alpha is 1 everywhere, never read
 TEXTURE_COLUMNS = 5
-LV_OFFSET = 0           # index of the level's first texel in ``texels``
+LV_OFFSET = 0           # index of the level's first texel (its red) in the array of its storage
 LV_HEIGHT = 1
 LV_WIDTH = 2
-LEVEL_COLUMNS = 3
+LV_STORAGE = 3          # STORED_FLOAT (values in ``floats``), STORED_BYTE (codes in ``bytes8``), STORED_WORD (``words16``)
+LV_COLOUR_TABLE = 4     # codes: index in ``tables`` of the value of colour code 0 (-1: values)
+LV_ALPHA_TABLE = 5      # codes: of alpha code 0
+LEVEL_COLUMNS = 6
+STORED_FLOAT, STORED_BYTE, STORED_WORD = 0, 1, 2
 NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 REPEAT, CLAMP, MIRROR = 0, 1, 2
 

@@ -20,7 +20,8 @@ import numpy as np
 
 from ..errors import ImageError
 
-__all__ = ["encode_srgb", "to_bytes", "write_image", "atomic_write", "IMAGE_SUFFIXES"]
+__all__ = ["encode_srgb", "decode_srgb", "to_bytes", "write_image", "atomic_write", "read_image", "read_texels",
+           "code_values", "IMAGE_SUFFIXES"]
 
 IMAGE_SUFFIXES = (".png", ".npy", ".exr")
 
@@ -247,8 +248,22 @@ def decode_srgb(encoded: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
 
 
-def read_image(path, srgb: bool = False, files=None) -> np.ndarray:
-    """An image file as (H, W, C) float32 in [0, 1], row 0 = top; C = 1 to 4.
+@functools.cache
+def code_values(bits: int, srgb: bool) -> np.ndarray:
+    """(2, 2**bits) float32, read-only: the linear value of each code of a ``bits``-bit image
+    file, the colour row (decoded from sRGB if ``srgb``) then the alpha row (always linear).
+    Code k is k / (2**bits - 1) in float64 (and decode_srgb of it), rounded to float32: the
+    values ``read_image`` gives (tests/test_texture.py checks the table against that formula)."""
+    linear = np.arange(1 << bits, dtype=np.float64) / float((1 << bits) - 1)
+    table = np.stack([decode_srgb(linear) if srgb else linear, linear]).astype(np.float32)
+    table.flags.writeable = False
+    return table
+
+
+def read_texels(path, srgb: bool = False, files=None):
+    """An image file as a texture's ``Texels`` (texture.py), decoded once: 8-bit images as
+    uint8 codes, 16-bit grey ones as uint16 codes, each read through ``code_values``; 32-bit
+    integer and float images as float32 values. Row 0 = top.
 
     ``srgb``: the file's colour channels are sRGB-encoded, decode them to linear (alpha
     is always linear). Corrupt files and decompression bombs (beyond Pillow's pixel
@@ -259,21 +274,24 @@ def read_image(path, srgb: bool = False, files=None) -> np.ndarray:
 
     path = Path(path)
     with (files or InputFiles()).open(path, "image file", ImageError) as fh:
-        data = decode_image(fh, str(path))
-    if data.size == 0:
-        raise ImageError("the image has no pixels", file=str(path))
-    if not np.all(np.isfinite(data)):
-        raise ImageError("the image has non-finite (NaN or infinite) values", file=str(path))
-    if srgb:
-        colour = 1 if data.shape[2] <= 2 else 3
-        data[..., :colour] = decode_srgb(data[..., :colour])
-    return data.astype(np.float32)
+        return decode_texels(fh, str(path), srgb)
 
 
-def decode_image(source, name: str) -> np.ndarray:
-    """(H, W, C) float64 in [0, 1] of an image file's bytes (a path, a binary file or a
-    ``BytesIO``): ImageError naming ``name`` for a corrupt file or a decompression bomb
-    (an image of more than Pillow's ``MAX_IMAGE_PIXELS``, whatever its size on disk)."""
+def read_image(path, srgb: bool = False, files=None) -> np.ndarray:
+    """An image file as (H, W, C) float32 in [0, 1] (float images: as they are), row 0 =
+    top; C = 1 to 4: the values of ``read_texels`` (its arguments and errors)."""
+    return read_texels(path, srgb, files).values()
+
+
+_8_BIT = {"L": "L", "LA": "LA", "RGB": "RGB", "RGBA": "RGBA", "1": "L"}    # else converted to RGBA
+_16_BIT = ("I;16", "I;16B", "I;16L")
+
+
+def decode_texels(source, name: str, srgb: bool = False):
+    """The ``Texels`` of an image file's bytes (a path, a binary file or a ``BytesIO``):
+    ImageError naming ``name`` for a corrupt file, a decompression bomb (an image of more
+    than Pillow's ``MAX_IMAGE_PIXELS``, whatever its size on disk), an image without pixels
+    or with non-finite values."""
     import warnings
 
     from PIL import Image
@@ -284,14 +302,14 @@ def decode_image(source, name: str) -> np.ndarray:
             with Image.open(source) as image:
                 check_image_size(image.size, name)
                 image.load()
-                mode = image.mode
-                if mode in ("I;16", "I;16B", "I;16L", "I"):
-                    data = np.asarray(image, dtype=np.float64) / (65535.0 if mode.startswith("I;16") else 2**31 - 1)
-                elif mode == "F":                 # 32-bit float TIFF: linear values as they are
-                    data = np.asarray(image, dtype=np.float64)
-                else:
-                    target = {"L": "L", "LA": "LA", "RGB": "RGB", "RGBA": "RGBA", "1": "L"}.get(mode, "RGBA")
-                    data = np.asarray(image.convert(target), dtype=np.float64) / 255.0
+                if image.width * image.height == 0:
+                    raise ImageError("the image has no pixels", file=name)
+                if image.mode in _16_BIT:
+                    return _grey16(image, srgb)
+                if image.mode in ("I", "F"):
+                    return _float_image(image, srgb, name)
+                target = _8_BIT.get(image.mode, "RGBA")
+                return _bytes8(image if image.mode == target else image.convert(target), srgb)
     except ImageError:
         raise
     except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
@@ -300,7 +318,54 @@ def decode_image(source, name: str) -> np.ndarray:
         raise ImageError("not enough memory to decode this image", file=name) from None
     except Exception as e:                        # Pillow's plugins raise many kinds on bad data
         raise ImageError(f"not a readable image ({type(e).__name__}: {_no_quotes(e)})", file=name) from None
-    return data[..., None] if data.ndim == 2 else data
+
+
+def _strips(image, mode: str | None = None):
+    """(first row, the image's rows from there as an array, converted to ``mode``) over the
+    image, a few MB at a time: the whole image is never copied at once beside the texels
+    made of it."""
+    step = max(1, (1 << 22) // max(1, image.width))
+    for y in range(0, image.height, step):
+        strip = image.crop((0, y, image.width, min(image.height, y + step)))
+        yield y, np.asarray(strip if mode is None else strip.convert(mode))
+
+
+def _bytes8(image, srgb: bool):
+    """The Texels of an 8-bit L, LA, RGB or RGBA image: its bytes as RGBA codes (Pillow's
+    conversion to RGBA, strip by strip: grey repeated, alpha kept or 255)."""
+    from ..texture import Texels
+
+    codes = np.empty((image.height, image.width, 4), np.uint8)
+    for y, rows in _strips(image, "RGBA"):
+        codes[y:y + rows.shape[0]] = rows
+    return Texels(codes, len(image.mode), code_values(8, srgb))
+
+
+def _grey16(image, srgb: bool):
+    """The Texels of a 16-bit grey image: its values as uint16 codes (grey, grey, grey, 65535)."""
+    from ..texture import Texels
+
+    codes = np.empty((image.height, image.width, 4), np.uint16)
+    for y, rows in _strips(image):
+        codes[y:y + rows.shape[0], :, :3] = rows[..., None]
+        codes[y:y + rows.shape[0], :, 3] = 65535
+    return Texels(codes, 1, code_values(16, srgb))
+
+
+def _float_image(image, srgb: bool, name: str):
+    """The float32 Texels of a 32-bit integer (I: k / (2**31 - 1)) or float (F) grey image."""
+    from ..texture import Texels
+
+    codes = np.empty((image.height, image.width, 4), np.float32)
+    for y, rows in _strips(image):
+        values = rows.astype(np.float64) / (2**31 - 1) if image.mode == "I" else rows.astype(np.float64)
+        if not np.all(np.isfinite(values)):
+            raise ImageError("the image has non-finite (NaN or infinite) values", file=name)
+        if srgb:
+            values = decode_srgb(values)
+        codes[y:y + rows.shape[0], :, :3] = values[..., None]
+        codes[y:y + rows.shape[0], :, 3] = 1.0
+    return Texels(codes, 1)
 
 
 def check_image_size(size, name: str) -> None:

@@ -1004,5 +1004,5 @@ def _pbr(mat) -> dict | None:
     for key, attr in (("texture", "baseColorTexture"), ("emission_map", "emissiveTexture")):
         image = getattr(mat, attr, None)
         if image is not None and hasattr(image, "size"):             # a PIL image inside the file
-            out[key] = np.asarray(image.convert("RGBA" if key == "texture" else "RGB"), np.float64) / 255.0
+            out[key] = np.asarray(image.convert("RGBA" if key == "texture" else "RGB"))  # uint8: k / 255
     return out or None

@@ -9,25 +9,48 @@ a texture shown under unit light comes out with the bytes it went in with.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ImageError, SceneError, cut
-from ..texture import FILTERS, WRAPS, Texture, checker, uv_grid
+from ..texture import FILTERS, WRAPS, Texels, Texture, checker, uv_grid
 from .files import InputFiles
-from .images import read_image
+from .images import read_texels
 
 __all__ = ["texture_from_spec", "texture_from_file", "texture_from_array"]
 
-_cache_key = tuple
+@functools.cache
+def _array_code_values(srgb: bool) -> np.ndarray:
+    """(2, 256) float32: the value of each byte of an image given as an array (a glTF's):
+    float32(k / 255), its colour row decoded from sRGB in float32 arithmetic, as
+    ``texture_from_array`` has always decoded arrays (files are decoded in float64:
+    images.code_values; the two differ in the last bit of some values)."""
+    from .images import code_values, decode_srgb
+
+    linear = code_values(8, False)[1]
+    table = np.stack([decode_srgb(linear) if srgb else linear, linear]).astype(np.float32)
+    table.flags.writeable = False
+    return table
 
 
 def texture_from_array(pixels, srgb: bool, filter: str = "trilinear", wrap: str = "repeat", name: str = "") -> Texture:
-    """The texture of decoded pixels (H, W, C) in [0, 1] (e.g. a glTF's embedded image);
-    the colour channels are decoded from sRGB when ``srgb``, as for image files."""
+    """The texture of decoded pixels (H, W, C): uint8 codes (a glTF's embedded image: value
+    k / 255), else values in [0, 1]; the colour channels are decoded from sRGB when
+    ``srgb``, as for image files."""
     from .images import decode_srgb
 
+    pixels = np.asarray(pixels)
+    if pixels.dtype == np.uint8:
+        bytes8 = pixels[..., None] if pixels.ndim == 2 else pixels
+        if bytes8.ndim != 3 or not 1 <= bytes8.shape[2] <= 4 or bytes8.size == 0:
+            raise SceneError(f"a texture must be (H, W, C) with C in 1..4, got shape {pixels.shape}", where=name)
+        h, w, c = bytes8.shape
+        codes = np.empty((h, w, 4), np.uint8)
+        codes[..., :3] = bytes8[..., :1] if c <= 2 else bytes8[..., :3]
+        codes[..., 3] = bytes8[..., c - 1] if c in (2, 4) else 255
+        return Texture(texels=Texels(codes, c, _array_code_values(srgb)), filter=filter, wrap=wrap, name=name)
     data = np.array(pixels, dtype=np.float32)
     if data.ndim == 2:
         data = data[..., None]
@@ -40,16 +63,17 @@ def texture_from_array(pixels, srgb: bool, filter: str = "trilinear", wrap: str 
 def texture_from_file(path, srgb: bool, filter: str = "trilinear", wrap: str = "repeat", cache=None,
                       files: InputFiles | None = None) -> Texture:
     """The texture of an image file (ImageError if it is missing or unreadable); ``files``:
-    the policy it is read under (io/files.py)."""
+    the policy it is read under (io/files.py). ``cache`` (a dict): the textures of one
+    file share its texels (and their mipmaps)."""
     path = Path(path)
     key = (str(path.resolve()), srgb)
     if cache is not None and key in cache:
-        data = cache[key]
+        texels = cache[key]
     else:
-        data = read_image(path, srgb=srgb, files=files)
+        texels = read_texels(path, srgb=srgb, files=files)
         if cache is not None:
-            cache[key] = data
-    return Texture(data, filter=filter, wrap=wrap, name=str(path), origin=str(path.resolve()))
+            cache[key] = texels
+    return Texture(texels=texels, filter=filter, wrap=wrap, name=str(path), origin=str(path.resolve()))
 
 
 def texture_from_spec(spec, folder: Path, srgb: bool, filter: str, wrap: str, where: str, cache=None,

@@ -94,6 +94,20 @@ class Lighting(NamedTuple):
     forward: np.ndarray         # (3,) float64 unit view direction
 
 
+class TexelPack(NamedTuple):
+    """Every texture of a frame as the samplers read it (texture.pack_textures): one row of
+    ``levels`` per mipmap level, whose texels (RGBA interleaved, rows from the top) are in
+    the array of its storage (layout.LV_STORAGE): float32 values, or codes whose values are
+    ``tables[LV_COLOUR_TABLE + code]`` (red, green, blue) and ``tables[LV_ALPHA_TABLE + code]``."""
+
+    floats: np.ndarray          # (N,) float32 values: mipmap levels, float images
+    bytes8: np.ndarray          # (N8,) uint8 codes: 8-bit images
+    words16: np.ndarray         # (N16,) uint16 codes: 16-bit images
+    tables: np.ndarray          # (K,) float32: the value of each code, per decoding
+    levels: np.ndarray          # (levels, LEVEL_COLUMNS) int64 (layout.LV_*)
+    info: np.ndarray            # (textures, TEXTURE_COLUMNS) int64 (layout.T_*)
+
+
 class Textures(NamedTuple):
     """Texture maps and vertex colours (None for a frame with neither)."""
 
@@ -101,9 +115,7 @@ class Textures(NamedTuple):
     uv: np.ndarray              # (V, 2) float64
     vcolor: np.ndarray          # (V, 3) float64
     forms: np.ndarray           # (F, 9) float64: uv_forms per face (trilinear's mip level); (1, 9) if unused
-    texels: np.ndarray          # (N,) float32: every level of every texture, RGBA interleaved
-    levels: np.ndarray          # (levels, LEVEL_COLUMNS) int64 (layout.LV_*)
-    info: np.ndarray            # (textures, TEXTURE_COLUMNS) int64 (layout.T_*)
+    pack: TexelPack             # the textures
 
 
 class Target(NamedTuple):

@@ -115,8 +115,7 @@ def _textures(geo: Geometry) -> Textures | None:
     if len(geo.faces) and any(t.filter == "trilinear" for t in geo.textures):
         forms = np.empty((len(geo.faces), 9))
         parallel_for(uv_forms, len(geo.faces), geo.faces, geo.clip, geo.uv, forms, grain=50_000)
-    return Textures(maps=geo.maps, uv=geo.uv, vcolor=geo.vcolor, forms=forms, texels=pack.texels,
-                    levels=pack.levels, info=pack.info)
+    return Textures(maps=geo.maps, uv=geo.uv, vcolor=geo.vcolor, forms=forms, pack=pack)
 
 
 def face_sides(geo: Geometry, view: View) -> np.ndarray:
