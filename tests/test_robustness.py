@@ -35,6 +35,7 @@ from ombrage.cli import main  # noqa: E402
 from ombrage.errors import ImageError  # noqa: E402
 from ombrage.io import images  # noqa: E402
 from ombrage.io.images import atomic_write, read_image, write_image  # noqa: E402
+from ombrage.texture import mip_shapes, pack_bytes  # noqa: E402
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 SLOW = pytest.mark.skipif(os.environ.get("OMBRAGE_SLOW") != "1", reason="slow: set OMBRAGE_SLOW=1")
@@ -446,15 +447,15 @@ def test_samples_flag_that_makes_the_render_too_large_is_named(tmp_path, capsys,
 def test_a_render_larger_than_the_free_memory_is_refused_before_allocating(tmp_path, capsys, old_output,
                                                                             monkeypatch):
     monkeypatch.setattr(cli, "_available_memory", lambda: 1 << 20)            # 1 MiB left
-    scene = write(tmp_path / "s.toml", "[render]\nwidth = 200\nheight = 100\n" + SPHERE)
+    scene = write(tmp_path / "s.toml", "[render]\nwidth = 400\nheight = 300\n" + SPHERE)
     before = sorted(tmp_path.iterdir())
     status, err = run(capsys, "render", scene, "-o", old_output)
     line = assert_failed(tmp_path, before, old_output, status, err)
-    assert line == (f"error: {scene}: render.width: 200x100 would need about 0.0 GiB of memory, "
+    assert line == (f"error: {scene}: render.width: 400x300 would need about 0.0 GiB of memory, "
                     "but only 0.0 GiB is available")
-    status, err = run(capsys, "render", scene, "-o", old_output, "--width", "400", "--samples", "4")
+    status, err = run(capsys, "render", scene, "-o", old_output, "--width", "800", "--samples", "4")
     line = assert_failed(tmp_path, before, old_output, status, err)
-    assert line.startswith("error: --width: 400x100 with 4 samples per pixel would need about")
+    assert line.startswith("error: --width: 800x300 with 4 samples per pixel would need about")
     assert cli._available_memory() == 1 << 20
     monkeypatch.undo()
     assert cli._available_memory() is None or cli._available_memory() > 1 << 20
@@ -1253,8 +1254,11 @@ def test_the_memory_check_counts_the_textures(tmp_path, capsys, old_output, monk
     png(tmp_path / "big.png", size=(1000, 1000))
     scene = write(tmp_path / "s.toml", "[render]\nwidth = 64\nheight = 48\n" + SPHERE
                   + '[objects.material]\ntexture = "big.png"\n')
-    frame_only = cli.memory_estimate(load_scene(scene).render, [], ".png")
-    monkeypatch.setattr(cli, "_available_memory", lambda: frame_only + 1000 * 1000 * cli.BYTES_PER_TEXEL // 2)
+    loaded = load_scene(scene)
+    frame_only = cli.memory_estimate(loaded.render, [], ".png")
+    texture_bytes = pack_bytes(cli.scene_textures(loaded))
+    assert texture_bytes == sum(h * w * 16 for h, w in mip_shapes(1000, 1000))     # the mipmaps, to be made
+    monkeypatch.setattr(cli, "_available_memory", lambda: frame_only + texture_bytes // 2)
     before = sorted(tmp_path.iterdir())
     status, err = run(capsys, "render", scene, "-o", old_output)
     assert "64x48 and 1.0 million texels of textures would need about" in assert_failed(tmp_path, before, old_output,

@@ -39,7 +39,7 @@ MAP_VERTEX_COLORS = 4   # 1 if the mesh's vertex colours modulate p_a and p_d
 MAP_SLOTS = 4           # the four maps come first, in this order
 MAP_COLUMNS = 5
 
-# TexturePack.info (T, TEXTURE_COLUMNS) int64 and TexturePack.levels (L, LEVEL_COLUMNS) int64
+# TexelPack.info (T, TEXTURE_COLUMNS) int64 and TexelPack.levels (L, LEVEL_COLUMNS) int64
 T_FIRST_LEVEL = 0       # row of its level 0 in ``levels``
 T_LEVEL_COUNT = 1
 T_FILTER = 2            # NEAREST, BILINEAR or TRILINEAR
