@@ -521,7 +521,7 @@ def test_triangles_crossing_and_behind_the_near_plane(tmp_path, capsys):
     for img in render_all(tmp_path, capsys, crossing).values():
         rows = img.sum(axis=(1, 2)) > 0
         assert rows[-1] and not rows[0]                            # the floor below the horizon only
-    tiny = '[camera]\nposition = [0, 1e-6, 0]\ntarget = [0, 1e-6, -1]\nnear = 1e-9\nfar = 1e9\n' + FLOOR
+    tiny = '[camera]\nposition = [0, 1e-6, 0]\ntarget = [0, 1e-6, -1]\nnear = 1e-9\nfar = 1e-4\n' + FLOOR
     for img in render_all(tmp_path, capsys, tiny).values():
         assert img[-1].any()
     behind = '[camera]\nposition = [0, 0, 0]\ntarget = [0, 0, -1]\n' + BALL + "translate = [0, 0, 2]\n"
@@ -1203,6 +1203,79 @@ def test_a_read_only_install_without_a_writable_home_falls_back_to_a_private_cac
         assert warned == (f"numba cannot cache ombrage's kernels beside them nor in your home folder (neither is "
                           f"writable): they are cached in {cache} (set NUMBA_CACHE_DIR to choose)")
         assert any(cache.rglob("*.nbi")) and (cache.stat().st_mode & 0o777) == 0o700
+
+
+# ---------------------------------------------------------------- issue 16: a small near plane
+
+def test_a_perspective_far_near_beyond_the_z_buffers_precision_is_refused(tmp_path, capsys, old_output):
+    """near = 1e-7, far = 1000 let back faces show through (float32 z_ndc keeps 2^-25 w / near
+    of the distance): a perspective far / near above camera.MAX_DEPTH_RATIO is an error naming
+    camera.near; an orthographic view (z linear in depth) keeps any."""
+    from ombrage.camera import MAX_DEPTH_RATIO
+
+    assert MAX_DEPTH_RATIO == 1e5
+    for near, far in ((1e-7, 1000), (1e-9, 1e9), (0.01, 1000.1)):
+        scene = write(tmp_path / "s.toml", f"[camera]\nnear = {near!r}\nfar = {far!r}\n" + SPHERE)
+        before = sorted(tmp_path.iterdir())
+        status, err = run(capsys, "render", scene, "-o", old_output)
+        assert f"camera.near: must be at least far / 100000 = {far / 1e5:g} (far = {far:g}) in a perspective view, " \
+               f"got {near!r}: the z-buffer cannot order surfaces" in assert_failed(tmp_path, before, old_output,
+                                                                                 status, err)
+    for text in ("near = 0.01\nfar = 1000\n", 'projection = "orthographic"\nnear = 1e-9\nfar = 1000\n'):
+        scene = write(tmp_path / "s.toml", "[camera]\n" + text + SPHERE)
+        assert run(capsys, "render", scene, "-o", tmp_path / "ok.png", "--width", "8", "--height", "8")[0] == 0
+
+
+def _quads(near: float, depth: float, gap: float, back: bool = True):
+    """Camera at the origin looking down -z (far = near * MAX_DEPTH_RATIO): an emissive red
+    quad facing it at distance ``depth``, a larger blue one ``gap`` behind it (if ``back``)."""
+    from ombrage import Camera, Material, RenderSettings, Scene, SceneObject, primitives
+    from ombrage.camera import MAX_DEPTH_RATIO
+
+    def quad(colour, distance, size):
+        return SceneObject(primitives.plane(1.0), Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(0, 0, 0),
+                                                           emission=colour), translate=(0, 0, -distance), scale=size)
+    objects = ([quad((0, 0, 1), depth + gap, depth * 0.8)] if back else []) + [quad((1, 0, 0), depth, depth * 0.5)]
+    camera = Camera(position=(0, 0, 0), target=(0, 0, -1), near=near, far=near * MAX_DEPTH_RATIO)
+    return Scene(objects, [], camera=camera, render=RenderSettings(width=48, height=36, threads=2))
+
+
+@pytest.mark.parametrize("near", [1e-9, 1e-3, 1.0])
+def test_at_the_largest_far_near_the_nearer_of_two_close_quads_is_drawn(near):
+    """At the largest far / near accepted, from 10 near to the far plane, a quad hides one
+    parallel to it behind, 2 x the documented resolution (2^-25 w / near of w) away: the
+    frame is red exactly where the front quad alone covers pixels (the ray from the eye
+    through the pixel centre meets it first), blue elsewhere on the back quad."""
+    from ombrage import render
+    from ombrage.camera import MAX_DEPTH_RATIO
+
+    for depth in near * MAX_DEPTH_RATIO * np.array([1e-4, 1e-3, 1e-2, 0.1, 0.5, 0.9]):
+        gap = 2 * 2.0 ** -25 * depth / near * depth
+        both = render(_quads(near, depth, gap)).color
+        covered = render(_quads(near, depth, gap, back=False)).color[..., 3] > 0      # the front quad alone
+        behind = ~covered & (both[..., 3] > 0)
+        assert covered.sum() > 100 and behind.sum() > 100, depth
+        assert np.array_equal(both[covered][:, :3], np.tile([1.0, 0.0, 0.0], (covered.sum(), 1))), depth
+        assert np.array_equal(both[behind][:, :3], np.tile([0.0, 0.0, 1.0], (behind.sum(), 1))), depth
+
+
+def test_at_the_largest_far_near_a_sphere_shows_no_back_face():
+    """A lit sphere (back faces drawn) at 10 to 1000 near, with far = MAX_DEPTH_RATIO near,
+    is the same image as with near and far tight around it: the same face wins every pixel.
+    (Farther, the front and back faces meeting at the silhouette come within the z-buffer's
+    resolution there: 1 pixel of 2744 differs at 10^4 near.)"""
+    from ombrage import Camera, PointLight, RenderSettings, Scene, SceneObject, primitives, render
+    from ombrage.camera import MAX_DEPTH_RATIO
+
+    for distance in (10.0, 100.0, 1000.0):
+        images = []
+        for near, far in ((1.0, MAX_DEPTH_RATIO), (0.7 * distance, 1.3 * distance)):
+            ball = SceneObject(primitives.sphere(0.5, 48, 24), translate=(0.1 * distance, 0, -distance),
+                               scale=0.4 * distance)
+            images.append(render(Scene([ball], [PointLight(position=(distance, distance, 0))],
+                                       camera=Camera(position=(0, 0, 0), target=(0, 0, -1), near=near, far=far),
+                                       render=RenderSettings(width=160, height=120, threads=2))).color)
+        assert (images[0][..., 3] > 0).sum() > 2000 and np.array_equal(images[0], images[1]), distance
 
 
 # ---------------------------------------------------------------- issue 16: the pre-flight memory estimate

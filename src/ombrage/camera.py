@@ -23,6 +23,13 @@ MIN_FOV_Y = 1e-6
 # the camera (its objects' farthest corner from it): at 1e-12 (640x480) the same loss of
 # place shows; and 2 / height must not overflow (height = 1e-300).
 MAX_ORTHO_RATIO = 1e9
+# The largest far / near of a perspective view. The z-buffer holds z_ndc in float32: at
+# view distance w it resolves depths that differ by about 2^-25 * w / near of w (z_ndc is
+# 1 - 2 near / w there, and float32 steps by 2^-24 below 1). At 1e5 that is 0.3 % of the
+# distance at the far plane and finer nearer; near = 1e-7, far = 1000 (1e10) let back
+# faces show through, and 1e-9 drew mostly the wrong surfaces (issue 16). An orthographic
+# view has no such limit: its z_ndc is linear in depth, one resolution everywhere.
+MAX_DEPTH_RATIO = 1e5
 
 
 @dataclass
@@ -90,6 +97,10 @@ class Camera:
         far = number(self.far, f"{where}.far")
         if not far > near:
             raise SceneError(f"must be greater than near ({near}), got {far!r}", where=f"{where}.far")
+        if projection == "perspective" and far > near * MAX_DEPTH_RATIO:
+            raise SceneError(f"must be at least far / {MAX_DEPTH_RATIO:g} = {far / MAX_DEPTH_RATIO:g} (far = {far:g}) "
+                             f"in a perspective view, got {near!r}: the z-buffer cannot order surfaces over a "
+                             "larger far / near (raise near or lower far)", where=f"{where}.near")
         return dataclasses.replace(self, position=position, target=target, up=up, projection=projection,
                                    fov_y=fov_y, height=height, near=near, far=far)
 

@@ -262,9 +262,9 @@ def pack_textures(textures: list):
         levels.append((at[id(texels), "codes"], h, w, STORAGE[texels.codes.dtype], colour, alpha))
         if mipmapped:
             offset = at[id(texels), "mips"]
-            for h, w in mip_shapes(h, w):
-                levels.append((offset, h, w, STORED_FLOAT, -1, -1))
-                offset += h * w * 4
+            for mh, mw in mip_shapes(h, w):
+                levels.append((offset, mh, mw, STORED_FLOAT, -1, -1))
+                offset += mh * mw * 4
         info.append((first, len(levels) - first, FILTERS.index(tex.filter), WRAPS.index(tex.wrap),
                      int(not tex.opaque)))
     table = np.concatenate([t.reshape(-1) for t in tables]) if tables else np.zeros(1, np.float32)
