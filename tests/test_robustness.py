@@ -1338,6 +1338,69 @@ def test_the_memory_check_counts_the_textures(tmp_path, capsys, old_output, monk
                                                                                          status, err)
 
 
+MEASURE_TEXTURES = """
+import gc, json, sys
+from pathlib import Path
+from ombrage import cli
+from ombrage.texture import pack_bytes
+def status(key):
+    return next(int(line.split()[1]) * 1024 for line in open("/proc/self/status") if line.startswith(key))
+folder = Path(sys.argv[1])
+assert cli.main(["render", str(folder / "warm.toml"), "-o", str(folder / "warm.png")]) == 0
+gc.collect()
+with open("/proc/self/clear_refs", "w") as fh:
+    fh.write("5")
+start, seen, check = status("VmRSS:"), {}, cli._check_memory
+def measured_check(settings, aovs, suffix, textures):
+    gc.collect()
+    seen["loaded"] = status("VmRSS:") - start                 # the scene, textures decoded
+    seen["load_peak"] = status("VmHWM:") - start
+    seen["stored"] = sum({id(t.texels): t.texels.codes.nbytes for t in textures}.values())
+    seen["estimate"] = cli.memory_estimate(settings, aovs, suffix, pack_bytes(textures))
+    with open("/proc/self/clear_refs", "w") as fh:            # the frame's peak from here
+        fh.write("5")
+    seen["before"] = status("VmRSS:")
+    check(settings, aovs, suffix, textures)
+cli._check_memory = measured_check
+assert cli.main(["render", str(folder / "s.toml"), "-o", str(folder / "out.png")]) == 0
+seen["frame_peak"] = status("VmHWM:") - seen.pop("before")
+print(json.dumps(seen))
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/clear_refs").exists(), reason="Linux: /proc/self/status VmHWM")
+@pytest.mark.parametrize("filter_,maps", [("nearest", 1), ("trilinear", 1), ("trilinear", 2)])
+def test_a_big_texture_costs_a_few_bytes_a_texel_and_the_estimate_counts_it(tmp_path, filter_, maps):
+    """A 3000x3000 PNG texture (the 9000x9000 of issue 16 cost 55-75 bytes a texel) on a 64x48
+    frame: its texels are stored as 4 bytes each (8-bit RGBA codes), plus 16/3 for the float32
+    mipmaps of trilinear; decoding costs at most Pillow's own 4 bytes more, for a moment, and
+    a frame's first use of two textures one more copy of one. The memory check runs on the
+    loaded scene: its estimate (the frame, and the mipmaps and moves texture.pack_bytes
+    counts) is at least the peak measured from there, at most twice it."""
+    n = 3000
+    y, x = np.mgrid[0:n, 0:n]
+    for k in range(maps):
+        Image.fromarray(np.stack([(x // 64 % 2) * 255, (y // 64 % 2) * 255, np.full_like(x, 100 * k)], -1)
+                        .astype(np.uint8)).save(tmp_path / f"big{k}.png")
+    png(tmp_path / "small.png", size=(16, 16))
+    scene = ('[render]\nwidth = 64\nheight = 48\n[[objects]]\nprimitive = "sphere"\n[objects.material]\n'
+             f'texture_filter = "{filter_}"\n')
+    write(tmp_path / "warm.toml", scene + 'texture = "small.png"\n')
+    write(tmp_path / "s.toml", scene + "".join(f'{key} = "big{k}.png"\n' for k, key in
+                                               zip(range(maps), ("texture", "specular_map"))))
+    env = {**os.environ, "PYTHONPATH": str(SRC), "OMBRAGE_THREADS": "2"}
+    done = subprocess.run([sys.executable, "-c", MEASURE_TEXTURES, str(tmp_path)], capture_output=True, text=True,
+                          env=env, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    seen, texels = json.loads(done.stdout.splitlines()[-1]), maps * n * n
+    mipmaps = 16 / 3 if filter_ == "trilinear" else 0
+    assert seen["stored"] == 4 * texels
+    assert seen["loaded"] <= 4.1 * texels and seen["load_peak"] <= 8.5 * texels, seen
+    assert seen["frame_peak"] <= seen["estimate"] <= 2 * seen["frame_peak"] + (4 << 20), seen
+    moved = 4 * n * n if maps > 1 else 0        # two textures are gathered into one array, one at a time
+    assert seen["loaded"] + seen["frame_peak"] <= (4 + mipmaps + 0.3) * texels + moved + (8 << 20), seen
+
+
 # ---------------------------------------------------------------- issue 16: extreme coordinates in mesh files
 
 def _sphere_obj(scale_exp: int = 0, normals_exp: int | None = None) -> str:

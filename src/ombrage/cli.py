@@ -173,13 +173,13 @@ BYTES_PER_NORMAL_SAMPLE = 180   # --aov normal: the fragments kept for it, the i
 BYTES_PER_COMPONENT_SAMPLE = 56  # any of emission, ambient, diffuse, specular: all four at once
 BYTES_PER_OUTPUT_PIXEL = {".png": 6, ".exr": 36, ".npy": 24}   # encoding the image
 BYTES_PER_DEPTH_PIXEL = {".png": 16, ".exr": 14, ".npy": 4}    # --aov depth, normalised for a PNG
+BYTES_PER_FRAME = 1 << 20        # whatever the size: a tile's buffers per thread, the packed tables
 # Textures: a loaded texture holds its texels once, compactly (4 bytes a texel for an 8-bit
 # image, 8 for a 16-bit one, 16 for a float one: texture.py), already in memory when the
 # check runs. A frame adds what texture.pack_bytes counts, exactly from the sizes: the
-# mipmaps of a trilinear texture the first time (float32 RGBA, 16/3 bytes a texel of level 0),
-# their scratch strips, and the largest texture moved when a frame's several textures are
-# gathered into one buffer (once). Measured (tests/test_robustness.py, docs/performance.md):
-# the estimate is 1.0-1.3 times the peak.
+# mipmaps of a trilinear texture the first time (float32 RGBA, 16/3 bytes a texel of level 0)
+# and the largest texture moved when a frame's several textures are gathered into one
+# buffer (once). tests/test_robustness.py measures it (docs/performance.md, Memory).
 
 
 def _available_memory() -> int | None:
@@ -215,7 +215,7 @@ def memory_estimate(settings, aovs, suffix: str = ".png", texture_bytes: int = 0
     per_pixel = BYTES_PER_OUTPUT_PIXEL.get(suffix, max(BYTES_PER_OUTPUT_PIXEL.values()))
     if "depth" in aovs:
         per_pixel += BYTES_PER_DEPTH_PIXEL.get(suffix, max(BYTES_PER_DEPTH_PIXEL.values()))
-    return samples * per_sample + pixels * per_pixel + texture_bytes
+    return BYTES_PER_FRAME + samples * per_sample + pixels * per_pixel + texture_bytes
 
 
 def scene_textures(scene) -> list:

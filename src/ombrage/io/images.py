@@ -327,9 +327,9 @@ def decode_texels(source, name: str, srgb: bool = False):
 
 def _strips(image, mode: str | None = None):
     """(first row, the image's rows from there as an array, converted to ``mode``) over the
-    image, a few MB at a time: the whole image is never copied at once beside the texels
+    image, 256 KB at a time: the whole image is never copied at once beside the texels
     made of it."""
-    step = max(1, (1 << 22) // max(1, image.width))
+    step = max(1, (1 << 16) // max(1, image.width))
     for y in range(0, image.height, step):
         strip = image.crop((0, y, image.width, min(image.height, y + step)))
         yield y, np.asarray(strip if mode is None else strip.convert(mode))
