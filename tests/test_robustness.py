@@ -1210,17 +1210,25 @@ def test_a_read_only_install_without_a_writable_home_falls_back_to_a_private_cac
 def test_a_perspective_far_near_beyond_the_z_buffers_precision_is_refused(tmp_path, capsys, old_output):
     """near = 1e-7, far = 1000 let back faces show through (float32 z_ndc keeps 2^-25 w / near
     of the distance): a perspective far / near above camera.MAX_DEPTH_RATIO is an error naming
-    camera.near; an orthographic view (z linear in depth) keeps any."""
+    camera.near, or camera.far where far is farther from its default than near from its
+    own; an orthographic view (z linear in depth) keeps any."""
     from ombrage.camera import MAX_DEPTH_RATIO
 
     assert MAX_DEPTH_RATIO == 1e5
-    for near, far in ((1e-7, 1000), (1e-9, 1e9), (0.01, 1000.1)):
+    reason = ": the z-buffer cannot order surfaces over a larger far / near (raise near or lower far)"
+    for near, far, message in (
+            (1e-7, 1000, "camera.near: must be at least far / 100000 = 0.01 (far = 1000) in a perspective view, "
+                         "got 1e-07"),
+            (1e-9, 1e9, "camera.near: must be at least far / 100000 = 10000 (far = 1e+09) in a perspective view, "
+                        "got 1e-09"),
+            (0.1, 1e300, "camera.far: must be at most 100000 times near = 10000 (near = 0.1) in a perspective view, "
+                         "got 1e+300"),
+            (0.01, 1000.1, "camera.far: must be at most 100000 times near = 1000 (near = 0.01) in a perspective view, "
+                           "got 1000.1")):
         scene = write(tmp_path / "s.toml", f"[camera]\nnear = {near!r}\nfar = {far!r}\n" + SPHERE)
         before = sorted(tmp_path.iterdir())
         status, err = run(capsys, "render", scene, "-o", old_output)
-        assert f"camera.near: must be at least far / 100000 = {far / 1e5:g} (far = {far:g}) in a perspective view, " \
-               f"got {near!r}: the z-buffer cannot order surfaces" in assert_failed(tmp_path, before, old_output,
-                                                                                 status, err)
+        assert message + reason in assert_failed(tmp_path, before, old_output, status, err)
     for text in ("near = 0.01\nfar = 1000\n", 'projection = "orthographic"\nnear = 1e-9\nfar = 1000\n'):
         scene = write(tmp_path / "s.toml", "[camera]\n" + text + SPHERE)
         assert run(capsys, "render", scene, "-o", tmp_path / "ok.png", "--width", "8", "--height", "8")[0] == 0

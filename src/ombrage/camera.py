@@ -98,9 +98,7 @@ class Camera:
         if not far > near:
             raise SceneError(f"must be greater than near ({near}), got {far!r}", where=f"{where}.far")
         if projection == "perspective" and far > near * MAX_DEPTH_RATIO:
-            raise SceneError(f"must be at least far / {MAX_DEPTH_RATIO:g} = {far / MAX_DEPTH_RATIO:g} (far = {far:g}) "
-                             f"in a perspective view, got {near!r}: the z-buffer cannot order surfaces over a "
-                             "larger far / near (raise near or lower far)", where=f"{where}.near")
+            _depth_range_error(near, far, where)
         return dataclasses.replace(self, position=position, target=target, up=up, projection=projection,
                                    fov_y=fov_y, height=height, near=near, far=far)
 
@@ -111,3 +109,15 @@ class Camera:
             raise SceneError(f"must be at least {1 / MAX_ORTHO_RATIO:g} times the size of the scene around the "
                              f"camera ({extent:.3g}), got {self.height!r} (smaller views lose the place of "
                              "triangles in float64)", where=f"{where}.height")
+
+
+def _depth_range_error(near: float, far: float, where: str) -> None:
+    """The SceneError of a perspective far / near above MAX_DEPTH_RATIO, naming the one of
+    the two that is farther from its default (by ratio): a tiny near, or a huge far."""
+    reason = "the z-buffer cannot order surfaces over a larger far / near (raise near or lower far)"
+    defaults = Camera()
+    if far / defaults.far > defaults.near / near:
+        raise SceneError(f"must be at most {MAX_DEPTH_RATIO:g} times near = {near * MAX_DEPTH_RATIO:g} (near = "
+                         f"{near:g}) in a perspective view, got {far!r}: {reason}", where=f"{where}.far")
+    raise SceneError(f"must be at least far / {MAX_DEPTH_RATIO:g} = {far / MAX_DEPTH_RATIO:g} (far = {far:g}) in a "
+                     f"perspective view, got {near!r}: {reason}", where=f"{where}.near")
