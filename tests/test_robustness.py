@@ -35,6 +35,7 @@ from ombrage.cli import main  # noqa: E402
 from ombrage.errors import ImageError  # noqa: E402
 from ombrage.io import images  # noqa: E402
 from ombrage.io.images import atomic_write, read_image, write_image  # noqa: E402
+from ombrage.texture import mip_shapes, pack_bytes  # noqa: E402
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 SLOW = pytest.mark.skipif(os.environ.get("OMBRAGE_SLOW") != "1", reason="slow: set OMBRAGE_SLOW=1")
@@ -520,7 +521,7 @@ def test_triangles_crossing_and_behind_the_near_plane(tmp_path, capsys):
     for img in render_all(tmp_path, capsys, crossing).values():
         rows = img.sum(axis=(1, 2)) > 0
         assert rows[-1] and not rows[0]                            # the floor below the horizon only
-    tiny = '[camera]\nposition = [0, 1e-6, 0]\ntarget = [0, 1e-6, -1]\nnear = 1e-9\nfar = 1e9\n' + FLOOR
+    tiny = '[camera]\nposition = [0, 1e-6, 0]\ntarget = [0, 1e-6, -1]\nnear = 1e-9\nfar = 1e-4\n' + FLOOR
     for img in render_all(tmp_path, capsys, tiny).values():
         assert img[-1].any()
     behind = '[camera]\nposition = [0, 0, 0]\ntarget = [0, 0, -1]\n' + BALL + "translate = [0, 0, 2]\n"
@@ -1204,6 +1205,87 @@ def test_a_read_only_install_without_a_writable_home_falls_back_to_a_private_cac
         assert any(cache.rglob("*.nbi")) and (cache.stat().st_mode & 0o777) == 0o700
 
 
+# ---------------------------------------------------------------- issue 16: a small near plane
+
+def test_a_perspective_far_near_beyond_the_z_buffers_precision_is_refused(tmp_path, capsys, old_output):
+    """near = 1e-7, far = 1000 let back faces show through (float32 z_ndc keeps 2^-25 w / near
+    of the distance): a perspective far / near above camera.MAX_DEPTH_RATIO is an error naming
+    camera.near, or camera.far where far is farther from its default than near from its
+    own; an orthographic view (z linear in depth) keeps any."""
+    from ombrage.camera import MAX_DEPTH_RATIO
+
+    assert MAX_DEPTH_RATIO == 1e5
+    reason = ": the z-buffer cannot order surfaces over a larger far / near (raise near or lower far)"
+    for near, far, message in (
+            (1e-7, 1000, "camera.near: must be at least far / 100000 = 0.01 (far = 1000) in a perspective view, "
+                         "got 1e-07"),
+            (1e-9, 1e9, "camera.near: must be at least far / 100000 = 10000 (far = 1e+09) in a perspective view, "
+                        "got 1e-09"),
+            (0.1, 1e300, "camera.far: must be at most 100000 times near = 10000 (near = 0.1) in a perspective view, "
+                         "got 1e+300"),
+            (0.01, 1000.1, "camera.far: must be at most 100000 times near = 1000 (near = 0.01) in a perspective view, "
+                           "got 1000.1")):
+        scene = write(tmp_path / "s.toml", f"[camera]\nnear = {near!r}\nfar = {far!r}\n" + SPHERE)
+        before = sorted(tmp_path.iterdir())
+        status, err = run(capsys, "render", scene, "-o", old_output)
+        assert message + reason in assert_failed(tmp_path, before, old_output, status, err)
+    for text in ("near = 0.01\nfar = 1000\n", 'projection = "orthographic"\nnear = 1e-9\nfar = 1000\n'):
+        scene = write(tmp_path / "s.toml", "[camera]\n" + text + SPHERE)
+        assert run(capsys, "render", scene, "-o", tmp_path / "ok.png", "--width", "8", "--height", "8")[0] == 0
+
+
+def _quads(near: float, depth: float, gap: float, back: bool = True):
+    """Camera at the origin looking down -z (far = near * MAX_DEPTH_RATIO): an emissive red
+    quad facing it at distance ``depth``, a larger blue one ``gap`` behind it (if ``back``)."""
+    from ombrage import Camera, Material, RenderSettings, Scene, SceneObject, primitives
+    from ombrage.camera import MAX_DEPTH_RATIO
+
+    def quad(colour, distance, size):
+        return SceneObject(primitives.plane(1.0), Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(0, 0, 0),
+                                                           emission=colour), translate=(0, 0, -distance), scale=size)
+    objects = ([quad((0, 0, 1), depth + gap, depth * 0.8)] if back else []) + [quad((1, 0, 0), depth, depth * 0.5)]
+    camera = Camera(position=(0, 0, 0), target=(0, 0, -1), near=near, far=near * MAX_DEPTH_RATIO)
+    return Scene(objects, [], camera=camera, render=RenderSettings(width=48, height=36, threads=2))
+
+
+@pytest.mark.parametrize("near", [1e-9, 1e-3, 1.0])
+def test_at_the_largest_far_near_the_nearer_of_two_close_quads_is_drawn(near):
+    """At the largest far / near accepted, from 10 near to the far plane, a quad hides one
+    parallel to it behind, 2 x the documented resolution (2^-25 w / near of w) away: the
+    frame is red exactly where the front quad alone covers pixels (the ray from the eye
+    through the pixel centre meets it first), blue elsewhere on the back quad."""
+    from ombrage import render
+    from ombrage.camera import MAX_DEPTH_RATIO
+
+    for depth in near * MAX_DEPTH_RATIO * np.array([1e-4, 1e-3, 1e-2, 0.1, 0.5, 0.9]):
+        gap = 2 * 2.0 ** -25 * depth / near * depth
+        both = render(_quads(near, depth, gap)).color
+        covered = render(_quads(near, depth, gap, back=False)).color[..., 3] > 0      # the front quad alone
+        behind = ~covered & (both[..., 3] > 0)
+        assert covered.sum() > 100 and behind.sum() > 100, depth
+        assert np.array_equal(both[covered][:, :3], np.tile([1.0, 0.0, 0.0], (covered.sum(), 1))), depth
+        assert np.array_equal(both[behind][:, :3], np.tile([0.0, 0.0, 1.0], (behind.sum(), 1))), depth
+
+
+def test_at_the_largest_far_near_a_sphere_shows_no_back_face():
+    """A lit sphere (back faces drawn) at 10 to 1000 near, with far = MAX_DEPTH_RATIO near,
+    is the same image as with near and far tight around it: the same face wins every pixel.
+    (Farther, the front and back faces meeting at the silhouette come within the z-buffer's
+    resolution there: 1 pixel of 2744 differs at 10^4 near.)"""
+    from ombrage import Camera, PointLight, RenderSettings, Scene, SceneObject, primitives, render
+    from ombrage.camera import MAX_DEPTH_RATIO
+
+    for distance in (10.0, 100.0, 1000.0):
+        images = []
+        for near, far in ((1.0, MAX_DEPTH_RATIO), (0.7 * distance, 1.3 * distance)):
+            ball = SceneObject(primitives.sphere(0.5, 48, 24), translate=(0.1 * distance, 0, -distance),
+                               scale=0.4 * distance)
+            images.append(render(Scene([ball], [PointLight(position=(distance, distance, 0))],
+                                       camera=Camera(position=(0, 0, 0), target=(0, 0, -1), near=near, far=far),
+                                       render=RenderSettings(width=160, height=120, threads=2))).color)
+        assert (images[0][..., 3] > 0).sum() > 2000 and np.array_equal(images[0], images[1]), distance
+
+
 # ---------------------------------------------------------------- issue 16: the pre-flight memory estimate
 
 MEASURE = """
@@ -1253,12 +1335,78 @@ def test_the_memory_check_counts_the_textures(tmp_path, capsys, old_output, monk
     png(tmp_path / "big.png", size=(1000, 1000))
     scene = write(tmp_path / "s.toml", "[render]\nwidth = 64\nheight = 48\n" + SPHERE
                   + '[objects.material]\ntexture = "big.png"\n')
-    frame_only = cli.memory_estimate(load_scene(scene).render, [], ".png")
-    monkeypatch.setattr(cli, "_available_memory", lambda: frame_only + 1000 * 1000 * cli.BYTES_PER_TEXEL // 2)
+    loaded = load_scene(scene)
+    frame_only = cli.memory_estimate(loaded.render, [], ".png")
+    texture_bytes = pack_bytes(cli.scene_textures(loaded))
+    assert texture_bytes == sum(h * w * 16 for h, w in mip_shapes(1000, 1000))     # the mipmaps, to be made
+    monkeypatch.setattr(cli, "_available_memory", lambda: frame_only + texture_bytes // 2)
     before = sorted(tmp_path.iterdir())
     status, err = run(capsys, "render", scene, "-o", old_output)
     assert "64x48 and 1.0 million texels of textures would need about" in assert_failed(tmp_path, before, old_output,
                                                                                          status, err)
+
+
+MEASURE_TEXTURES = """
+import gc, json, sys
+from pathlib import Path
+from ombrage import cli
+from ombrage.texture import pack_bytes
+def status(key):
+    return next(int(line.split()[1]) * 1024 for line in open("/proc/self/status") if line.startswith(key))
+folder = Path(sys.argv[1])
+assert cli.main(["render", str(folder / "warm.toml"), "-o", str(folder / "warm.png")]) == 0
+gc.collect()
+with open("/proc/self/clear_refs", "w") as fh:
+    fh.write("5")
+start, seen, check = status("VmRSS:"), {}, cli._check_memory
+def measured_check(settings, aovs, suffix, textures):
+    gc.collect()
+    seen["loaded"] = status("VmRSS:") - start                 # the scene, textures decoded
+    seen["load_peak"] = status("VmHWM:") - start
+    seen["stored"] = sum({id(t.texels): t.texels.codes.nbytes for t in textures}.values())
+    seen["estimate"] = cli.memory_estimate(settings, aovs, suffix, pack_bytes(textures))
+    with open("/proc/self/clear_refs", "w") as fh:            # the frame's peak from here
+        fh.write("5")
+    seen["before"] = status("VmRSS:")
+    check(settings, aovs, suffix, textures)
+cli._check_memory = measured_check
+assert cli.main(["render", str(folder / "s.toml"), "-o", str(folder / "out.png")]) == 0
+seen["frame_peak"] = status("VmHWM:") - seen.pop("before")
+print(json.dumps(seen))
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/clear_refs").exists(), reason="Linux: /proc/self/status VmHWM")
+@pytest.mark.parametrize("filter_,maps", [("nearest", 1), ("trilinear", 1), ("trilinear", 2)])
+def test_a_big_texture_costs_a_few_bytes_a_texel_and_the_estimate_counts_it(tmp_path, filter_, maps):
+    """A 3000x3000 PNG texture (the 9000x9000 of issue 16 cost 55-75 bytes a texel) on a 64x48
+    frame: its texels are stored as 4 bytes each (8-bit RGBA codes), plus 16/3 for the float32
+    mipmaps of trilinear; decoding costs at most Pillow's own 4 bytes more, for a moment, and
+    a frame's first use of two textures one more copy of one. The memory check runs on the
+    loaded scene: its estimate (the frame, and the mipmaps and moves texture.pack_bytes
+    counts) is at least the peak measured from there, at most twice it."""
+    n = 3000
+    y, x = np.mgrid[0:n, 0:n]
+    for k in range(maps):
+        Image.fromarray(np.stack([(x // 64 % 2) * 255, (y // 64 % 2) * 255, np.full_like(x, 100 * k)], -1)
+                        .astype(np.uint8)).save(tmp_path / f"big{k}.png")
+    png(tmp_path / "small.png", size=(16, 16))
+    scene = ('[render]\nwidth = 64\nheight = 48\n[[objects]]\nprimitive = "sphere"\n[objects.material]\n'
+             f'texture_filter = "{filter_}"\n')
+    write(tmp_path / "warm.toml", scene + 'texture = "small.png"\n')
+    write(tmp_path / "s.toml", scene + "".join(f'{key} = "big{k}.png"\n' for k, key in
+                                               zip(range(maps), ("texture", "specular_map"))))
+    env = {**os.environ, "PYTHONPATH": str(SRC), "OMBRAGE_THREADS": "2"}
+    done = subprocess.run([sys.executable, "-c", MEASURE_TEXTURES, str(tmp_path)], capture_output=True, text=True,
+                          env=env, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    seen, texels = json.loads(done.stdout.splitlines()[-1]), maps * n * n
+    mipmaps = 16 / 3 if filter_ == "trilinear" else 0
+    assert seen["stored"] == 4 * texels
+    assert seen["loaded"] <= 4.1 * texels and seen["load_peak"] <= 8.5 * texels, seen
+    assert seen["frame_peak"] <= seen["estimate"] <= 2 * seen["frame_peak"] + (4 << 20), seen
+    moved = 4 * n * n if maps > 1 else 0        # two textures are gathered into one array, one at a time
+    assert seen["loaded"] + seen["frame_peak"] <= (4 + mipmaps + 0.3) * texels + moved + (8 << 20), seen
 
 
 # ---------------------------------------------------------------- issue 16: extreme coordinates in mesh files

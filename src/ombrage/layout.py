@@ -43,17 +43,21 @@ MAP_VERTEX_COLORS = 4   # 1 if the mesh's vertex colours modulate p_a and p_d
 MAP_SLOTS = 4           # the four maps come first, in this order
 MAP_COLUMNS = 5
 
-# TexturePack.info (T, TEXTURE_COLUMNS) int64 and TexturePack.levels (L, LEVEL_COLUMNS) int64
+# TexelPack.info (T, TEXTURE_COLUMNS) int64 and TexelPack.levels (L, LEVEL_COLUMNS) int64
 T_FIRST_LEVEL = 0       # row of its level 0 in ``levels``
 T_LEVEL_COUNT = 1
 T_FILTER = 2            # NEAREST, BILINEAR or TRILINEAR
 T_WRAP = 3              # REPEAT, CLAMP or MIRROR
 T_HAS_ALPHA = 4         # 0: alpha is 1 everywhere, never read
 TEXTURE_COLUMNS = 5
-LV_OFFSET = 0           # index of the level's first texel in ``texels``
+LV_OFFSET = 0           # index of the level's first texel (its red) in the array of its storage
 LV_HEIGHT = 1
 LV_WIDTH = 2
-LEVEL_COLUMNS = 3
+LV_STORAGE = 3          # STORED_FLOAT (values in ``floats``), STORED_BYTE (``bytes8``), STORED_WORD (``words16``)
+LV_COLOUR_TABLE = 4     # codes: index in ``tables`` of the value of colour code 0 (-1: values)
+LV_ALPHA_TABLE = 5      # codes: of alpha code 0
+LEVEL_COLUMNS = 6
+STORED_FLOAT, STORED_BYTE, STORED_WORD = 0, 1, 2
 NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 REPEAT, CLAMP, MIRROR = 0, 1, 2
 

@@ -274,7 +274,6 @@ def trimesh_material(mesh) -> Material:
     """The Material of a trimesh mesh's visual: a texture's image and material (trimesh's
     SimpleMaterial: its colours and glossiness; a PBRMaterial: by docs/gltf.md's rule), or
     the default Material. Vertex colours come with the Mesh (they modulate p_a and p_d)."""
-    from .texture import Texture
 
     material = getattr(getattr(mesh, "visual", None), "material", None)
     if material is None:
@@ -304,7 +303,9 @@ def trimesh_material(mesh) -> Material:
             values["shininess"] = float(material.glossiness)
         image = getattr(material, "image", None)
     if image is not None and hasattr(image, "size"):
-        values["texture"] = Texture(np.asarray(image.convert("RGBA"), np.float32) / 255.0, name="trimesh texture")
+        from .io.textures import texture_from_array
+
+        values["texture"] = texture_from_array(np.asarray(image.convert("RGBA")), False, name="trimesh texture")
     return Material(**values)
 
 

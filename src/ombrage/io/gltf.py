@@ -756,19 +756,14 @@ def _uv_matrix(tt: dict, where: str, d: Document) -> np.ndarray | None:
 
 
 def texture_of(image, srgb: bool) -> Texture:
-    """The Texture of a GltfImage, decoded as an image file is (io/images.read_image), or
-    an exact Texture as it is."""
+    """The Texture of a GltfImage, decoded as an image file is (io/images.decode_texels: the
+    same compact texels, the same values), or an exact Texture as it is."""
     if isinstance(image, Texture):
         return image
-    from .images import decode_image, decode_srgb
+    from .images import decode_texels
 
-    data = decode_image(io.BytesIO(image.data), image.name)
-    if data.size == 0 or not np.all(np.isfinite(data)):
-        raise ImageError("the image has no pixels or non-finite values", image.name)
-    if srgb:
-        colour = 1 if data.shape[2] <= 2 else 3
-        data[..., :colour] = decode_srgb(data[..., :colour])
-    return Texture(data.astype(np.float32), filter=image.filter, wrap=image.wrap, name=image.name)
+    texels = decode_texels(io.BytesIO(image.data), image.name, srgb)
+    return Texture(texels=texels, filter=image.filter, wrap=image.wrap, name=image.name)
 
 
 # --- cameras and lights ----------------------------------------------------------------
