@@ -112,3 +112,24 @@ def test_impossible_channel_counts_are_refused():
         to_bytes(x, channels=4)
     with pytest.raises(ValueError, match="with a background"):
         to_bytes(x, background=(0, 0, 0))
+
+
+@pytest.mark.parametrize("encoding", ["linear", "srgb"])
+def test_the_image_an_opaque_frame_writes_with_its_colour_is_the_twin(encoding):
+    # an opaque frame's 8-bit image is written by the kernel with the colour (Frame.image8);
+    # over a black background the colour and the image are made as zeros and the pixels no
+    # surface covers are not written at all: they must still be the background
+    sphere = ombrage.SceneObject(primitives.sphere(0.5, 32, 17), ombrage.Material(diffuse=(0.9, 0.5, 0.2),
+                                 specular=(0.6, 0.6, 0.6), shininess=20))
+    lights = [ombrage.AmbientLight(intensity=0.2), ombrage.PointLight(position=(2, 2, 2), intensity=1.5)]
+    for background in ((1.0, 1.0, 1.0), (0.0, 0.0, 0.0), (0.25, 0.5, 0.75), (0.0, 0.0, 0.0)):
+        settings = ombrage.RenderSettings(width=200, height=150, background=background, encoding=encoding)
+        scene = ombrage.Scene([sphere], lights, render=settings)
+        scene.frame_objects(margin=0.6)
+        frame = ombrage.render(scene)
+        assert frame.image8 is not None
+        empty = frame.color[..., 3] == 0
+        assert 0.2 < empty.mean() < 0.9
+        assert np.array_equal(frame.color[empty], np.broadcast_to(np.float32((*background, 0.0)), (empty.sum(), 4)))
+        assert np.isinf(frame.depth[empty]).all() and np.isfinite(frame.depth[~empty]).all()
+        assert np.array_equal(frame.image(), ref.image_bytes(frame.color[..., :3], encoding))

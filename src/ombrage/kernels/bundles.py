@@ -183,6 +183,8 @@ class Target(NamedTuple):
     srgb: bool                  # the image is sRGB-encoded
     srgb_table: tuple           # kernels.encode.Srgb8
     background: np.ndarray      # (3,) float64
+    blank: bool                 # colour and image were made as zeros, which is the background
+                                # (black): pixels with no surface need not be written
 
 
 class Layers(NamedTuple):

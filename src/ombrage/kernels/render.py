@@ -34,11 +34,12 @@ def _flat(out):
 
 @inline
 def _put_empty(flat, p, background, plane, wants):
-    """Pixel p (frame offset) where no opaque surface is: the background, alpha 0, depth
-    +inf, no fragment, no lighting."""
+    """Pixel p (frame offset) where no opaque surface is: the background, alpha 0 (unless
+    the colour is blank: it holds them already), depth +inf, no fragment, no lighting."""
     color, depth, zndc, face, bary, image, components = flat
-    want_zndc, want_fragments, want_components = wants
-    color[U4 * p], color[U4 * p + U1], color[U4 * p + U2], color[U4 * p + U3] = background
+    blank, want_zndc, want_fragments, want_components = wants
+    if not blank:
+        color[U4 * p], color[U4 * p + U1], color[U4 * p + U2], color[U4 * p + U3] = background
     depth[p] = np.inf
     if want_zndc:
         zndc[p] = np.inf
@@ -74,11 +75,12 @@ def _fill(out, flat, tile):
     b = out.background
     background = (np.float32(b[0]), np.float32(b[1]), np.float32(b[2]), np.float32(0.0))
     plane = np.uint64(out.depth.size * 3)
-    wants = (out.want_zndc, out.want_fragments, out.want_components)
+    wants = (out.blank, out.want_zndc, out.want_fragments, out.want_components)
     for i in range(ti0, ti1 + 1):
         for j in range(tj0, tj1 + 1):
             _put_empty(flat, frame_offset(i, j, width), background, plane, wants)
-    _tile_image(out, flat, tile)
+    if not out.blank:                               # a blank image holds the background's bytes
+        _tile_image(out, flat, tile)
 
 
 @inline
@@ -106,7 +108,7 @@ def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textur
     b = out.background
     background = (np.float32(b[0]), np.float32(b[1]), np.float32(b[2]), np.float32(0.0))
     plane = np.uint64(out.depth.size * 3)
-    wants = (out.want_zndc, out.want_fragments, out.want_components)
+    wants = (out.blank, out.want_zndc, out.want_fragments, out.want_components)
     two_sided, back_of, face_material = lighting.two_sided, surface.back_of, surface.face_material
     zndc, face, bary = flat[2], flat[3], flat[4]
     count = 0

@@ -55,12 +55,16 @@ def _target(width: int, height: int, settings, wants: Wants) -> Target:
             return np.empty((1,) * len(shape), dtype)       # a stand-in of the right type
         return _buffer(kept, shape, dtype, limit=None) if kept else np.empty(shape, dtype)
 
-    return Target(color=np.empty((height, width, 4), np.float32), depth=np.empty((height, width), np.float32),
+    # a black background is what fresh zeroed memory already holds: the kernel then writes
+    # only the pixels a surface covers, and the pages of the others are never touched
+    blank = not np.asarray(settings.background, np.float32).view(np.uint32).any()     # +0.0 exactly
+    fresh = np.zeros if blank else np.empty
+    return Target(color=fresh((height, width, 4), np.float32), depth=np.empty((height, width), np.float32),
                   zndc=wanted(wants.zndc, (height, width), np.float32, "frame.zndc"),
                   face=wanted(wants.fragments, (height, width), np.int32, "frame.face"),
                   bary=wanted(wants.fragments, (height, width, 3), np.float32, "frame.bary"),
                   components=wanted(wants.components, (4, height, width, 3), np.float32),
-                  image=wanted(wants.image, (height, width, 3), np.uint8),
+                  image=fresh((height, width, 3), np.uint8) if wants.image else np.empty((1, 1, 1), np.uint8),
                   want_zndc=wants.zndc, want_fragments=wants.fragments, want_components=wants.components,
                   want_image=wants.image, srgb=settings.encoding == "srgb", srgb_table=srgb8_table(),
-                  background=np.asarray(settings.background, np.float64))
+                  background=np.asarray(settings.background, np.float64), blank=blank)
