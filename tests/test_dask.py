@@ -206,16 +206,19 @@ def test_a_worker_killed_mid_frame_loses_nothing(tmp_path, project, serial):
 
         def done(task):
             written.append(task.index)
-            if len(written) == 3:
+            if len(written) >= 3 and not killed:
+                # the first time from the third frame on that a worker is rendering (on a busy
+                # machine both can be between frames just then): kill it mid-frame
                 busy = [addr for addr, keys in client.processing().items() if keys]
-                assert busy, "no worker is rendering: the kill would not be mid-frame"
-                os.kill(pids[busy[0]], signal.SIGKILL)
-                killed.append(busy[0])
+                if busy:
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    killed.append(busy[0])
 
         anim = A.load(project)
         out = tmp_path / "frames"
         summary = jobs.run(jobs.animation_job(anim, 0, anim.frames), out, scheduler=own.address, done=done)
-        assert killed and summary == jobs.Summary(24, 0, 24)
+        assert killed, "no worker was ever rendering when a frame came back: nothing was killed mid-frame"
+        assert summary == jobs.Summary(24, 0, 24)
         assert sorted(written) == list(range(24))                           # each frame written once
         assert frames_of(out) == serial
         lines = (out / MANIFEST).read_text().splitlines()
