@@ -48,7 +48,7 @@ def test_light_sums_match_the_twin_for_every_light_type(reflection):
     lighting = Lighting(lights=packed.table, ambient=packed.ambient, shading=PHONG_SHADING,
                         reflection=REFLECTION_MODELS[reflection], two_sided=False, eye=eye, ortho=False,
                         forward=np.zeros(3))
-    shading.shade_points(0, 200, p, n, np.zeros(200, np.int32), material.packed()[None], lighting, out)
+    shading.shade_points(0, 200, p, n, np.zeros(200, np.int32), material.packed()[None], lighting, None, out)
     diffuse, specular = equation.light_sums(p, n, v, lights, reflection, 17.0)   # the readable form
     assert np.allclose(out[:, :3], diffuse, atol=1e-12)
     assert np.allclose(out[:, 3:], specular, atol=1e-12)

@@ -11,7 +11,7 @@ from .io.images import to_bytes, write_image
 
 __all__ = ["Frame", "AOVS"]
 
-AOVS = ("depth", "normal", "emission", "ambient", "diffuse", "specular")
+AOVS = ("depth", "normal", "emission", "ambient", "diffuse", "specular", "shadow")
 
 
 @dataclass
@@ -19,7 +19,8 @@ class Frame:
     """color (H, W, 4) float32 linear, clamped, alpha = coverage; row 0 = top.
     depth (H, W) float32 view-space distance along -Z, +inf where empty.
     aovs: name -> (H, W, 3) float32 (``normal``: world-space unit normals; the lighting
-    components unclamped, so emission + ambient + diffuse + specular = colour before clamping).
+    components unclamped, so emission + ambient + diffuse + specular = colour before clamping;
+    ``shadow``: the visibility V of the lights that cast shadows, docs/shadows.md).
     """
 
     color: np.ndarray
@@ -78,7 +79,7 @@ class Frame:
                 data = self.depth if name == "depth" else self.aovs[name]
             else:
                 data = self.aov_image(name)
-            enc = "linear" if name in ("depth", "normal") else (encoding or self.encoding)
+            enc = "linear" if name in ("depth", "normal", "shadow") else (encoding or self.encoding)
             write_image(target, data, enc, bits)
             written.append(target)
         return written

@@ -46,7 +46,8 @@ _PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\[\d+\]|\.[A-Za-z_][A-Za-z0-9_]*)*
 _PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
 COLOR_KEYS = {"background", "color", "ambient", "diffuse", "specular", "emission"}
 PLACEMENT_KEYS = ("name", "fit", "scale", "rotate", "translate")
-OPTIONAL_LIGHT_KEYS = ("direction", "halo", "radius")      # None removes them (isotropic, no halo, a rectangle)
+OPTIONAL_LIGHT_KEYS = ("direction", "halo", "radius",      # None removes them (isotropic, no halo, a rectangle,
+                       "shadow_map_size")                  # the default map size)
 TEXTURE_SLOTS = sw.TEXTURE_SLOTS
 # Ranges of the checks (scene.py, lights.py, material.py, io/scene_file.py), as hints for
 # controls; the checks themselves decide. (low, high); None: no bound.
@@ -54,6 +55,7 @@ RANGES = {"fov_y": (0.0, 180.0), "cutoff": (0.0, 90.0), "opacity": (0.0, 1.0), "
           "shininess": (0.0, None), "exponent": (0.0, None), "intensity": (0.0, None), "density": (0.0, None),
           "radius": (0.0, None), "near": (0.0, None), "far": (0.0, None), "height": (0.0, None),
           "max_layers": (1, 64), "width": (1, 16384), "threads": (1, None), "samples": (1, 4096),
+          "shadow_map_size": (16, 8192), "shadow_bias": (0.0, 64.0), "shadow_filter": (0, 8),
           **sf.PRIMITIVE_INT_RANGE}
 CHOICES = {("render", "shading"): SHADINGS, ("render", "reflection"): REFLECTIONS,
            ("render", "encoding"): ENCODINGS, ("render", "samples"): (1, 4, 9, 16),

@@ -69,6 +69,23 @@ G_COLOR = 4             # 3: glow colour * intensity
 G_DEPTH = 7             # the light's view depth
 GLOW_COLUMNS = 8
 
+# Shadow maps (kernels/shadows.py, pipeline/shadows.py): Shadows.frames (N, FRAME_COLUMNS) float64,
+# one row per map (a directional or spot light's one, a point light's one or six cube faces)
+SF_VIEW = 0             # 12: rows 0, 1, 2 of the light's view_from_world (3 x 4, row by row)
+SF_ORTHO = 12           # 1: orthographic (a directional light), 0: perspective
+SF_SCALE = 13           # 2: x_ndc = x_view * sx (/ depth if perspective), y_ndc = y_view * sy
+SF_SIZE = 15            # texels per side (0: an empty cube face: nothing casts there)
+SF_OFFSET = 16          # its first texel in Shadows.depth
+SF_TEXEL = 17           # a texel's world size (perspective: per unit of depth), the larger of x and y
+SF_BIAS = 18            # the light's shadow_bias, in texels
+SF_FILTER = 19          # the PCF radius r, in texels
+SF_BLOCKS = 20          # summary blocks per side
+SF_BLOCK_OFFSET = 21    # its first block in Shadows.block_min / block_max / layer_min
+SF_CUBE = 22            # 1 on the first of six cube faces (+X, -X, +Y, -Y, +Z, -Z), chosen by major axis
+SF_EYE = 23             # 3: the light's position (the cube's centre)
+FRAME_COLUMNS = 26
+SHADOW_BLOCK = 8        # texels per side of a summary block
+
 # Shading and reflection models, as the kernels number them
 FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2
 LAMBERT, PHONG, BLINN_PHONG = 0, 1, 2

@@ -9,17 +9,17 @@ Lights know nothing of materials; reflection.py knows nothing of lights.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from .errors import SceneError
 from .mesh import unit_vectors
-from .values import WORLD_LIMIT, integer, number, vec3
+from .values import WORLD_LIMIT, boolean, integer, number, vec3
 
 __all__ = ["LightHalo", "AmbientLight", "PointLight", "DirectionalLight", "SpotLight", "AreaLight",
-           "LightArrays", "pack_lights", "LIGHT_TYPES"]
+           "LightArrays", "pack_lights", "emitter_lights", "LIGHT_TYPES", "SHADOW_FIELDS"]
 
 POSITIONAL, DIRECTIONAL = 0, 1
 NO_CONE = -2.0          # cos_cutoff that no cosine is below
@@ -110,8 +110,41 @@ class AmbientLight(_Light):
     intensity: float = 0.1
 
 
+SHADOW_FIELDS = ("shadows", "shadow_map_size", "shadow_bias", "shadow_filter")
+MAX_SHADOW_MAP = 8192               # texels per side: a map of 8192 x 8192 float32 is 256 MiB
+MAX_SHADOW_TEXELS = 1 << 28         # all the maps of an area light's samples together (1 GiB)
+
+
 @dataclass
-class _Positional(_Light):
+class _Shadowed(_Light):
+    """A light that may cast shadows (docs/shadows.md). The fields are keyword-only, so
+    that they come after every other field and positional arguments keep their meaning.
+
+    shadows: whether other surfaces (and other parts of the same mesh) stop its light
+    (default False: the local model, the course's); shadow_map_size: texels per side of
+    each of its depth maps (None: 2048 for one map, 1024 per face of a point light's cube
+    and per sample of an area light); shadow_bias: how far behind the surface (in texels
+    of its map) an occluder must be to cast a shadow; shadow_filter: the PCF radius in
+    texels (0: the 2 x 2 texels around the point, bilinear; 1: 3 x 3, ...)."""
+
+    _: KW_ONLY
+    shadows: bool = False
+    shadow_map_size: int | None = None
+    shadow_bias: float = 1.0
+    shadow_filter: int = 1
+
+    def validated(self, where: str = "light"):
+        copy = super().validated(where)
+        copy.shadows = boolean(self.shadows, f"{where}.shadows")
+        if self.shadow_map_size is not None:
+            copy.shadow_map_size = integer(self.shadow_map_size, f"{where}.shadow_map_size", 16, MAX_SHADOW_MAP)
+        copy.shadow_bias = number(self.shadow_bias, f"{where}.shadow_bias", 0.0, 64.0)
+        copy.shadow_filter = integer(self.shadow_filter, f"{where}.shadow_filter", 0, 8)
+        return copy
+
+
+@dataclass
+class _Positional(_Shadowed):
     position: tuple = (0.0, 0.0, 0.0)
     attenuation: tuple = (1.0, 0.0, 0.0)   # F_a(d) = 1 / (c + l d + q d^2)
     POSITIONS: ClassVar[tuple] = ("position",)
@@ -240,6 +273,15 @@ class AreaLight(_Positional):
             number(self.radius, f"{where}.radius", 0.0, open_lo=True)
             number(self.radius, f"{where}.radius", hi=WORLD_LIMIT)
 
+    def validated(self, where: str = "light"):
+        copy = super().validated(where)
+        size = copy.shadow_map_size or 1024
+        if copy.shadows and copy.samples * size * size > MAX_SHADOW_TEXELS:
+            raise SceneError(f"{copy.samples} samples with shadow maps of {size} x {size} texels would need "
+                             f"{copy.samples * size * size * 4 / 2**30:.1f} GiB (at most 1 GiB): use fewer samples "
+                             "or a smaller shadow_map_size", where=f"{where}.shadow_map_size")
+        return copy
+
     def sample_points(self) -> np.ndarray:
         """(samples, 3) float64 sample positions (stratified grid cells, fixed jitter)."""
         n = self.samples
@@ -268,7 +310,7 @@ class AreaLight(_Positional):
 
 
 @dataclass
-class DirectionalLight(_Light):
+class DirectionalLight(_Shadowed):
     """Parallel rays travelling along ``direction`` (the sun); no position, no falloff."""
 
     direction: tuple = (-1.0, -1.0, -1.0)
@@ -307,6 +349,13 @@ class LightArrays:
 
     table: np.ndarray
     ambient: np.ndarray
+
+
+def emitter_lights(lights) -> list:
+    """For each row of ``pack_lights(lights).table`` (each emitter), the index in ``lights``
+    of the light it belongs to (an area light has one row per sample)."""
+    return [index for index, light in enumerate(lights) if not isinstance(light, AmbientLight)
+            for _ in light.emitters()]
 
 
 def pack_lights(lights) -> LightArrays:

@@ -12,6 +12,7 @@ from .errors import SceneError
 from .frame import AOVS, Frame
 from .kernels.resolve import box_filter, min_filter
 from .pipeline import shading
+from .pipeline import shadows as shadow_stage
 from .pipeline.blending import composite, light_glows
 from .pipeline.clipping import clip
 from .pipeline.parallel import parallel_for
@@ -37,8 +38,8 @@ def render(scene: Scene, aovs=(), **overrides) -> Frame:
     """Renders ``scene``; keyword arguments override its ``[render]`` settings
     (width=, height=, shading=, reflection=, background=, threads=, ...).
 
-    ``aovs``: names among depth, normal, emission, ambient, diffuse, specular (one name
-    as a string, or several). Every value is checked and converted to a Python number
+    ``aovs``: names among depth, normal, emission, ambient, diffuse, specular, shadow (one
+    name as a string, or several). Every value is checked and converted to a Python number
     first (numpy numbers are welcome); raises SceneError for invalid settings or geometry.
     """
     import difflib
@@ -111,7 +112,8 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
                       select=~tris.layered if tris.layered.any() else None, scratch=True)    # opaque surfaces
     glows = light_glows(scene.lights, view)
     layers = bool(tris.layered.any() or len(glows))
-    look = shading.prepare(geo, scene.lights, s, view, layers)          # what shading reads: Shading
+    maps = shadow_stage.prepare(scene.lights, geo)                      # shadow maps: Shadows, or None
+    look = shading.prepare(geo, scene.lights, s, view, layers, maps)    # what shading reads: Shading
     want = any(a in COMPONENTS for a in aovs)
     image = shading.shade(frags, look, s.background, want)             # the opaque image: Target
     if layers:
@@ -119,6 +121,8 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     out = {name: image.components[index] for index, name in enumerate(COMPONENTS) if name in aovs}
     if "normal" in aovs:
         out["normal"] = _normals(frags, geo)
+    if "shadow" in aovs:
+        out["shadow"] = shadow_stage.shadow_aov(frags, look, scene.lights)
     return Frame(image.color, frags.depth, out, s.encoding, tuple(s.background))
 
 

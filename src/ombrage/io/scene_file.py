@@ -17,7 +17,9 @@ ambient: nothing more; point: position, attenuation (vec3: constant, linear, qua
 direction + exponent (optional: anisotropic); directional: direction (of travel);
 spot: position, direction, cutoff (half-angle, degrees), exponent, attenuation;
 point and spot lights may have halo = { radius, intensity } (a glow around the light);
-area: position, u and v (rectangle edges) or radius (a sphere), samples, attenuation.
+area: position, u and v (rectangle edges) or radius (a sphere), samples, attenuation;
+every light but ambient: shadows (true: cast shadows, docs/shadows.md), shadow_map_size
+(texels per side of each map), shadow_bias (texels), shadow_filter (PCF radius, texels).
 Without a ``lights`` key, the default lights; ``lights = []`` means none.
 ``[[objects]]``: mesh (a file) or primitive (one of ``PRIMITIVES``, with that function's
 parameters as keys, e.g. segments, rings), name, fit (centre, largest side 1), then
@@ -78,13 +80,16 @@ HALO_KEYS = {"color": VEC3, "density": float}
 LIGHT_HALO_KEYS = {"radius": float, "intensity": float}
 TEXTURE_KEYS = ("texture", "specular_map", "emission_map", "opacity_map")
 COMMON_LIGHT_KEYS = {"type": str, "color": VEC3, "intensity": float}
+SHADOW_KEYS = {"shadows": bool, "shadow_map_size": int, "shadow_bias": float, "shadow_filter": int}
 LIGHT_KEYS = {
     "ambient": {},
-    "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float, "halo": dict},
-    "directional": {"direction": VEC3},
+    "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float, "halo": dict,
+              **SHADOW_KEYS},
+    "directional": {"direction": VEC3, **SHADOW_KEYS},
     "spot": {"position": VEC3, "direction": VEC3, "cutoff": float, "exponent": float, "attenuation": VEC3,
-             "halo": dict},
-    "area": {"position": VEC3, "u": VEC3, "v": VEC3, "radius": float, "samples": int, "attenuation": VEC3},
+             "halo": dict, **SHADOW_KEYS},
+    "area": {"position": VEC3, "u": VEC3, "v": VEC3, "radius": float, "samples": int, "attenuation": VEC3,
+             **SHADOW_KEYS},
 }
 OBJECT_KEYS = {"mesh": str, "primitive": str, "fit": bool, "translate": VEC3, "rotate": VEC3,
                "scale": "scale", "material": dict, "name": str}

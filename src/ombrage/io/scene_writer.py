@@ -41,12 +41,13 @@ LIGHT_NAMES = {cls: name for name, cls in LIGHT_TYPES.items()}
 RENDER_FIELDS = ("width", "height", "shading", "reflection", "background", "encoding", "cull_backfaces",
                  "two_sided", "perspective_correct", "threads", "samples", "max_layers")
 CAMERA_FIELDS = ("projection", "position", "target", "up", "fov_y", "height", "near", "far")
+SHADOW_FIELDS = ("shadows", "shadow_map_size", "shadow_bias", "shadow_filter")     # shadow_map_size None: not written
 LIGHT_FIELDS = {  # the scene file's keys of each type, in the order written (type, color, intensity first)
     "ambient": (),
-    "point": ("position", "attenuation", "direction", "exponent", "halo"),
-    "directional": ("direction",),
-    "spot": ("position", "direction", "cutoff", "exponent", "attenuation", "halo"),
-    "area": ("position", "u", "v", "radius", "samples", "attenuation"),
+    "point": ("position", "attenuation", "direction", "exponent", "halo", *SHADOW_FIELDS),
+    "directional": ("direction", *SHADOW_FIELDS),
+    "spot": ("position", "direction", "cutoff", "exponent", "attenuation", "halo", *SHADOW_FIELDS),
+    "area": ("position", "u", "v", "radius", "samples", "attenuation", *SHADOW_FIELDS),
 }
 MATERIAL_FIELDS = ("ambient", "diffuse", "specular", "emission", "shininess", "opacity", "alpha_mode",
                    "alpha_cutoff", "halo") + TEXTURE_SLOTS

@@ -137,3 +137,20 @@ class Halos(NamedTuple):
     world_from_view: np.ndarray  # (4, 4) float64: the pixel rays
     tan_x: float                # tan of the half field of view (or the half width, orthographic)
     tan_y: float
+
+
+class Shadows(NamedTuple):
+    """The shadow maps of the lights that cast shadows (pipeline/shadows.py, docs/shadows.md).
+    None for a frame where no light casts shadows: the shading kernels are then compiled
+    without any shadow code, and render as before."""
+
+    emitter_frame: np.ndarray   # (L,) int64: each emitter's row in frames (its first cube face); -1: no shadows
+    frames: np.ndarray          # (N, FRAME_COLUMNS) float64, one row per map (layout.SF_*)
+    depth: np.ndarray           # (texels,) float32: the nearest opaque caster's depth from the light (+inf: none)
+    block_min: np.ndarray       # (blocks,) float32: the least depth over a block of texels and its PCF margin
+    block_max: np.ndarray       # (blocks,) float32: the greatest
+    any_layers: bool            # whether transparent surfaces cast shadows (else the next four are (1,) stand-ins)
+    layer_min: np.ndarray       # (blocks,) float32: the nearest transparent layer over a block and its margin
+    first: np.ndarray           # (texels,) float32: the nearest transparent layer in front of the opaque caster
+    last: np.ndarray            # (texels,) float32: the farthest one (-inf: none)
+    passed: np.ndarray          # (texels, 6) float32: rgb light that the first layer lets through, then all of them

@@ -268,7 +268,7 @@ def _write_pixel(target, i, j, tr, c, g, want, acc):
 
 
 @helper
-def _shade_row(i, tile, n, kept, out, layers, surface, lighting, textures, halos, target):
+def _shade_row(i, tile, n, kept, out, layers, surface, lighting, textures, shadows, halos, target):
     """Shades every kept fragment of row i (both faces lit, each on the side it shows) into
     out = (lc (TILE, K, 4) colour and opacity, lx (TILE, K | 1, 12) terms if wanted);
     the surfaces of halo volumes are not lit."""
@@ -288,7 +288,7 @@ def _shade_row(i, tile, n, kept, out, layers, surface, lighting, textures, halos
             factors = NO_FACTORS
             if textures is not None:           # numba compiles the helper without this when None
                 factors = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
-            shaded = shade_pixel(f, w0, w1, w2, back_of[f], surface, lighting, factors)
+            shaded = shade_pixel(f, w0, w1, w2, back_of[f], surface, lighting, factors, shadows)
             lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = shaded[0], shaded[1], shaded[2], shaded[3]
             if want:
                 for c in range(12):
@@ -324,12 +324,12 @@ def _composite_row(i, k, tile, n, q, kept, shaded, layers, surface, lighting, ha
 
 
 @allocating
-def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, halos, target, overflow):
+def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, shadows, halos, target, overflow):
     """Composites the binned layered (transparent or halo) triangles of tiles tile0..tile1-1
     over target.color, which holds the opaque colour (and over target.components likewise).
 
     raster: their Raster bundle; layers: the Layers bundle; surface, lighting (two-sided
-    tables), textures: the shading bundles; halos: the Halos bundle, or None for a frame
+    tables), textures, shadows: the shading bundles; halos: the Halos bundle, or None for a frame
     with no halo volume, no light glow and no components to make (bundles.py: the kernel
     is then compiled without that code). Writes overflow (tiles,) int64: per tile, the
     pixels that had more than K fragments (their farthest merged into the last slot).
@@ -358,7 +358,7 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, h
         over = 0
         for i in range(ti0, ti1 + 1):
             _resolve_row(raster, layers, i, tile, keys, n, kept, any_halo or n_glow > 0)
-            _shade_row(i, tile, n, kept, shaded, layers, surface, lighting, textures, halos, target)
+            _shade_row(i, tile, n, kept, shaded, layers, surface, lighting, textures, shadows, halos, target)
             over += _composite_row(i, k, tile, n, q, kept, shaded, layers, surface, lighting, halos, inside,
                                    target, acc)
         overflow[k] = over

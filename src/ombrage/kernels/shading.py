@@ -5,7 +5,9 @@ centre or a pixel): the fast path of the canonical, readable form in ``ombrage.r
     I = emission + p_a * I_a
       + sum_i F_a(d_i) * S_i * (p_d * I_i * max(0, N.L_i) + p_s * I_i * spec_i)
 
-``light_sums`` gives the two light sums (per channel) that p_d and p_s multiply;
+``light_sums`` gives the two light sums (per channel) that p_d and p_s multiply, each light's
+term times its visibility V_i where lights cast shadows (kernels/shadows.py; without
+shadows the kernels are compiled without that code);
 ``shade_fragment`` the four terms at one fragment under flat, Gouraud or Phong shading;
 ``shade_pixels`` the opaque image (deferred: each covered pixel once, whatever the overdraw).
 Tables are read by their named columns (``ombrage.layout``).
@@ -45,6 +47,7 @@ from ..layout import (
     PHONG_SHADING,
 )
 from .jit import helper, inline, kernel
+from .shadows import shadow_point, visibility
 from .texture import NO_FACTORS, texture_factors
 
 
@@ -129,10 +132,12 @@ def _incidence(lights, k, p):
 
 
 @inline
-def light_sums(p, n, v, shininess, reflection, lights):
+def light_sums(p, n, v, shininess, reflection, lights, shadows, q):
     """Sums over the lights at one point: (dr, dg, db, sr, sg, sb) with
-    d = sum F S I max(0, N.L) and s = sum F S I spec. p, n, v: (x, y, z) tuples, the point,
-    its unit normal and the unit vector to the eye; lights: (L, LIGHT_COLUMNS)."""
+    d = sum V F S I max(0, N.L) and s = sum V F S I spec. p, n, v: (x, y, z) tuples, the point,
+    its unit normal and the unit vector to the eye; lights: (L, LIGHT_COLUMNS); shadows: the
+    Shadows bundle (None: V = 1, no shadow code compiled) and q the point where p looks its
+    shadows up (p, or p lifted off a curved mesh's facet: shadows.shadow_point)."""
     dr = dg = db = sr = sg = sb = 0.0
     whole = shininess <= 1024.0 and shininess == math.floor(shininess)      # once, not per light
     for k in range(lights.shape[0]):
@@ -143,6 +148,11 @@ def light_sums(p, n, v, shininess, reflection, lights):
         if ndotl <= 0.0:
             continue
         rr, rg, rb = lights[k, L_RADIANCE], lights[k, L_RADIANCE + 1], lights[k, L_RADIANCE + 2]
+        if shadows is not None:                 # numba compiles the kernels without this when None
+            vr, vg, vb = visibility(shadows, k, q[0], q[1], q[2], n[0], n[1], n[2])
+            if vr == 0.0 and vg == 0.0 and vb == 0.0:
+                continue
+            rr, rg, rb = rr * vr, rg * vg, rb * vb
         dr += f * rr * ndotl
         dg += f * rg * ndotl
         db += f * rb * ndotl
@@ -181,18 +191,19 @@ def view_vector(p, lighting):
 
 
 @kernel
-def shade_points(lo, hi, p, n, material_id, materials, lighting, out):
+def shade_points(lo, hi, p, n, material_id, materials, lighting, shadows, out):
     """Diffuse and specular light at points lo..hi-1: out (N, 6) = p_d * d (3), p_s * s (3).
 
     p, n: (N, 3) float64 positions and unit normals (world); material_id (N,) int32;
-    materials (M, MATERIAL_COLUMNS). Used per vertex (Gouraud) and per facet centre (flat).
+    materials (M, MATERIAL_COLUMNS); shadows: the Shadows bundle or None. Used per vertex
+    (Gouraud) and per facet centre (flat): V is the visibility of the light there.
     """
     lights, reflection = lighting.lights, lighting.reflection
     for i in range(lo, hi):
         m = material_id[i]
         point = (p[i, 0], p[i, 1], p[i, 2])
         dr, dg, db, sr, sg, sb = light_sums(point, (n[i, 0], n[i, 1], n[i, 2]), view_vector(point, lighting),
-                                            materials[m, M_SHININESS], reflection, lights)
+                                            materials[m, M_SHININESS], reflection, lights, shadows, point)
         out[i, 0], out[i, 1], out[i, 2] = (materials[m, M_DIFFUSE] * dr, materials[m, M_DIFFUSE + 1] * dg,
                                            materials[m, M_DIFFUSE + 2] * db)
         out[i, 3], out[i, 4], out[i, 5] = (materials[m, M_SPECULAR] * sr, materials[m, M_SPECULAR + 1] * sg,
@@ -208,7 +219,7 @@ def _interp3(arr, a, b, c, w0, w1, w2, o=0):
 
 
 @inline
-def _phong_light(a, b, c, w0, w1, w2, back, m, surface, lighting):
+def _phong_light(a, b, c, w0, w1, w2, back, m, surface, lighting, shadows):
     """Phong shading (course 5.3): position and normal interpolated, the normal renormalised
     (and flipped on a back face lit on its side), the lights evaluated at the pixel."""
     p_world, n_world, materials, lights = surface.p_world, surface.n_world, surface.materials, lighting.lights
@@ -217,7 +228,11 @@ def _phong_light(a, b, c, w0, w1, w2, back, m, surface, lighting):
     nx, ny, nz = _unit(*_interp3(n_world, a, b, c, w0, w1, w2))
     if back:
         nx, ny, nz = -nx, -ny, -nz
-    dr, dg, db, sr, sg, sb = light_sums(p, (nx, ny, nz), v, materials[m, M_SHININESS], lighting.reflection, lights)
+    q = p
+    if shadows is not None:
+        q = shadow_point(p_world, n_world, a, b, c, w0, w1, w2, p, -1.0 if back else 1.0)
+    dr, dg, db, sr, sg, sb = light_sums(p, (nx, ny, nz), v, materials[m, M_SHININESS], lighting.reflection, lights,
+                                        shadows, q)
     return (materials[m, M_DIFFUSE] * dr, materials[m, M_DIFFUSE + 1] * dg, materials[m, M_DIFFUSE + 2] * db,
             materials[m, M_SPECULAR] * sr, materials[m, M_SPECULAR + 1] * sg, materials[m, M_SPECULAR + 2] * sb)
 
@@ -234,7 +249,7 @@ def _opacity(materials, m, factor):
 
 
 @inline
-def shade_fragment(f, w0, w1, w2, back, surface, lighting, factors):
+def shade_fragment(f, w0, w1, w2, back, surface, lighting, factors, shadows):
     """The lighting equation at one fragment: face f, barycentrics (w0, w1, w2) in it, back 1
     if it is lit on its back side, ``factors`` the 10 texture and vertex-colour factors of
     ``texture_factors`` there (all 1 without either). Returns the 13-tuple emission (3),
@@ -247,7 +262,7 @@ def shade_fragment(f, w0, w1, w2, back, surface, lighting, factors):
     m = face_material[f]
     side = LIT_BACK * back
     if lighting.shading == PHONG_SHADING:
-        dr, dg, db, sr, sg, sb = _phong_light(a, b, c, w0, w1, w2, back, m, surface, lighting)
+        dr, dg, db, sr, sg, sb = _phong_light(a, b, c, w0, w1, w2, back, m, surface, lighting, shadows)
     elif lighting.shading == GOURAUD:
         dr, dg, db = _interp3(vertex_light, a, b, c, w0, w1, w2, side + LIT_DIFFUSE)
         sr, sg, sb = _interp3(vertex_light, a, b, c, w0, w1, w2, side + LIT_SPECULAR)
@@ -264,14 +279,14 @@ def shade_fragment(f, w0, w1, w2, back, surface, lighting, factors):
 
 
 @inline
-def shade_pixel(f, w0, w1, w2, back, surface, lighting, factors):
+def shade_pixel(f, w0, w1, w2, back, surface, lighting, factors, shadows):
     """``shade_fragment``, then the colour: a flat 16-tuple, the clamped colour (r, g, b),
     the opacity, then the 12 unclamped terms that add up to the colour (emission, ambient,
     diffuse, specular, 3 each, from index ``TERMS``). Shared by the opaque pass and the layers.
     (The callers get ``factors`` from texture_factors under their own ``textures is not
     None`` test: numba prunes it before it inlines anything, bundles.py.)"""
     er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb, alpha = shade_fragment(f, w0, w1, w2, back, surface, lighting,
-                                                                          factors)
+                                                                          factors, shadows)
     return (clamp01(er + ar + dr + sr), clamp01(eg + ag + dg + sg), clamp01(eb + ab + db + sb), alpha,
             er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)
 
@@ -280,11 +295,12 @@ TERMS = 4       # shade_pixel's terms start at this index
 
 
 @kernel
-def shade_pixels(row0, row1, frags, surface, lighting, textures, target):
+def shade_pixels(row0, row1, frags, surface, lighting, textures, shadows, target):
     """Deferred shading of rows row0..row1-1: each covered pixel once, whatever the overdraw.
 
     frags: FragmentBuffers (face and bary are read); surface, lighting, textures: the
-    bundles (textures None: no material of the frame has a map or vertex colours). Writes
+    bundles (textures None: no material of the frame has a map or vertex colours); shadows:
+    the Shadows bundle (None: no light casts shadows, no shadow code compiled). Writes
     target.color (clamped; alpha = coverage * opacity; the background where empty) and, if
     target.want_components, target.components (unclamped: they add up to the colour
     before clamping).
@@ -307,7 +323,7 @@ def shade_pixels(row0, row1, frags, surface, lighting, textures, target):
             factors = NO_FACTORS
             if textures is not None:           # numba compiles the kernel without this when None
                 factors = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
-            shaded = shade_pixel(f, w0, w1, w2, back_of[f] if two_sided else 0, surface, lighting, factors)
+            shaded = shade_pixel(f, w0, w1, w2, back_of[f] if two_sided else 0, surface, lighting, factors, shadows)
             color[i, j, 0], color[i, j, 1], color[i, j, 2], color[i, j, 3] = shaded[0], shaded[1], shaded[2], shaded[3]
             if want:
                 for c in range(4):

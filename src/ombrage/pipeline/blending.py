@@ -85,8 +85,8 @@ def composite(ri: RasterInput, opaque: Fragments, geo: Geometry, look: Shading, 
         halos = Halos(halo=np.ascontiguousarray(halo), any_halo=any_halo, glows=glows,
                       world_from_view=view.world_from_view, tan_x=view.tan_x, tan_y=view.tan_y)
     overflow = np.zeros(n_tiles, np.int64)
-    parallel_for(composite_tiles, n_tiles, raster, layers, look.surface, look.lighting, look.textures, halos,
-                 target, overflow)
+    parallel_for(composite_tiles, n_tiles, raster, layers, look.surface, look.lighting, look.textures, look.shadows,
+                 halos, target, overflow)
     if overflow.sum():
         warnings.warn(f"{int(overflow.sum())} pixels had more than max_layers = {layers.n_layers} transparent "
                       "layers: the farthest were merged into the last (raise [render] max_layers)", UserWarning)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels import shading as k
-from ..kernels.bundles import Lighting, Surface, Target, Textures
+from ..kernels.bundles import Lighting, Shadows, Surface, Target, Textures
 from ..kernels.texture import uv_forms
 from ..layout import (
     FLAT,
@@ -42,24 +42,26 @@ class Shading:
     surface: Surface
     lighting: Lighting
     textures: Textures | None       # None: no material has a map or vertex colours (a smaller kernel)
+    shadows: Shadows | None = None  # None: no light casts shadows (kernels without shadow code)
 
 
-def prepare(geo: Geometry, lights, settings, view: View, layers: bool) -> Shading:
+def prepare(geo: Geometry, lights, settings, view: View, layers: bool, shadows: Shadows | None = None) -> Shading:
     """The Shading record of a frame. lights: the scene's light objects; settings: its
     RenderSettings; layers: whether transparent layers will be composited (they are lit on
-    both sides, so the flat and Gouraud tables then hold both)."""
+    both sides, so the flat and Gouraud tables then hold both); shadows: the frame's shadow
+    maps (pipeline/shadows.py), None if no light casts shadows."""
     packed = pack_lights(lights)
     lighting = Lighting(lights=packed.table, ambient=packed.ambient,
                         shading=SHADING_MODELS[settings.shading], reflection=REFLECTION_MODELS[settings.reflection],
                         two_sided=bool(settings.two_sided), eye=view.eye, ortho=view.ortho, forward=view.forward)
     both_sides = settings.two_sided or layers
-    face_light, vertex_light = _lit_tables(geo, lighting, both_sides)
+    face_light, vertex_light = _lit_tables(geo, lighting, both_sides, shadows)
     back_of = face_sides(geo, view) if both_sides else np.zeros(1, np.uint8)
     materials = geo.materials if len(geo.materials) else np.zeros((1, MATERIAL_COLUMNS))   # the kernels index it
     surface = Surface(faces=unsigned(geo.faces), p_world=geo.p_world, n_world=geo.n_world,
                       face_material=geo.face_material, materials=materials, back_of=back_of,
                       face_light=face_light, vertex_light=vertex_light)
-    return Shading(surface=surface, lighting=lighting, textures=_textures(geo))
+    return Shading(surface=surface, lighting=lighting, textures=_textures(geo), shadows=shadows)
 
 
 def shade(frags: Fragments, look: Shading, background, want_components: bool = False) -> Target:
@@ -75,33 +77,35 @@ def shade(frags: Fragments, look: Shading, background, want_components: bool = F
         if want_components:
             target.components[...] = 0.0
         return target
-    parallel_for(k.shade_pixels, height, frags.buffers(), look.surface, look.lighting, look.textures, target)
+    parallel_for(k.shade_pixels, height, frags.buffers(), look.surface, look.lighting, look.textures, look.shadows,
+                 target)
     return target
 
 
-def _lit_tables(geo: Geometry, lighting: Lighting, both_sides: bool) -> tuple:
+def _lit_tables(geo: Geometry, lighting: Lighting, both_sides: bool, shadows) -> tuple:
     """(face_light, vertex_light) (N, LIT_COLUMNS): the light flat shading reads per face (at
     its centre, with its geometric normal) and Gouraud per vertex, p_d * d and p_s * s for
-    the front and, if both_sides, the back; (1, LIT_COLUMNS) zeros for the one not read."""
+    the front and, if both_sides, the back; (1, LIT_COLUMNS) zeros for the one not read.
+    Shadows are looked up where the light is computed: at the facet's centre, the vertex."""
     face_light = vertex_light = np.zeros((1, LIT_COLUMNS))
     if lighting.shading == FLAT and len(geo.faces):
         centre, n = np.empty((len(geo.faces), 3)), np.empty((len(geo.faces), 3))
         parallel_for(k.face_frames, len(geo.faces), geo.p_world, geo.faces, centre, n, grain=20_000)
-        face_light = _lit_points(centre, n, geo.face_material, geo, lighting, both_sides)
+        face_light = _lit_points(centre, n, geo.face_material, geo, lighting, both_sides, shadows)
     elif lighting.shading == GOURAUD and len(geo.p_world):
-        vertex_light = _lit_points(geo.p_world, geo.n_world, geo.vertex_material, geo, lighting, both_sides)
+        vertex_light = _lit_points(geo.p_world, geo.n_world, geo.vertex_material, geo, lighting, both_sides, shadows)
     return face_light, vertex_light
 
 
-def _lit_points(p, n, material_id, geo: Geometry, lighting: Lighting, both_sides: bool) -> np.ndarray:
+def _lit_points(p, n, material_id, geo: Geometry, lighting: Lighting, both_sides: bool, shadows) -> np.ndarray:
     """(N, LIT_COLUMNS) float64: p_d*d and p_s*s for normal n, then the same for -n if both_sides."""
     out = np.zeros((len(p), LIT_COLUMNS))
     side = np.empty((len(p), LIT_BACK))
-    parallel_for(k.shade_points, len(p), p, n, material_id, geo.materials, lighting, side, grain=4_000)
+    parallel_for(k.shade_points, len(p), p, n, material_id, geo.materials, lighting, shadows, side, grain=4_000)
     out[:, :LIT_BACK] = side
     if both_sides:
-        parallel_for(k.shade_points, len(p), p, np.ascontiguousarray(-n), material_id, geo.materials, lighting, side,
-                     grain=4_000)
+        parallel_for(k.shade_points, len(p), p, np.ascontiguousarray(-n), material_id, geo.materials, lighting, shadows,
+                     side, grain=4_000)
         out[:, LIT_BACK:] = side
     return out
 
