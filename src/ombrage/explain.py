@@ -5,9 +5,10 @@ a small numpy twin of the rasterizer (the pixel probe: vertices snapped to 1/256
 exact integer edge functions, the top-left rule, the depth test with its tie rule, the
 clipped pieces of faces that cross a plane), then evaluates the course's equation
 
-    I = emission + p_a I_a + sum_i F_a(d_i) S_i I_i (p_d max(0, N.L_i) + p_s spec_i)
+    I = emission + p_a I_a + sum_i V_i F_a(d_i) S_i I_i (p_d max(0, N.L_i) + p_s spec_i)
 
-with the readable numpy forms of lights.py and reflection.py, where the shading model
+with the readable numpy forms of lights.py and reflection.py (V_i, the visibility of a light
+that casts shadows, read from the frame's own shadow maps), where the shading model
 evaluates it: at the pixel (Phong), at the three vertices blended by the barycentrics
 (Gouraud), at the facet's centroid with its geometric normal (flat). Transparent layers
 are composited front to back as blending does (course 4.6), each with its weight.
@@ -46,8 +47,9 @@ def _vec(a) -> list:
 
 @dataclass
 class LightTerm:
-    """One light (one sample of an area light) at one point. ``diffuse`` = p_d F_a S I
-    max(0, N.L), ``specular`` = p_s F_a S I spec (p_d, p_s the material's, before maps)."""
+    """One light (one sample of an area light) at one point. ``diffuse`` = p_d V F_a S I
+    max(0, N.L), ``specular`` = p_s V F_a S I spec (p_d, p_s the material's, before maps);
+    ``visibility`` V (rgb) where the light casts shadows, else None (V = 1)."""
 
     light: int                          # index in scene.lights
     type: str
@@ -62,6 +64,7 @@ class LightTerm:
     radiance: list                      # I = color * intensity (an area light's share)
     diffuse: list
     specular: list
+    visibility: list | None = None      # V (rgb): the share of the light that reaches the point
 
 
 @dataclass
@@ -158,19 +161,25 @@ class PixelExplanation:
 
 # --- lighting: the one place that calls the canonical numpy forms --------------------
 
-def _lighting(lights, p, n, v, shininess: float, model: str, p_d, p_s, at: str) -> LightingPoint:
+def _lighting(lights, p, n, v, shininess: float, model: str, p_d, p_s, at: str, shadow=None) -> LightingPoint:
     """The light sums at one point, light by light, with lights.py's emitters and
-    reflection.py's models (what kernels/shading.py's light_sums computes, readably)."""
+    reflection.py's models (what kernels/shading.py's light_sums computes, readably).
+    shadow: None (no light casts shadows) or shadow(row, n) -> V (3,) of the emitter of that
+    row of the packed lights at this point, None for a light without shadows."""
     p, n, v = (np.asarray(a, dtype=np.float64) for a in (p, n, v))
     terms, d_sum, s_sum = [], np.zeros(3), np.zeros(3)
+    row = -1
     for index, light in enumerate(lights):
         if isinstance(light, AmbientLight):
             continue
         for sample, emitter in enumerate(light.emitters()):
+            row += 1
             term = _emitter(index, _type_name(light), sample if isinstance(light, AreaLight) else None,
                             p, n, v, emitter, shininess, model)
             if term is None:
                 continue
+            if shadow is not None and getattr(light, "shadows", False):
+                _shadowed(term, shadow(row, n))
             d_sum += np.asarray(term.diffuse)
             s_sum += np.asarray(term.specular)
             term.diffuse = _vec(np.asarray(p_d) * term.diffuse)
@@ -178,6 +187,15 @@ def _lighting(lights, p, n, v, shininess: float, model: str, p_d, p_s, at: str) 
             terms.append(term)
     return LightingPoint(at, _vec(p), _vec(n), _vec(v), terms, _vec(np.asarray(p_d) * d_sum),
                          _vec(np.asarray(p_s) * s_sum))
+
+
+def _shadowed(term: LightTerm, visibility) -> None:
+    """The term times its light's visibility V (where the light reaches the point at all:
+    the kernels look V up only there)."""
+    if term.n_dot_l > 0.0:
+        term.visibility = _vec(visibility)
+        term.diffuse = _vec(np.asarray(visibility) * term.diffuse)
+        term.specular = _vec(np.asarray(visibility) * term.specular)
 
 
 def _emitter(index, type_name, sample, p, n, v, emitter, shininess, model) -> LightTerm | None:
@@ -226,6 +244,7 @@ class _Context:
     forward: np.ndarray
     ortho: bool
     ambient: np.ndarray
+    shadows: object             # the frame's Shadows bundle (pipeline/shadows.py), or None
     halos: np.ndarray           # light_halos rows
     world_from_view: np.ndarray
     tan_x: float
@@ -236,6 +255,7 @@ class _Context:
 
 
 def _context(scene, settings) -> _Context:
+    from .pipeline import shadows
     from .pipeline.blending import light_glows
     from .pipeline.clipping import clip
     from .pipeline.vertex import View, gather
@@ -250,8 +270,9 @@ def _context(scene, settings) -> _Context:
     halos = light_glows(scene.lights, view)
     v0 = np.cumsum([0] + [len(o.mesh.positions) for o in scene.objects]).tolist()
     f0 = np.cumsum([0] + [len(o.mesh.faces) for o in scene.objects]).tolist()
+    maps = shadows.prepare(scene.lights, geo, view.width, view.height)     # the frame's own shadow maps
     return _Context(scene, view.width, view.height, settings, geo, ri, ri.layered, view.eye, view.forward, view.ortho,
-                    ambient, halos, view.world_from_view, view.tan_x, view.tan_y,
+                    ambient, maps, halos, view.world_from_view, view.tan_x, view.tan_y,
                     bool(ri.layered.any() or len(halos)), v0, f0)
 
 
@@ -365,13 +386,18 @@ def _shade(ctx: _Context, frag: _Fragment, two_sided: bool, i: int, j: int) -> S
     w = frag.bary.astype(np.float64)
     back = two_sided and _shows_back(ctx, f)
     flip = -1.0 if back else 1.0
-    light = lambda p, n, at: _lighting(ctx.scene.lights, p, n, _view(ctx, p), mat.shininess, s.reflection,  # noqa: E731
-                                       mat.diffuse, mat.specular, at)
+    light = lambda p, n, at, q=None: _lighting(ctx.scene.lights, p, n, _view(ctx, p), mat.shininess,  # noqa: E731
+                                               s.reflection, mat.diffuse, mat.specular, at,
+                                               _shadow(ctx, p if q is None else q))
     weights = None
     if s.shading == "phong":
         p = w[0] * geo.p_world[a] + w[1] * geo.p_world[b] + w[2] * geo.p_world[c]
         n = _unit(w[0] * geo.n_world[a] + w[1] * geo.n_world[b] + w[2] * geo.n_world[c]) * flip
-        points = [light(p, n, "pixel")]
+        q = None
+        if ctx.shadows is not None:                 # where the kernels look the shadows up
+            from .pipeline.shadows import shadow_points
+            q = shadow_points(geo, [f], [w], [back])[0]
+        points = [light(p, n, "pixel", q)]
         diffuse, specular = np.array(points[0].diffuse), np.array(points[0].specular)
     elif s.shading == "gouraud":
         points = [light(geo.p_world[v], geo.n_world[v] * flip, f"vertex {v - ctx.object_of_vertex0[m]}")
@@ -403,6 +429,15 @@ def _shade(ctx: _Context, frag: _Fragment, two_sided: bool, i: int, j: int) -> S
                          "opacity": float(mat.opacity)},
                         _vec(ctx.ambient), maps, _vec(emission), _vec(ambient), _vec(diffuse), _vec(specular),
                         _vec(total), _vec(np.clip(np.nan_to_num(total), 0.0, 1.0)), float(alpha))
+
+
+def _shadow(ctx: _Context, q):
+    """shadow(row, n) -> V at point q for _lighting, or None without shadow maps."""
+    if ctx.shadows is None:
+        return None
+    from .pipeline.shadows import visibility
+
+    return lambda row, n: visibility(ctx.shadows, [row], [q], [n])[0]
 
 
 def _maps(ctx: _Context, obj, m: int, f: int, corners, w, i: int, j: int) -> dict | None:
@@ -626,8 +661,9 @@ def _point_lines(point: LightingPoint, indent: str) -> list:
         where = f"d = {_fmt(t.distance)}, F_a(d) = {_fmt(t.attenuation)}, " if t.distance is not None else ""
         spec = f", spec cos = {_fmt(t.specular_cos)}, cos^n = {_fmt(t.specular_factor)}" if t.specular_cos is not None \
             else ""
+        seen = f", visibility V_i = {_fmt(t.visibility)}" if t.visibility is not None else ""
         out.append(f"{indent}  light {t.light} ({t.type}{sample}): L = {_fmt(t.l)}, {where}S = {_fmt(t.spot)}, "
-                   f"N.L = {_fmt(t.n_dot_l)}{spec} -> diffuse {_fmt(t.diffuse)}, specular {_fmt(t.specular)}")
+                   f"N.L = {_fmt(t.n_dot_l)}{spec}{seen} -> diffuse {_fmt(t.diffuse)}, specular {_fmt(t.specular)}")
     out.append(f"{indent}  sum: diffuse {_fmt(point.diffuse)}, specular {_fmt(point.specular)}")
     return out
 

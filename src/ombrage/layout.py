@@ -73,18 +73,27 @@ GLOW_COLUMNS = 8
 # one row per map (a directional or spot light's one, a point light's one or six cube faces)
 SF_VIEW = 0             # 12: rows 0, 1, 2 of the light's view_from_world (3 x 4, row by row)
 SF_ORTHO = 12           # 1: orthographic (a directional light), 0: perspective
-SF_SCALE = 13           # 2: x_ndc = x_view * sx (/ depth if perspective), y_ndc = y_view * sy
-SF_SIZE = 15            # texels per side (0: an empty cube face: nothing casts there)
-SF_OFFSET = 16          # its first texel in Shadows.depth
-SF_TEXEL = 17           # a texel's world size (perspective: per unit of depth), the larger of x and y
-SF_BIAS = 18            # the light's shadow_bias, in texels
-SF_FILTER = 19          # the PCF radius r, in texels
-SF_BLOCKS = 20          # summary blocks per side
-SF_BLOCK_OFFSET = 21    # its first block in Shadows.block_min / block_max / layer_min
-SF_CUBE = 22            # 1 on the first of six cube faces (+X, -X, +Y, -Y, +Z, -Z), chosen by major axis
-SF_EYE = 23             # 3: the light's position (the cube's centre)
-FRAME_COLUMNS = 26
-SHADOW_BLOCK = 8        # texels per side of a summary block
+SF_U = 13               # 2: (su, u0): texel column u = x_view * su + u0 (perspective: x_view / depth * su + u0)
+SF_V = 15               # 2: (sv, v0): texel row v likewise from y_view (texel centres at whole numbers)
+SF_STEP = 17            # 2: a texel's world size along u and v (perspective: per unit of depth)
+SF_SIZE = 19            # texels per side (0: an empty cube face: nothing casts there)
+SF_OFFSET = 20          # its first texel in Shadows.depth
+SF_TEXEL = 21           # the larger of the two steps
+SF_BIAS = 22            # the light's shadow_bias, in texels
+SF_NEARER = 23          # the bias as used: orthographic, bias * texel; perspective, 1 / (1 - bias * texel)
+SF_FILTER = 24          # the PCF radius r, in texels
+SF_BLOCKS = 25          # summary blocks per side
+SF_BLOCK_OFFSET = 26    # its first row in Shadows.blocks
+SF_CUBE = 27            # 1 on the first of six cube faces (+X, -X, +Y, -Y, +Z, -Z), chosen by major axis
+SF_EYE = 28             # 3: the light's position (the cube's centre)
+FRAME_COLUMNS = 31
+# Shadows.blocks (blocks, BLOCK_COLUMNS) float64: a summary of each SHADOW_BLOCK x SHADOW_BLOCK block of a map
+SHADOW_BLOCK = 16       # texels per side (a tile of kernels/raster.py holds 4 x 4 of them)
+B_PLANE = 0             # 3: depth at the block's first texel, its change per texel along u and v (+inf: empty)
+B_BELOW = 3             # the least of (depth - plane) over the block's texels that something covers
+B_ABOVE = 4             # the greatest (+inf if a texel is empty)
+B_LAYER = 5             # the nearest transparent layer in the block (+inf: none)
+BLOCK_COLUMNS = 6
 
 # Shading and reflection models, as the kernels number them
 FLAT, GOURAUD, PHONG_SHADING = 0, 1, 2

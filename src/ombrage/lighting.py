@@ -6,7 +6,7 @@ point P with unit vectors pointing away from it (N the normal, L_i towards light
 towards the eye):
 
     I = emission + p_a * I_a
-      + sum over lights i of  F_a(d_i) * S_i * (p_d * I_i * max(0, N.L_i) + p_s * I_i * spec_i)
+      + sum over lights i of  V_i * F_a(d_i) * S_i * (p_d * I_i * max(0, N.L_i) + p_s * I_i * spec_i)
 
     spec_i = max(0, R.V)^n  with R = 2(N.L)N - L       reflection "phong"
            = max(0, N.H)^n  with H = normalize(L + V)   reflection "blinn-phong"
@@ -16,7 +16,11 @@ towards the eye):
 I_i = colour * intensity; F_a(d) = 1 / (c + l d + q d^2) (1 for a directional light);
 S_i = max(0, -L.D)^exponent inside a spot's cone, 0 outside (and for an anisotropic point
 light, without a cone), else 1. A point light exactly on the surface (d = 0) gives
-nothing; 0^0 = 1.
+nothing; 0^0 = 1. V_i is the visibility of light i at P (docs/shadows.md): 1 in the course's
+local model (the default: no light casts shadows); with cast shadows, 0 where another
+surface is in between, the light it lets through if that surface is transparent (per
+channel), and for an area light each sample's own V (so the light's is the fraction of its
+samples that see P).
 
 Inputs are arrays of N points, shape (N, 3). The lights are read through their
 ``emitters()`` (an area light is one emitter per sample), the reflection models are
@@ -72,19 +76,30 @@ def incidence(emitter: tuple, p: np.ndarray) -> Incidence:
     return Incidence(l, d, falloff, spot, np.asarray(radiance, np.float64), lit)
 
 
-def light_sums(p, n, v, lights, reflection: str, shininess: float) -> tuple:
-    """(diffuse (N, 3), specular (N, 3)): sum over the emitters of F S I max(0, N.L) and of
-    F S I spec, the two light sums that p_d and p_s multiply. lights: light objects (the
-    ambient ones are not emitters and are skipped)."""
+def light_sums(p, n, v, lights, reflection: str, shininess: float, visibility=None) -> tuple:
+    """(diffuse (N, 3), specular (N, 3)): sum over the emitters of V F S I max(0, N.L) and of
+    V F S I spec, the two light sums that p_d and p_s multiply. lights: light objects (the
+    ambient ones are not emitters and are skipped). visibility: None (V = 1, the local
+    model) or one entry per emitter, in the order of ``lights``' emitters (the rows of
+    pack_lights): a number, an (N,) array or an (N, 3) array (per channel)."""
     diffuse, spec = np.zeros_like(p), np.zeros_like(p)
+    index = 0
     for light in lights:
         for emitter in getattr(light, "emitters", lambda: [])():
             inc = incidence(emitter, p)
             ndotl = _dot(n, inc.l)
             weight = np.where(inc.lit & (ndotl > 0), inc.falloff * inc.spot, 0.0)
-            diffuse += (weight * np.maximum(ndotl, 0.0))[:, None] * inc.radiance
-            spec += (weight * specular(reflection, n, inc.l, v, shininess))[:, None] * inc.radiance
+            radiance = inc.radiance if visibility is None else _visible(visibility[index], len(p)) * inc.radiance
+            diffuse += (weight * np.maximum(ndotl, 0.0))[:, None] * radiance
+            spec += (weight * specular(reflection, n, inc.l, v, shininess))[:, None] * radiance
+            index += 1
     return diffuse, spec
+
+
+def _visible(v, count: int) -> np.ndarray:
+    """One emitter's V as (N, 3) (from a number, (N,) or (N, 3))."""
+    v = np.asarray(v, np.float64)
+    return np.broadcast_to(v[:, None] if v.ndim == 1 else v, (count, 3))
 
 
 @dataclass
@@ -102,11 +117,12 @@ class Terms:
         return self.emission + self.ambient + self.diffuse + self.specular
 
 
-def lighting(p, n, v, material, lights, reflection: str) -> Terms:
+def lighting(p, n, v, material, lights, reflection: str, visibility=None) -> Terms:
     """The lighting equation at points p (N, 3) with unit normals n and view vectors v, for
-    a Material (its coefficients, not its maps) and a list of light objects."""
+    a Material (its coefficients, not its maps) and a list of light objects; visibility:
+    each emitter's V (``light_sums``), None for the local model."""
     ambient = sum((light.radiance() for light in lights if not hasattr(light, "emitters")), np.zeros(3))
-    diffuse, spec = light_sums(p, n, v, lights, reflection, material.shininess)
+    diffuse, spec = light_sums(p, n, v, lights, reflection, material.shininess, visibility)
     count = len(p)
     return Terms(emission=np.broadcast_to(np.asarray(material.emission, np.float64), (count, 3)).copy(),
                  ambient=np.broadcast_to(np.asarray(material.ambient, np.float64) * ambient, (count, 3)).copy(),

@@ -122,8 +122,9 @@ class _Shadowed(_Light):
 
     shadows: whether other surfaces (and other parts of the same mesh) stop its light
     (default False: the local model, the course's); shadow_map_size: texels per side of
-    each of its depth maps (None: 2048 for one map, 1024 per face of a point light's cube
-    and per sample of an area light); shadow_bias: how far behind the surface (in texels
+    each of its depth maps (None: from the frame's size, pipeline.shadows.default_sizes:
+    1440 at 1920 x 1080, half per face of a point light's cube and per sample of an area
+    light); shadow_bias: how far behind the surface (in texels
     of its map) an occluder must be to cast a shadow; shadow_filter: the PCF radius in
     texels (0: the 2 x 2 texels around the point, bilinear; 1: 3 x 3, ...)."""
 
@@ -275,7 +276,7 @@ class AreaLight(_Positional):
 
     def validated(self, where: str = "light"):
         copy = super().validated(where)
-        size = copy.shadow_map_size or 1024
+        size = copy.shadow_map_size or 2048          # the default at 4096 x 4096 pixels and more
         if copy.shadows and copy.samples * size * size > MAX_SHADOW_TEXELS:
             raise SceneError(f"{copy.samples} samples with shadow maps of {size} x {size} texels would need "
                              f"{copy.samples * size * size * 4 / 2**30:.1f} GiB (at most 1 GiB): use fewer samples "

@@ -112,7 +112,7 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
                       select=~tris.layered if tris.layered.any() else None, scratch=True)    # opaque surfaces
     glows = light_glows(scene.lights, view)
     layers = bool(tris.layered.any() or len(glows))
-    maps = shadow_stage.prepare(scene.lights, geo)                      # shadow maps: Shadows, or None
+    maps = shadow_stage.prepare(scene.lights, geo, s.width, s.height)   # shadow maps: Shadows, or None
     look = shading.prepare(geo, scene.lights, s, view, layers, maps)    # what shading reads: Shading
     want = any(a in COMPONENTS for a in aovs)
     image = shading.shade(frags, look, s.background, want)             # the opaque image: Target

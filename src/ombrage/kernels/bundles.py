@@ -147,10 +147,8 @@ class Shadows(NamedTuple):
     emitter_frame: np.ndarray   # (L,) int64: each emitter's row in frames (its first cube face); -1: no shadows
     frames: np.ndarray          # (N, FRAME_COLUMNS) float64, one row per map (layout.SF_*)
     depth: np.ndarray           # (texels,) float32: the nearest opaque caster's depth from the light (+inf: none)
-    block_min: np.ndarray       # (blocks,) float32: the least depth over a block of texels and its PCF margin
-    block_max: np.ndarray       # (blocks,) float32: the greatest
-    any_layers: bool            # whether transparent surfaces cast shadows (else the next four are (1,) stand-ins)
-    layer_min: np.ndarray       # (blocks,) float32: the nearest transparent layer over a block and its margin
+    blocks: np.ndarray          # (blocks, BLOCK_COLUMNS) float64: each block's plane and how far its texels are off it
+    any_layers: bool            # whether transparent surfaces cast shadows (else the next three are (1,) stand-ins)
     first: np.ndarray           # (texels,) float32: the nearest transparent layer in front of the opaque caster
     last: np.ndarray            # (texels,) float32: the farthest one (-inf: none)
     passed: np.ndarray          # (texels, 6) float32: rgb light that the first layer lets through, then all of them

@@ -12,9 +12,9 @@ A point's visibility is percentage-closer filtering (PCF) over (2r + 2)^2 texels
 bilinear weights (a box of 2r + 1 texels around the point): each texel compares the map
 with the depth the receiver's plane has on that texel's ray (receiver-plane depth: exact
 for a plane, so lit planes have no acne whatever their slope), less a bias of
-``shadow_bias`` texels. A summary per 8 x 8 block (the least and greatest depth over the
-block and the filter's margin) answers most points, fully lit or fully in shadow, with one
-read.
+``shadow_bias`` texels. A summary per 16 x 16 block (a plane through its texels and how far
+they are off it) answers most points, fully lit or fully in shadow, without reading the
+texels: on a floor, every texel of a block lies on the receiver's own plane.
 """
 
 from __future__ import annotations
@@ -24,22 +24,28 @@ import math
 import numpy as np
 
 from ..layout import (
+    B_ABOVE,
+    B_BELOW,
+    B_LAYER,
+    B_PLANE,
     DIRECTIONAL,
     L_AXIS,
     L_COS_CUTOFF,
     L_KIND,
     L_POSITION,
-    SF_BIAS,
     SF_BLOCK_OFFSET,
     SF_BLOCKS,
     SF_CUBE,
     SF_EYE,
     SF_FILTER,
+    SF_NEARER,
     SF_OFFSET,
     SF_ORTHO,
-    SF_SCALE,
     SF_SIZE,
+    SF_STEP,
     SF_TEXEL,
+    SF_U,
+    SF_V,
     SF_VIEW,
     SHADOW_BLOCK,
 )
@@ -63,62 +69,108 @@ def light_clip(lo, hi, p_world, clip_from_world, clip, w):
         w[i] = clip[i, 3]
 
 
+SMALL = 8              # a triangle at most this many texels wide is walked texel by texel
+
+
 @inline
-def linear_depth(z, near, far, ortho):
-    """The distance along the light's axis of a z_ndc value (transforms.perspective and
-    orthographic, inverted)."""
-    if ortho:
-        return 0.5 * (z * (far - near) + (far + near))
-    return 2.0 * far * near / ((far + near) - z * (far - near))
+def _draw_small(edges, bias, t, i0, i1, j0, j1, key, out):
+    """A small triangle: each texel of its box tested by its three edge functions, stepped
+    along the row (no division: covered_columns' three per row cost more than the texels
+    of a triangle of a few texels, and most of a mesh's triangles are that small)."""
+    ka, kb, kc = key
+    e0a, e0b, e0c = edges[t, 0, 0], edges[t, 0, 1], edges[t, 0, 2] + bias[t, 0]
+    e1a, e1b, e1c = edges[t, 1, 0], edges[t, 1, 1], edges[t, 1, 2] + bias[t, 1]
+    e2a, e2b, e2c = edges[t, 2, 0], edges[t, 2, 1], edges[t, 2, 2] + bias[t, 2]
+    px = j0 * SUBPIXEL + HALF
+    for i in range(i0, i1 + 1):
+        py = i * SUBPIXEL + HALF
+        w0, w1, w2 = e0a * px + e0b * py + e0c, e1a * px + e1b * py + e1c, e2a * px + e2b * py + e2c
+        krow = kb * py + kc
+        for j in range(j0, j1 + 1):
+            if w0 >= 0 and w1 >= 0 and w2 >= 0:
+                out[i, j] = min(out[i, j], np.float32(ka * (j * SUBPIXEL + HALF) + krow))
+            w0, w1, w2 = w0 + e0a * SUBPIXEL, w1 + e1a * SUBPIXEL, w2 + e2a * SUBPIXEL
 
 
 @helper
-def _depth_tile(raster, k, near, far, ortho, zbuf, out):
-    """Tile k of a map: the nearest z_ndc of its triangles into zbuf (TILE, TILE) float64,
-    then out (S, S) float32 = its linear depth (+inf where no triangle covers the texel)."""
+def _depth_tile(raster, k, k0, k1, out, blocks, first_block, n_blocks):
+    """Tile k of a map: out (S, S) float32 = the least key (pipeline.shadows.key_of_z, +inf
+    where no triangle covers the texel) of its triangles. The key, k0 + k1 z_ndc, is
+    linear across a triangle as z_ndc is: its plane is rasterized directly, in float64, each
+    texel keeping the least (rounding to float32 keeps the order). Then the summary of each
+    of the tile's blocks into blocks[first_block + bi * n_blocks + bj]."""
     setup, bins = raster.setup, raster.bins
     edges, bias, zplane, bbox = setup.edges, setup.bias, setup.zplane, setup.bbox
     ti0, ti1, tj0, tj1 = tile_bounds(k, bins.tiles_x, out.shape[0], out.shape[1])
-    for a in range(TILE):
-        for b in range(TILE):
-            zbuf[a, b] = np.inf
+    for i in range(ti0, ti1 + 1):
+        for j in range(tj0, tj1 + 1):
+            out[i, j] = np.inf
     for n in range(bins.start[k], bins.start[k + 1]):
         t = bins.items[n]
         i0, i1, j0, j1 = tile_span(bbox, t, ti0, ti1, tj0, tj1)
-        za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
+        ka, kb, kc = k1 * zplane[t, 0], k1 * zplane[t, 1], k0 + k1 * zplane[t, 2]
+        if j1 - j0 < SMALL:
+            _draw_small(edges, bias, t, i0, i1, j0, j1, (ka, kb, kc), out)
+            continue
         for i in range(i0, i1 + 1):
             lo, hi = covered_columns(edges, bias, t, i, j0, j1)
-            zrow = zb * (i * SUBPIXEL + HALF) + zc
-            for j in range(lo, hi + 1):
-                z = za * (j * SUBPIXEL + HALF) + zrow
-                if z < zbuf[i - ti0, j - tj0]:
-                    zbuf[i - ti0, j - tj0] = z
-    for i in range(ti0, ti1 + 1):
-        for j in range(tj0, tj1 + 1):
-            z = zbuf[i - ti0, j - tj0]
-            out[i, j] = np.float32(linear_depth(z, near, far, ortho)) if z < np.inf else np.float32(np.inf)
+            krow = kb * (i * SUBPIXEL + HALF) + kc
+            for j in range(lo, hi + 1):             # no branch: the compiler may vectorize it
+                out[i, j] = min(out[i, j], np.float32(ka * (j * SUBPIXEL + HALF) + krow))
+    for bi in range(ti0 // SHADOW_BLOCK, ti1 // SHADOW_BLOCK + 1):
+        for bj in range(tj0 // SHADOW_BLOCK, tj1 // SHADOW_BLOCK + 1):
+            _summarize(out, bi * SHADOW_BLOCK, min(bi * SHADOW_BLOCK + SHADOW_BLOCK, out.shape[0]) - 1,
+                       bj * SHADOW_BLOCK, min(bj * SHADOW_BLOCK + SHADOW_BLOCK, out.shape[1]) - 1, blocks,
+                       first_block + bi * n_blocks + bj)
 
 
-@allocating
-def depth_tiles(tile0, tile1, raster, near, far, ortho, out):
+@inline
+def _summarize(out, i0, i1, j0, j1, blocks, row):
+    """The summary of the block of texels i0..i1, j0..j1 (layout.B_*): the plane through
+    three of its corner texels (a level one at 0 if one is empty) and the least and
+    greatest distance of its covered texels to it (+inf above if a texel is empty: always
+    lit); an empty block has the plane +inf."""
+    a, pu, pv = np.float64(out[i0, j0]), 0.0, 0.0
+    right, down = np.float64(out[i0, j1]), np.float64(out[i1, j0])
+    if a < np.inf and right < np.inf and down < np.inf and i1 > i0 and j1 > j0:
+        pu, pv = (right - a) / (j1 - j0), (down - a) / (i1 - i0)
+    else:
+        a = 0.0
+    below, above = np.inf, -np.inf
+    for i in range(i0, i1 + 1):
+        level = a + pv * (i - i0)
+        for j in range(j0, j1 + 1):
+            e = np.float64(out[i, j]) - (level + pu * (j - j0))     # +inf where empty: above becomes +inf
+            below, above = min(below, e), max(above, e)
+    if below == np.inf:                             # every texel empty
+        a, below, above = np.inf, 0.0, 0.0
+    blocks[row, B_PLANE], blocks[row, B_PLANE + 1], blocks[row, B_PLANE + 2] = a, pu, pv
+    blocks[row, B_BELOW], blocks[row, B_ABOVE], blocks[row, B_LAYER] = below, above, np.inf
+
+
+@kernel
+def depth_tiles(tile0, tile1, raster, k0, k1, out, blocks, first_block):
     """Rasterizes tiles tile0..tile1-1 of a map (raster: the light view's Raster bundle of
-    the opaque casters) into out (S, S) float32 linear depths."""
-    zbuf = np.empty((TILE, TILE), dtype=np.float64)
+    the opaque casters) into out (S, S) float32 keys (pipeline.shadows.key_of_z), and
+    summarizes its blocks into blocks (from row first_block, row by row)."""
+    n_blocks = -(-out.shape[1] // SHADOW_BLOCK)
     for k in range(tile0, tile1):
-        _depth_tile(raster, k, near, far, ortho, zbuf, out)
+        _depth_tile(raster, k, k0, k1, out, blocks, first_block, n_blocks)
 
 
 @helper
-def _layer_tile(raster, k, q, near, far, ortho, depth, scratch, out):
+def _layer_tile(raster, k, q, k0, k1, depth, scratch, out):
     """Tile k of the transparent casters: per texel, among their fragments in front of the
     opaque depth (S, S), the nearest and farthest depth and the sums of the quantised
-    optical depths q (T, 3) int64 of the nearest (all of those at that depth) and of all.
+    optical depths q (T, 3) int64 of the nearest (all of those at that depth) and of all
+    (depths as keys, pipeline.shadows.key_of_z).
     scratch = (near (TILE, TILE), far (TILE, TILE) float64, q_first, q_all (TILE, TILE, 3)
-    int64); out = (first, last (S, S) float32, passed (S, S, 6) float32)."""
+    int64); out = (first, last (S, S) float32, passed (S, S, 6) float32, blocks, first
+    block): each block's nearest layer into its B_LAYER."""
     setup, bins = raster.setup, raster.bins
     edges, bias, zplane, bbox = setup.edges, setup.bias, setup.zplane, setup.bbox
     z_first, z_last, q_first, q_all = scratch
-    first, last, passed = out
+    first, last, passed, blocks, first_block = out
     ti0, ti1, tj0, tj1 = tile_bounds(k, bins.tiles_x, depth.shape[0], depth.shape[1])
     for a in range(TILE):
         for b in range(TILE):
@@ -133,7 +185,7 @@ def _layer_tile(raster, k, q, near, far, ortho, depth, scratch, out):
             lo, hi = covered_columns(edges, bias, t, i, j0, j1)
             zrow = zb * (i * SUBPIXEL + HALF) + zc
             for j in range(lo, hi + 1):
-                d = linear_depth(za * (j * SUBPIXEL + HALF) + zrow, near, far, ortho)
+                d = np.float32(k0 + k1 * (za * (j * SUBPIXEL + HALF) + zrow))
                 if not d < depth[i, j]:
                     continue                        # behind the opaque caster: changes nothing
                 a, b = i - ti0, j - tj0
@@ -147,6 +199,7 @@ def _layer_tile(raster, k, q, near, far, ortho, depth, scratch, out):
                 z_last[a, b] = max(z_last[a, b], d)
                 for c in range(3):
                     q_all[a, b, c] += q[t, c]
+    n_blocks = -(-depth.shape[1] // SHADOW_BLOCK)
     for i in range(ti0, ti1 + 1):
         for j in range(tj0, tj1 + 1):
             a, b = i - ti0, j - tj0
@@ -154,37 +207,40 @@ def _layer_tile(raster, k, q, near, far, ortho, depth, scratch, out):
             for c in range(3):
                 passed[i, j, c] = np.exp2(-q_first[a, b, c] / Q_SCALE)
                 passed[i, j, 3 + c] = np.exp2(-q_all[a, b, c] / Q_SCALE)
+            row = first_block + (i // SHADOW_BLOCK) * n_blocks + j // SHADOW_BLOCK
+            blocks[row, B_LAYER] = min(blocks[row, B_LAYER], np.float64(first[i, j]))
 
 
 @allocating
-def layer_tiles(tile0, tile1, raster, q, near, far, ortho, depth, out):
+def layer_tiles(tile0, tile1, raster, q, k0, k1, depth, out):
     """The transparent casters of tiles tile0..tile1-1 of a map (``_layer_tile``)."""
     scratch = (np.empty((TILE, TILE)), np.empty((TILE, TILE)), np.empty((TILE, TILE, 3), np.int64),
                np.empty((TILE, TILE, 3), np.int64))
     for k in range(tile0, tile1):
-        _layer_tile(raster, k, q, near, far, ortho, depth, scratch, out)
+        _layer_tile(raster, k, q, k0, k1, depth, scratch, out)
 
 
 @kernel
-def summarize(lo, hi, depth, first, any_layers, r, block_min, block_max, layer_min):
-    """Block rows lo..hi-1 of a map depth (S, S): per SHADOW_BLOCK x SHADOW_BLOCK block, the
-    least and greatest depth over the block widened by the filter's reach (r before it, r + 1
-    after), and (any_layers) the nearest transparent layer there; out (B, B) float32 each."""
-    size, blocks = depth.shape[0], block_min.shape[0]
-    for bi in range(lo, hi):
-        i0, i1 = max(bi * SHADOW_BLOCK - r, 0), min(bi * SHADOW_BLOCK + SHADOW_BLOCK + r, size - 1)
-        for bj in range(blocks):
-            j0, j1 = max(bj * SHADOW_BLOCK - r, 0), min(bj * SHADOW_BLOCK + SHADOW_BLOCK + r, size - 1)
-            least, most, layer = np.float32(np.inf), np.float32(-np.inf), np.float32(np.inf)
-            for i in range(i0, i1 + 1):
-                for j in range(j0, j1 + 1):
-                    least = min(least, depth[i, j])
-                    most = max(most, depth[i, j])
-                    if any_layers:
-                        layer = min(layer, first[i, j])
-            block_min[bi, bj], block_max[bi, bj] = least, most
-            if any_layers:
-                layer_min[bi, bj] = layer
+def view_extent(lo, hi, p_world, view_from_world, ortho, use, out):
+    """out (6,) = the least and greatest x, y (perspective: x / depth, y / depth) and depth
+    of vertices lo..hi-1 where use (V,) is true, in the view view_from_world (4, 4) (depth
+    = -z_view); out must start at (inf, -inf, inf, -inf, inf, -inf)."""
+    m = view_from_world
+    for i in range(lo, hi):
+        if not use[i]:
+            continue
+        x, y, z = p_world[i, 0], p_world[i, 1], p_world[i, 2]
+        vx = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]
+        vy = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]
+        d = -(m[2, 0] * x + m[2, 1] * y + m[2, 2] * z + m[2, 3])
+        if not ortho:
+            if not d > 0.0:
+                out[4] = min(out[4], d)
+                continue
+            vx, vy = vx / d, vy / d
+        out[0], out[1] = min(out[0], vx), max(out[1], vx)
+        out[2], out[3] = min(out[2], vy), max(out[3], vy)
+        out[4], out[5] = min(out[4], d), max(out[5], d)
 
 
 # --- reading them ---------------------------------------------------------------------
@@ -234,12 +290,15 @@ def _slope(g, limit):
     return g if g == g else 0.0
 
 
-@helper
+@inline
 def _in_light_view(frames, row, px, py, pz, nx, ny, nz):
     """Point p with normal n in map ``row``: (u, v) its texel coordinates (texel centres at
-    whole numbers), its depth, the texel's world size there, and (gu, gv) how the depth of
-    the plane through p normal to n changes per texel along u and v; inside False where p
-    is outside the map (behind a perspective light, or beyond its edges)."""
+    whole numbers), the key (pipeline.shadows.key_of_z) a receiver there must not be
+    beyond (that of p moved ``shadow_bias`` texels towards the light), and the key's
+    gradient per texel along u and v on the plane through p normal to n (exact: keys are
+    linear across a plane); inside False where p is outside the map (behind a perspective
+    light, beyond its edges). Two divisions (each a dozen cycles: the per-frame constants
+    are in the frames table)."""
     m, size = SF_VIEW, frames[row, SF_SIZE]
     x = frames[row, m] * px + frames[row, m + 1] * py + frames[row, m + 2] * pz + frames[row, m + 3]
     y = frames[row, m + 4] * px + frames[row, m + 5] * py + frames[row, m + 6] * pz + frames[row, m + 7]
@@ -247,22 +306,23 @@ def _in_light_view(frames, row, px, py, pz, nx, ny, nz):
     mx = frames[row, m] * nx + frames[row, m + 1] * ny + frames[row, m + 2] * nz
     my = frames[row, m + 4] * nx + frames[row, m + 5] * ny + frames[row, m + 6] * nz
     mz = frames[row, m + 8] * nx + frames[row, m + 9] * ny + frames[row, m + 10] * nz
-    sx, sy, depth = frames[row, SF_SCALE], frames[row, SF_SCALE + 1], -z
-    ex, ey = 2.0 / (sx * size), 2.0 / (sy * size)              # a texel's size in x and y (per unit depth)
-    if frames[row, SF_ORTHO] > 0.0:
-        s, t, texel = x * sx, y * sy, frames[row, SF_TEXEL]
-        gu, gv = mx / mz * ex, -my / mz * ey                    # the plane: mx dx + my dy - mz d(depth) = 0
-    else:
-        if not depth > 0.0:
-            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
-        inv = 1.0 / depth
-        s, t, texel = x * sx * inv, y * sy * inv, frames[row, SF_TEXEL] * depth
-        nw = (mx * x + my * y + mz * z) * inv                   # n . (the ray through p, per unit depth)
-        gu, gv = -mx / nw * depth * ex, my / nw * depth * ey
-    limit = MAX_SLOPE * texel
-    inside = -1.0 <= s <= 1.0 and -1.0 <= t <= 1.0
-    u, v = (s + 1.0) * 0.5 * size - 0.5, (1.0 - t) * 0.5 * size - 0.5
-    return u, v, depth, texel, _slope(gu, limit), _slope(gv, limit), inside
+    ex, ey, texel = frames[row, SF_STEP], frames[row, SF_STEP + 1], frames[row, SF_TEXEL]
+    if frames[row, SF_ORTHO] > 0.0:                             # key = depth
+        u, v = x * frames[row, SF_U] + frames[row, SF_U + 1], y * frames[row, SF_V] + frames[row, SF_V + 1]
+        inv_mz = 1.0 / mz
+        gu, gv = mx * ex * inv_mz, -my * ey * inv_mz            # the plane: mx dx + my dy - mz d(depth) = 0
+        limit, key = MAX_SLOPE * texel, -z - frames[row, SF_NEARER]
+    else:                                                       # key = -1 / depth
+        if not z < 0.0:
+            return 0.0, 0.0, 0.0, 0.0, 0.0, False
+        inv = -1.0 / z
+        u = x * inv * frames[row, SF_U] + frames[row, SF_U + 1]
+        v = y * inv * frames[row, SF_V] + frames[row, SF_V + 1]
+        inv_np = 1.0 / (mx * x + my * y + mz * z)               # the plane: n . X = n . p
+        gu, gv = -mx * ex * inv_np, my * ey * inv_np            # -1/depth = -(n . ray) / (n . p), per unit depth
+        limit, key = MAX_SLOPE * texel * inv, -frames[row, SF_NEARER] * inv
+    inside = -0.5 <= u <= size - 0.5 and -0.5 <= v <= size - 0.5
+    return u, v, key, _slope(gu, limit), _slope(gv, limit), inside
 
 
 @inline
@@ -277,47 +337,104 @@ def _through_layers(shadows, texel, threshold):
     return np.float64(passed[texel, c]), np.float64(passed[texel, c + 1]), np.float64(passed[texel, c + 2])
 
 
-@helper
-def _pcf(shadows, row, u, v, threshold, gu, gv, layers):
+@inline
+def _block_says(blocks, k, bi, bj, ia, ib, ja, jb, u, v, threshold, gu, gv):
+    """(lit, dark) for the texels ia..ib, ja..jb of block k (row bi, column bj): all behind
+    the receiver's plane (its key there, threshold + gu (j - u) + gv (i - v), at least), all
+    in front. The block's plane against the receiver's is linear: its extremes are at the
+    corners."""
+    a, pu, pv = blocks[k, B_PLANE], blocks[k, B_PLANE + 1], blocks[k, B_PLANE + 2]
+    gap = (a + pu * (ja - bj * SHADOW_BLOCK) + pv * (ia - bi * SHADOW_BLOCK)      # an empty block: a = +inf,
+           - (threshold + gu * (ja - u) + gv * (ia - v)))                         # lit, never dark
+    du, dv = (pu - gu) * (jb - ja), (pv - gv) * (ib - ia)
+    if gap + min(du, 0.0) + min(dv, 0.0) + blocks[k, B_BELOW] >= 0.0:
+        return True, False
+    return False, gap + max(du, 0.0) + max(dv, 0.0) + blocks[k, B_ABOVE] < 0.0
+
+
+@inline
+def _blocks_say(shadows, row, iu, iv, u, v, threshold, gu, gv, r):
+    """What the summaries of the blocks under the filter's texels (iu - r .. iu + r + 1,
+    the same in v: one block, two or four) say without reading the texels: (lit, dark,
+    layers): every texel behind the receiver's plane, every texel in front, whether a
+    transparent layer may be in between. Near the map's edges: (False, False, any layers),
+    the texels decide."""
+    frames, blocks = shadows.frames, shadows.blocks
+    size, n_blocks, first = frames[row, SF_SIZE], int(frames[row, SF_BLOCKS]), int(frames[row, SF_BLOCK_OFFSET])
+    j0, j1, i0, i1 = iu - r, iu + r + 1, iv - r, iv + r + 1
+    if j0 < 0 or i0 < 0 or j1 >= size or i1 >= size:
+        return False, False, shadows.any_layers
+    bi, bj = i0 // SHADOW_BLOCK, j0 // SHADOW_BLOCK
+    ie, je = min(i1, bi * SHADOW_BLOCK + SHADOW_BLOCK - 1), min(j1, bj * SHADOW_BLOCK + SHADOW_BLOCK - 1)
+    k = first + bi * n_blocks + bj
+    lit, dark = _block_says(blocks, k, bi, bj, i0, ie, j0, je, u, v, threshold, gu, gv)
+    wide, tall = je < j1, ie < i1                   # the texels reach into the next block(s)
+    if wide:
+        a, b = _block_says(blocks, k + 1, bi, bj + 1, i0, ie, je + 1, j1, u, v, threshold, gu, gv)
+        lit, dark = lit and a, dark and b
+    if tall:
+        a, b = _block_says(blocks, k + n_blocks, bi + 1, bj, ie + 1, i1, j0, je, u, v, threshold, gu, gv)
+        lit, dark = lit and a, dark and b
+        if wide:
+            a, b = _block_says(blocks, k + n_blocks + 1, bi + 1, bj + 1, ie + 1, i1, je + 1, j1, u, v, threshold,
+                               gu, gv)
+            lit, dark = lit and a, dark and b
+    layers = False
+    if shadows.any_layers:
+        reach = threshold + (abs(gu) + abs(gv)) * (r + 1)
+        layers = blocks[k, B_LAYER] < reach or (wide and blocks[k + 1, B_LAYER] < reach) or (
+            tall and (blocks[k + n_blocks, B_LAYER] < reach or (wide and blocks[k + n_blocks + 1, B_LAYER] < reach)))
+    return lit, dark, layers
+
+
+@inline
+def _pcf(shadows, row, iu, iv, u, v, threshold, gu, gv, r, layers):
     """PCF of map ``row`` around texel coordinates (u, v): the bilinear-weighted share of
-    the (2r + 2)^2 texels whose depth is at least the receiver plane's there (threshold at
-    (u, v), changing by gu, gv per texel), times the light the transparent layers let
-    through if ``layers``. Returns (r, g, b)."""
+    the (2r + 2)^2 texels from (iu - r, iv - r) whose depth is at least the receiver plane's
+    there (threshold at (u, v), changing by gu, gv per texel), times the light the
+    transparent layers let through if ``layers``. Returns (r, g, b)."""
     frames, depth = shadows.frames, shadows.depth
-    size, offset, r = int(frames[row, SF_SIZE]), int(frames[row, SF_OFFSET]), int(frames[row, SF_FILTER])
-    iu, iv = int(math.floor(u)), int(math.floor(v))
+    size, offset = int(frames[row, SF_SIZE]), int(frames[row, SF_OFFSET])
     fu, fv = u - iu, v - iv
+    n = 2 * r + 2
+    j0, i0 = iu - r, iv - r
+    edge = j0 < 0 or i0 < 0 or j0 + n > size or i0 + n > size
+    start = threshold + gu * (j0 - u) + gv * (i0 - v)
     vr = vg = vb = 0.0
-    last = 2 * r + 1
-    for a in range(last + 1):
-        wa = 1.0 - fv if a == 0 else (fv if a == last else 1.0)
-        ti = min(max(iv - r + a, 0), size - 1)
-        dv = gv * (iv - r + a - v)
-        for b in range(last + 1):
-            wb = wa * (1.0 - fu if b == 0 else (fu if b == last else 1.0))
-            tj = min(max(iu - r + b, 0), size - 1)
-            texel = offset + ti * size + tj
-            tap = threshold + gu * (iu - r + b - u) + dv
-            if depth[texel] >= tap:
-                if layers:
-                    tr, tg, tb = _through_layers(shadows, texel, tap)
-                    vr += wb * tr
-                    vg += wb * tg
-                    vb += wb * tb
-                else:
-                    vr += wb
-    norm = 1.0 / (last * last)
+    for a in range(n):
+        wa = 1.0 - fv if a == 0 else (fv if a == n - 1 else 1.0)
+        base = offset + (min(max(i0 + a, 0), size - 1) if edge else i0 + a) * size
+        tap = start + gv * a
+        if layers:
+            for b in range(n):
+                wb = wa * (1.0 - fu if b == 0 else (fu if b == n - 1 else 1.0))
+                texel = base + (min(max(j0 + b, 0), size - 1) if edge else j0 + b)
+                if depth[texel] >= tap + gu * b:
+                    tr, tg, tb = _through_layers(shadows, texel, tap + gu * b)
+                    vr, vg, vb = vr + wb * tr, vg + wb * tg, vb + wb * tb
+            continue
+        ends = 0.0
+        if depth[base + (max(j0, 0) if edge else j0)] >= tap:
+            ends = 1.0 - fu
+        if depth[base + (min(j0 + n - 1, size - 1) if edge else j0 + n - 1)] >= tap + gu * (n - 1):
+            ends += fu
+        middle = 0.0
+        for b in range(1, n - 1):
+            texel = base + (min(max(j0 + b, 0), size - 1) if edge else j0 + b)
+            middle += 1.0 if depth[texel] >= tap + gu * b else 0.0
+        vr += wa * (ends + middle)
+    norm = 1.0 / ((n - 1) * (n - 1))
     if not layers:
         return vr * norm, vr * norm, vr * norm
     return vr * norm, vg * norm, vb * norm
 
 
-@helper
+@inline
 def visibility(shadows, k, px, py, pz, nx, ny, nz):
     """V of emitter k at point p with unit normal n (the side lit): (r, g, b), 1 where the
     light reaches p, 0 where an opaque caster is in between, the light that transparent
     casters let through, PCF-filtered. 1 for an emitter without shadows and for a point
-    outside its maps."""
+    outside its maps. (Inlined: a call passing the bundle cost 18 ns a point.)"""
     row = shadows.emitter_frame[k]
     if row < 0:
         return 1.0, 1.0, 1.0
@@ -326,22 +443,17 @@ def visibility(shadows, k, px, py, pz, nx, ny, nz):
         row += _cube_face(frames, row, px, py, pz)
     if frames[row, SF_SIZE] == 0.0:                 # an empty cube face: nothing casts there
         return 1.0, 1.0, 1.0
-    u, v, depth, texel, gu, gv, inside = _in_light_view(frames, row, px, py, pz, nx, ny, nz)
+    u, v, threshold, gu, gv, inside = _in_light_view(frames, row, px, py, pz, nx, ny, nz)
     if not inside:
         return 1.0, 1.0, 1.0
-    threshold = depth - frames[row, SF_BIAS] * texel
-    spread = (abs(gu) + abs(gv)) * (frames[row, SF_FILTER] + 1.0)
-    size, blocks = int(frames[row, SF_SIZE]), int(frames[row, SF_BLOCKS])
-    bu = min(max(int(math.floor(u)), 0), size - 1) // SHADOW_BLOCK
-    bv = min(max(int(math.floor(v)), 0), size - 1) // SHADOW_BLOCK
-    block = int(frames[row, SF_BLOCK_OFFSET]) + bv * blocks + bu
-    layers = shadows.any_layers and shadows.layer_min[block] < threshold + spread
-    if not layers:
-        if shadows.block_min[block] >= threshold + spread:
-            return 1.0, 1.0, 1.0                    # every texel within reach is behind the receiver
-        if shadows.block_max[block] < threshold - spread:
-            return 0.0, 0.0, 0.0                    # every one is in front
-    return _pcf(shadows, row, u, v, threshold, gu, gv, layers)
+    r = int(frames[row, SF_FILTER])
+    iu, iv = int(math.floor(u)), int(math.floor(v))
+    lit, dark, layers = _blocks_say(shadows, row, iu, iv, u, v, threshold, gu, gv, r)
+    if dark:
+        return 0.0, 0.0, 0.0
+    if lit and not layers:
+        return 1.0, 1.0, 1.0
+    return _pcf(shadows, row, iu, iv, u, v, threshold, gu, gv, r, layers)
 
 
 @kernel

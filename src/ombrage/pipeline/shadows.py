@@ -26,6 +26,7 @@ from ..kernels import shadows as k
 from ..kernels.bundles import Shadows
 from ..layout import (
     ALPHA_BLEND,
+    BLOCK_COLUMNS,
     DIRECTIONAL,
     FRAME_COLUMNS,
     H_DENSITY,
@@ -42,26 +43,27 @@ from ..layout import (
     SF_CUBE,
     SF_EYE,
     SF_FILTER,
+    SF_NEARER,
     SF_OFFSET,
     SF_ORTHO,
-    SF_SCALE,
     SF_SIZE,
+    SF_STEP,
     SF_TEXEL,
+    SF_U,
+    SF_V,
     SF_VIEW,
     SHADOW_BLOCK,
 )
 from ..lights import AreaLight, emitter_lights, pack_lights
-from ..transforms import look_at, orthographic
-from .clipping import clip_faces, clip_planes
+from ..transforms import look_at
+from .clipping import RasterInput, clip_faces, clip_planes
 from .parallel import parallel_for
 from .raster import prepare as raster_prepare
 from .vertex import View
 
-__all__ = ["Casters", "LightMap", "casters", "light_maps", "prepare", "visibility", "shadow_points", "shadow_aov",
-           "MAP_SIZE", "CUBE_SIZE", "WIDEST"]
-
-MAP_SIZE = 2048         # texels per side of a light's one map (an area light's sample: half)
-CUBE_SIZE = 1024        # per face of a cube (an area light's sample: half)
+__all__ = ["Casters", "LightMap", "casters", "key_of_z", "light_maps", "prepare", "visibility", "shadow_points",
+           "shadow_aov",
+           "default_sizes", "WIDEST"]
 WIDEST = math.tan(math.radians(60.0))   # a point light's one map covers at most 120 degrees
 CUBE_FACES = (((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)), ((0, 1, 0), (0, 0, -1)),
               ((0, -1, 0), (0, 0, 1)), ((0, 0, 1), (0, 1, 0)), ((0, 0, -1), (0, 1, 0)))   # (forward, up)
@@ -78,6 +80,7 @@ class Casters:
     layer: np.ndarray
     q: np.ndarray
     bounds: np.ndarray | None
+    used: np.ndarray            # (V,) bool: the vertices of lit surfaces (the maps are fitted around them)
 
 
 @dataclass(frozen=True)
@@ -86,10 +89,12 @@ class LightMap:
     width = height = the map's size), the near and far distances of its depths."""
 
     emitter: int
-    view: View
+    view: View          # tan_x, tan_y: the half sizes of its window (perspective: in x / depth)
     near: float
     far: float
-    cube: bool          # the first of six cube faces
+    cube: bool = False          # the first of six cube faces
+    shift: tuple = (0.0, 0.0)   # the window's centre: x_ndc = x_view / tan_x + shift[0] (perspective: x / depth)
+    clipped: bool = False       # some faces may cross its planes (a cube face, a spot's cone)
 
 
 def casters(geo) -> Casters:
@@ -116,7 +121,7 @@ def casters(geo) -> Casters:
     p = geo.p_world[lit]
     bounds = np.array([p.min(axis=0), p.max(axis=0)]) if len(p) and len(geo.faces) else None
     return Casters(material_opaque[fm], material_layer[fm], q[fm] if len(fm) else np.zeros((0, 3), np.int64),
-                   bounds)
+                   bounds, np.ascontiguousarray(lit))
 
 
 def _up(forward: np.ndarray) -> np.ndarray:
@@ -129,93 +134,116 @@ def _corners(bounds: np.ndarray) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
-def _perspective(tan_x: float, tan_y: float, near: float, far: float) -> np.ndarray:
-    """clip_from_view of a frustum with these half-angle tangents (transforms.perspective's form)."""
+def _extent(geo, used: np.ndarray, view_from_world: np.ndarray, ortho: bool) -> np.ndarray:
+    """(6,): the least and greatest x, y (perspective: x / depth, y / depth) and depth of the
+    used vertices in the view (kernels.shadows.view_extent)."""
+    out = np.array([np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf])
+    k.view_extent(0, len(geo.p_world), geo.p_world, view_from_world, ortho, used, out)
+    return out
+
+
+def _window(lo: float, hi: float, size: int, r: int, floor: float) -> tuple:
+    """(scale, shift) mapping [lo, hi] widened by the filter's texels (and to at least
+    ``floor`` across) onto [-1, 1]: ndc = value * scale + shift."""
+    centre, half = (lo + hi) / 2, max((hi - lo) / 2, floor) * (1.0 + 2.0 * (r + 2) / size)
+    return 1.0 / half, -centre / half
+
+
+def _projection(ortho: bool, sx: float, ox: float, sy: float, oy: float, near: float, far: float) -> np.ndarray:
+    """clip_from_view of an off-centre frustum or box: x_ndc = x * sx + ox (perspective:
+    x / depth * sx + ox), y likewise; z_ndc from near to far in [-1, 1] (transforms.py's)."""
     m = np.zeros((4, 4))
-    m[0, 0], m[1, 1] = 1.0 / tan_x, 1.0 / tan_y
-    m[2, 2], m[2, 3] = (far + near) / (near - far), 2.0 * far * near / (near - far)
-    m[3, 2] = -1.0
+    if ortho:
+        m[0, 0], m[0, 3], m[1, 1], m[1, 3] = sx, ox, sy, oy
+        m[2, 2], m[2, 3], m[3, 3] = -2.0 / (far - near), -(far + near) / (far - near), 1.0
+    else:
+        m[0, 0], m[0, 2], m[1, 1], m[1, 2] = sx, -ox, sy, -oy
+        m[2, 2], m[2, 3], m[3, 2] = (far + near) / (near - far), 2.0 * far * near / (near - far), -1.0
     return m
 
 
-def _view(eye, forward, view_from_world, clip_from_view, ortho, half_x, half_y, size) -> View:
-    return View(size, size, np.asarray(eye, np.float64), np.asarray(forward, np.float64), ortho, view_from_world,
-                clip_from_view @ view_from_world, float(half_x), float(half_y))
+def _map(k_row: int, eye, forward, view_from_world, ortho: bool, window: tuple, near: float, far: float, size: int,
+         cube: bool = False, clipped: bool = False) -> LightMap:
+    sx, ox, sy, oy = window
+    cfv = _projection(ortho, sx, ox, sy, oy, near, far)
+    view = View(size, size, np.asarray(eye, np.float64), np.asarray(forward, np.float64), ortho, view_from_world,
+                cfv @ view_from_world, 1.0 / sx, 1.0 / sy)
+    return LightMap(k_row, view, near, far, cube, (ox, oy), clipped)
 
 
-def _margin(size: int, r: int) -> float:
-    """The factor that widens a map so that the filter's texels around the box stay inside it."""
-    return 1.0 + 2.0 * (r + 2) / size
-
-
-def _directional(k_row: int, axis: np.ndarray, bounds: np.ndarray, size: int, r: int) -> LightMap:
-    """An orthographic map along ``axis`` (the light's travel) around the box."""
-    centre, radius = bounds.mean(axis=0), max(float(np.linalg.norm(bounds[1] - bounds[0])) / 2, 1e-9)
+def _directional(k_row: int, axis: np.ndarray, geo, cast: Casters, size: int, r: int) -> LightMap:
+    """An orthographic map along ``axis`` (the light's travel) around what is lit."""
+    centre, radius = cast.bounds.mean(axis=0), max(float(np.linalg.norm(cast.bounds[1] - cast.bounds[0])) / 2, 1e-9)
     eye = centre - axis * 2.0 * radius
     vfw = look_at(eye, centre, _up(axis))
-    corners = _corners(bounds) @ vfw[:3, :3].T + vfw[:3, 3]
-    half_x = max(float(np.abs(corners[:, 0]).max()), 1e-6 * radius) * _margin(size, r)
-    half_y = max(float(np.abs(corners[:, 1]).max()), 1e-6 * radius) * _margin(size, r)
-    near, far = float(-corners[:, 2].max()) - 1e-3 * radius, float(-corners[:, 2].min()) + 1e-3 * radius
-    cfv = orthographic(2.0 * half_y, half_x / half_y, near, far)
-    return LightMap(k_row, _view(eye, axis, vfw, cfv, True, half_x, half_y, size), near, far, False)
+    e = _extent(geo, cast.used, vfw, True)
+    window = (*_window(e[0], e[1], size, r, 1e-6 * radius), *_window(e[2], e[3], size, r, 1e-6 * radius))
+    pad = 1e-3 * radius
+    return _map(k_row, eye, axis, vfw, True, window, max(e[4] - pad, 1e-6 * radius), e[5] + pad, size)
 
 
-def _fit(eye: np.ndarray, forward: np.ndarray, bounds: np.ndarray):
-    """(tan_x, tan_y, near, far) of the frustum from eye along forward around the box, or
-    None if a corner is not in front of the eye."""
-    vfw = look_at(eye, eye + forward, _up(forward))
-    corners = _corners(bounds) @ vfw[:3, :3].T + vfw[:3, 3]
-    depth = -corners[:, 2]
-    far = float(depth.max())
-    if not far > 0.0:
-        return None
-    if depth.min() <= 1e-6 * far:
-        return None
-    return (float(np.abs(corners[:, 0] / depth).max()), float(np.abs(corners[:, 1] / depth).max()),
-            float(depth.min()) * 0.999, far * 1.001)
+AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.float64)
 
 
-def _positional(k_row: int, row: np.ndarray, bounds: np.ndarray, sizes: tuple, r: int) -> list:
-    """The maps of a point light, a spot or an area light's sample: one frustum, or six cube faces."""
-    eye = row[L_POSITION:L_POSITION + 3].copy()
-    options = []
-    centre = bounds.mean(axis=0)
-    to_centre = centre - eye
-    if np.linalg.norm(to_centre) > 0:
-        fit = _fit(eye, to_centre / np.linalg.norm(to_centre), bounds)
-        if fit is not None and max(fit[0], fit[1]) <= WIDEST:
-            options.append((fit[0] * fit[1], to_centre / np.linalg.norm(to_centre), fit))
+def _positional(k_row: int, row: np.ndarray, geo, cast: Casters, sizes: tuple, r: int) -> list:
+    """The maps of a point light, a spot or an area light's sample: one off-centre frustum
+    around what is lit (the axis among the six and the one to the box's centre that needs
+    the smallest window, every vertex within 60 degrees of it; a spot's cone if narrower),
+    else six cube faces."""
+    eye, size = row[L_POSITION:L_POSITION + 3].copy(), sizes[0]
+    to_centre = cast.bounds.mean(axis=0) - eye
+    axes = list(AXES) + ([to_centre / np.linalg.norm(to_centre)] if np.linalg.norm(to_centre) > 0 else [])
+    best = None
+    for forward in axes:
+        vfw = look_at(eye, eye + forward, _up(forward))
+        e = _extent(geo, cast.used, vfw, False)
+        if not (e[4] > 1e-6 * e[5]) or max(-e[0], e[1], -e[2], e[3]) > WIDEST:
+            continue
+        area = (e[1] - e[0]) * (e[3] - e[2])
+        if best is None or area < best[0]:
+            best = (area, forward, vfw, e, False)
     cos_cut, axis = row[L_COS_CUTOFF], row[L_AXIS:L_AXIS + 3]
     if cos_cut >= 0.5 and np.any(axis):                       # a cone of at most 60 degrees
-        tan_c = math.tan(math.acos(min(cos_cut, 1.0)))
-        depth = (_corners(bounds) - eye) @ axis
-        far = float(depth.max()) * 1.001
-        if far > 0:
-            near = max(float(depth.min()) * 0.999, far * 1e-6)
-            tan_c = max(tan_c, 1e-6)
-            options.append((tan_c * tan_c, axis, (tan_c, tan_c, near, far)))
-    if options:
-        _, forward, (tan_x, tan_y, near, far) = min(options, key=lambda o: o[0])
-        size = sizes[0]
-        tan_x, tan_y = tan_x * _margin(size, r), tan_y * _margin(size, r)
-        vfw = look_at(eye, eye + forward, _up(forward))
-        return [LightMap(k_row, _view(eye, forward, vfw, _perspective(tan_x, tan_y, near, far), False,
-                                      tan_x, tan_y, size), near, far, False)]
+        tan_c = max(math.tan(math.acos(min(cos_cut, 1.0))), 1e-6)
+        vfw = look_at(eye, eye + axis, _up(axis))
+        e = _extent(geo, cast.used, vfw, False)
+        if e[5] > 0:                                          # something in front of the spot
+            window = np.array([max(e[0], -tan_c), min(e[1], tan_c), max(e[2], -tan_c), min(e[3], tan_c)])
+            near = e[4] if e[4] > e[5] * 1e-6 else e[5] * 1e-6
+            area = (window[1] - window[0]) * (window[3] - window[2])
+            if window[1] > window[0] and window[3] > window[2] and (best is None or area < best[0]):
+                best = (area, axis, vfw, np.array([*window, near, e[5]]), True)      # the cone cuts faces
+    if best is not None:
+        _, forward, vfw, e, clipped = best
+        floor = 1e-6
+        window = (*_window(e[0], e[1], size, r, floor), *_window(e[2], e[3], size, r, floor))
+        return [_map(k_row, eye, forward, vfw, False, window, e[4] * 0.999, e[5] * 1.001, size, clipped=clipped)]
     size = sizes[1]
-    far = float(np.linalg.norm(_corners(bounds) - eye, axis=1).max()) * 1.001
-    near, tan = far * 1e-6, _margin(size, r)
+    far = float(np.linalg.norm(_corners(cast.bounds) - eye, axis=1).max()) * 1.001
+    tan = 1.0 + 2.0 * (r + 2) / size
     maps = []
     for face, (forward, up) in enumerate(CUBE_FACES):
         forward = np.asarray(forward, np.float64)
         vfw = look_at(eye, eye + forward, np.asarray(up, np.float64))
-        maps.append(LightMap(k_row, _view(eye, forward, vfw, _perspective(tan, tan, near, far), False, tan, tan,
-                                          size), near, far, face == 0))
+        maps.append(_map(k_row, eye, forward, vfw, False, (1.0 / tan, 0.0, 1.0 / tan, 0.0), far * 1e-6, far, size,
+                         cube=face == 0, clipped=True))
     return maps
 
 
-def light_maps(lights, bounds: np.ndarray) -> list:
-    """The LightMaps of every emitter of the lights that cast shadows, around the box."""
+def default_sizes(width: int, height: int, area: bool) -> tuple:
+    """(one map, a cube face): the texels per side of a light's maps when it does not say
+    (shadow_map_size): three quarters of the frame's larger side, rounded up to 16, from 512
+    to 4096 (1440 for 1920 x 1080: a texel about the size of a pixel on what the map and the
+    camera both see whole), half of that per cube face (a face spans 90 degrees), and half
+    again for each sample of an area light (their penumbra averages them)."""
+    one = min(max(-(-3 * max(width, height) // 64) * 16, 512), 4096)
+    sizes = (one, max(one // 2, 256))
+    return (max(sizes[0] // 2, 256), max(sizes[1] // 2, 128)) if area else sizes
+
+
+def light_maps(lights, geo, cast: Casters, width: int, height: int) -> list:
+    """The LightMaps of every emitter of the lights that cast shadows, around what is lit,
+    for a frame of width x height pixels (the default map sizes)."""
     table = pack_lights(lights).table
     out = []
     for row, owner in enumerate(emitter_lights(lights)):
@@ -224,19 +252,17 @@ def light_maps(lights, bounds: np.ndarray) -> list:
             continue
         area = isinstance(light, AreaLight)
         r = int(light.shadow_filter)
+        sizes = (light.shadow_map_size,) * 2 if light.shadow_map_size else default_sizes(width, height, area)
         if table[row, L_KIND] == DIRECTIONAL:
-            size = light.shadow_map_size or MAP_SIZE
-            out.append(_directional(row, table[row, L_AXIS:L_AXIS + 3], bounds, size, r))
+            out.append(_directional(row, table[row, L_AXIS:L_AXIS + 3], geo, cast, sizes[0], r))
         else:
-            sizes = (light.shadow_map_size or MAP_SIZE // (2 if area else 1),
-                     light.shadow_map_size or CUBE_SIZE // (2 if area else 1))
-            out += _positional(row, table[row], bounds, sizes, r)
+            out += _positional(row, table[row], geo, cast, sizes, r)
     return out
 
 
 def _empty(m: LightMap, bounds: np.ndarray) -> bool:
-    """Whether no point of the box can be in the map's frustum (all its corners beyond one
-    of the frustum's side planes or behind the light)."""
+    """Whether no point of the box can be in a cube face's frustum (all its corners beyond
+    one of the frustum's side planes or behind the light)."""
     c = _corners(bounds) @ m.view.view_from_world[:3, :3].T + m.view.view_from_world[:3, 3]
     depth = -c[:, 2]
     if np.all(depth <= 0):
@@ -246,46 +272,39 @@ def _empty(m: LightMap, bounds: np.ndarray) -> bool:
                 or np.all(c[:, 1] > ty * depth) or np.all(c[:, 1] < -ty * depth))
 
 
-def prepare(lights, geo) -> Shadows | None:
-    """The Shadows bundle of a frame (lights: the scene's light objects; geo: its Geometry),
-    or None when no light casts shadows (or nothing is lit)."""
+def prepare(lights, geo, width: int, height: int) -> Shadows | None:
+    """The Shadows bundle of a frame of width x height pixels (lights: the scene's light
+    objects; geo: its Geometry), or None when no light casts shadows (or nothing is lit)."""
     owners = emitter_lights(lights)
     if not any(getattr(lights[o], "shadows", False) for o in owners):
         return None
     cast = casters(geo)
     if cast.bounds is None:
         return None
-    maps = light_maps(lights, cast.bounds)
-    sizes = [0 if (not m.view.ortho and _empty(m, cast.bounds)) else m.view.width for m in maps]
+    maps = light_maps(lights, geo, cast, width, height)
+    sizes = [0 if m.clipped and m.shift == (0.0, 0.0) and _empty(m, cast.bounds) else m.view.width
+             for m in maps]
     texels = np.cumsum([0] + [s * s for s in sizes])
     blocks = np.cumsum([0] + [(-(-s // SHADOW_BLOCK)) ** 2 for s in sizes])
     any_layers = bool(cast.layer.any())
     depth = np.empty(max(int(texels[-1]), 1), np.float32)
-    block_min, block_max = np.empty(max(int(blocks[-1]), 1), np.float32), np.empty(max(int(blocks[-1]), 1), np.float32)
-    layer_min = np.empty(len(block_min) if any_layers else 1, np.float32)
-    first = np.empty(len(depth) if any_layers else 1, np.float32)
-    last = np.empty(len(depth) if any_layers else 1, np.float32)
-    passed = np.empty((len(depth) if any_layers else 1, 6), np.float32)
+    summary = np.empty((max(int(blocks[-1]), 1), BLOCK_COLUMNS))
+    n_layer = len(depth) if any_layers else 1
+    first, last = np.empty(n_layer, np.float32), np.empty(n_layer, np.float32)
+    passed = np.empty((n_layer, 6), np.float32)
     frames = np.zeros((len(maps), FRAME_COLUMNS))
     emitter_frame = np.full(len(owners), -1, np.int64)
     for index, (m, size) in enumerate(zip(maps, sizes)):
         if emitter_frame[m.emitter] < 0:
             emitter_frame[m.emitter] = index
-        light = lights[owners[m.emitter]]
-        frames[index] = _frame_row(m, size, int(texels[index]), int(blocks[index]), light)
-        if size == 0:
-            continue
-        t0, t1, b0, b1 = texels[index], texels[index + 1], blocks[index], blocks[index + 1]
-        layer_out = ((first[t0:t1].reshape(size, size), last[t0:t1].reshape(size, size),
-                      passed[t0:t1].reshape(size, size, 6)) if any_layers else None)
-        _render_map(geo, cast, m, depth[t0:t1].reshape(size, size), layer_out)
-        nb = -(-size // SHADOW_BLOCK)
-        parallel_for(k.summarize, nb, depth[t0:t1].reshape(size, size),
-                     layer_out[0] if any_layers else depth[t0:t1].reshape(size, size), any_layers,
-                     int(light.shadow_filter), block_min[b0:b1].reshape(nb, nb), block_max[b0:b1].reshape(nb, nb),
-                     layer_min[b0:b1].reshape(nb, nb) if any_layers else block_min[b0:b1].reshape(nb, nb))
-    return Shadows(emitter_frame=emitter_frame, frames=frames, depth=depth, block_min=block_min, block_max=block_max,
-                   any_layers=any_layers, layer_min=layer_min, first=first, last=last, passed=passed)
+        frames[index] = _frame_row(m, size, int(texels[index]), int(blocks[index]), lights[owners[m.emitter]])
+        if size:
+            t0, t1 = texels[index], texels[index + 1]
+            layer_out = ((first[t0:t1].reshape(size, size), last[t0:t1].reshape(size, size),
+                          passed[t0:t1].reshape(size, size, 6)) if any_layers else None)
+            _render_map(geo, cast, m, depth[t0:t1].reshape(size, size), summary, int(blocks[index]), layer_out)
+    return Shadows(emitter_frame=emitter_frame, frames=frames, depth=depth, blocks=summary, any_layers=any_layers,
+                   first=first, last=last, passed=passed)
 
 
 def _frame_row(m: LightMap, size: int, offset: int, block_offset: int, light) -> np.ndarray:
@@ -294,32 +313,57 @@ def _frame_row(m: LightMap, size: int, offset: int, block_offset: int, light) ->
     v = m.view
     row[SF_VIEW:SF_VIEW + 12] = v.view_from_world[:3].reshape(-1)
     row[SF_ORTHO] = float(v.ortho)
-    row[SF_SCALE], row[SF_SCALE + 1] = 1.0 / v.tan_x, 1.0 / v.tan_y
+    half = 0.5 * size
+    row[SF_U], row[SF_U + 1] = half / v.tan_x, (m.shift[0] + 1.0) * half - 0.5        # ndc = x / tan_x + shift
+    row[SF_V], row[SF_V + 1] = -half / v.tan_y, (1.0 - m.shift[1]) * half - 0.5       # rows from the top
     row[SF_SIZE], row[SF_OFFSET] = size, offset
     if size:
-        row[SF_TEXEL] = 2.0 * max(v.tan_x, v.tan_y) / size
+        row[SF_STEP], row[SF_STEP + 1] = 2.0 * v.tan_x / size, 2.0 * v.tan_y / size
+        row[SF_TEXEL] = max(row[SF_STEP], row[SF_STEP + 1])
     row[SF_BIAS], row[SF_FILTER] = light.shadow_bias, light.shadow_filter
+    nearer = light.shadow_bias * row[SF_TEXEL]
+    row[SF_NEARER] = nearer if v.ortho else (1.0 / (1.0 - nearer) if nearer < 1.0 else np.inf)
     row[SF_BLOCKS], row[SF_BLOCK_OFFSET] = -(-size // SHADOW_BLOCK), block_offset
     row[SF_CUBE] = float(m.cube)
     row[SF_EYE:SF_EYE + 3] = v.eye
     return row
 
 
-def _render_map(geo, cast: Casters, m: LightMap, out: np.ndarray, layer_out) -> None:
-    """Rasterizes the casters seen from the light into out (S, S) float32 (linear depths,
-    +inf where none) and, if layer_out = (first, last, passed), the transparent layers."""
+def key_of_z(near: float, far: float, ortho: bool) -> tuple:
+    """(k0, k1): a map stores key = k0 + k1 * z_ndc, a quantity that grows with the distance
+    d from the light and that a plane makes linear across the map: d itself for an
+    orthographic map, -1 / d for a perspective one (z_ndc is affine in 1 / d; transforms.py's
+    matrices). So a texel costs one multiply-add, and a receiver's plane is exact."""
+    if ortho:
+        return 0.5 * (far + near), 0.5 * (far - near)
+    return -(far + near) / (2.0 * far * near), (far - near) / (2.0 * far * near)
+
+
+def _render_map(geo, cast: Casters, m: LightMap, out: np.ndarray, summary: np.ndarray, first_block: int,
+                layer_out) -> None:
+    """Rasterizes the casters seen from the light into out (S, S) float32 (keys that grow
+    with the distance to the light, key_of_z; +inf where none) and its block summaries
+    (from row first_block of summary), and, if
+    layer_out = (first, last, passed), the transparent layers. A map fitted around every
+    lit vertex needs no clipping: its faces are all inside (only the cube faces and a
+    spot's cone cut some)."""
     size, n_v = m.view.width, len(geo.p_world)
     clip, w = np.empty((n_v, 4)), np.empty(n_v)
     parallel_for(k.light_clip, n_v, geo.p_world, m.view.clip_from_world, clip, w, grain=20_000)
-    ri = clip_faces(clip, w, geo.faces, clip_planes(size, size))
+    if m.clipped:
+        ri = clip_faces(clip, w, geo.faces, clip_planes(size, size))
+    else:
+        ri = RasterInput(clip, 1.0 / w, w, geo.faces, np.zeros(len(geo.faces), bool), np.empty(0, np.int32),
+                         np.empty((0, 3)), len(geo.faces), n_v)
     face_of = ri.face_of_triangles()
+    k0, k1 = key_of_z(m.near, m.far, m.view.ortho)
     raster = raster_prepare(ri, size, size, False, cast.opaque[face_of], kept="shadow")
-    parallel_for(k.depth_tiles, len(raster.bins.start) - 1, raster, m.near, m.far, m.view.ortho, out)
+    parallel_for(k.depth_tiles, len(raster.bins.start) - 1, raster, k0, k1, out, summary, first_block)
     if layer_out is not None:
         raster = raster_prepare(ri, size, size, False, cast.layer[face_of], kept="shadow")
         q = np.ascontiguousarray(cast.q[face_of])
-        parallel_for(k.layer_tiles, len(raster.bins.start) - 1, raster, q, m.near, m.far, m.view.ortho, out,
-                     layer_out)
+        parallel_for(k.layer_tiles, len(raster.bins.start) - 1, raster, q, k0, k1, out,
+                     (*layer_out, summary, first_block))
 
 
 def visibility(shadows: Shadows, emitters, q, n) -> np.ndarray:
