@@ -197,8 +197,8 @@ def _positional(k_row: int, row: np.ndarray, geo, cast: Casters, sizes: tuple, r
     for forward in axes:
         vfw = look_at(eye, eye + forward, _up(forward))
         e = _extent(geo, cast.used, vfw, False)
-        if not (e[4] > 1e-6 * e[5]) or max(-e[0], e[1], -e[2], e[3]) > WIDEST:
-            continue
+        if not (e[5] > 0.0 and e[4] > 1e-6 * e[5]) or not max(-e[0], e[1], -e[2], e[3]) <= WIDEST:
+            continue                                            # a vertex behind the light, or beyond 60 degrees
         area = (e[1] - e[0]) * (e[3] - e[2])
         if best is None or area < best[0]:
             best = (area, forward, vfw, e, False)
