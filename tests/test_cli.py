@@ -286,7 +286,7 @@ def test_other_mesh_formats(tmp_path, capsys, name, text):
 def test_aovs_are_written_beside_the_output(tmp_path, capsys):
     scene = write(tmp_path / "scene.toml", SPHERE + "[objects.material]\nemission = [0.1, 0, 0]\n")
     status, _, err = run(capsys, "render", scene, "-o", tmp_path / "shot.png", *SMALL,
-                         "--aov", "depth,normal,ambient,diffuse,specular,emission")
+                         "--aov", "depth,normal,ambient,diffuse,specular,emission,shadow")
     assert (status, err) == (0, "")
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == sorted(["scene.toml", "shot.png"] + [f"shot.{a}.png" for a in AOVS])

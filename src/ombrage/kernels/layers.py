@@ -29,8 +29,8 @@ from ..layout import G_COLOR, G_DEPTH, H_COLOR, H_DENSITY
 from .blending import Q_SCALE, glow, pixel_ray
 from .jit import allocating, helper, inline
 from .raster import HALF, SUBPIXEL, TILE, covered_columns, resolve_fragment, tile_bounds, tile_span
-from .shading import TERMS, clamp01, shade_pixel
-from .texture import NO_FACTORS, texture_factors
+from .shading import TERMS, clamp01, new_batch, shade_batch
+from .texture import texture_factors
 
 
 @intrinsic
@@ -58,7 +58,7 @@ def _sorted_insert(keys, n, p, key, n_layers):
     key and passing the larger on: a min and a max per slot, no branch that depends on
     the keys (a search that stops where the key belongs mispredicts about twice a
     fragment: that cost half as much again as this whole loop). A key behind all K of a
-    full pixel's is only counted: one test instead of K steps (the ten-sphere frame -2 %)."""
+    full pixel's is only counted: one test instead of K steps."""
     used = min(n[p], n_layers)
     n[p] += 1
     if used == n_layers and key > keys[p, used - 1]:
@@ -84,14 +84,16 @@ def _effects(halos, target, surface):
 
 
 @helper
-def _collect(raster, layers, back_of, k, tile, keys, n, q):
-    """Rasterizes tile k's layered triangles into the pixels' sorted slots: keys (TILE *
-    TILE, K) the K nearest (z, triangle) keys in front of the opaque surface, n the count
-    of such fragments and q the sum of their alpha_q, pixel (a, b) of the tile at a * TILE + b.
+def _collect(raster, layers, back_of, k, tile, slots):
+    """Rasterizes tile k's layered triangles into the pixels' sorted slots = (keys, n, q):
+    keys (TILE * TILE, K) the K nearest (z, triangle) keys in front of the opaque surface, n
+    the count of such fragments and q the sum of their alpha_q, pixel (a, b) of the tile at
+    a * TILE + b.
 
     Front faces first, then back faces: at a pixel a closed surface's front is nearer than
     its back, so more of the fragments past the K nearest come once the K are there and
     are only counted (``_sorted_insert``); the slots are the same whatever the order."""
+    keys, n, q = slots
     setup, n_direct, parent = raster.setup, raster.triangles.n_direct, raster.triangles.parent
     edges, bias, zplane, bbox = setup.edges, setup.bias, setup.zplane, setup.bbox
     start, items = raster.bins.start, raster.bins.items
@@ -120,9 +122,10 @@ def _collect(raster, layers, back_of, k, tile, keys, n, q):
 
 
 @helper
-def _resolve_row(raster, layers, i, tile, keys, n, kept, need_depth):
+def _resolve_row(raster, layers, i, tile, slots, kept, need_depth):
     """The kept fragments of row i of the tile: face, barycentrics and (if need_depth) view
     depth into kept = (lf (TILE, K) uint32, lb (TILE, K, 3) float32, ld (TILE, K) float32)."""
+    keys, n, q = slots
     lf, lb, ld = kept
     ti0, ti1, tj0, tj1 = tile
     a = i - ti0
@@ -215,7 +218,7 @@ def _front_to_back(b, count, q_all, kept, shaded, layers, surface, halos, target
     lf, lb, ld = kept
     lc, lx = shaded
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
-    face_material, back_of, q_face = surface.face_material, surface.back_of, layers.q_face   # before any
+    face_material, back_of, q_face = surface.face_material, surface.back_of, layers.q_face
     ox, oy, oz, dx, dy, dz, stretch, end = ray
     used = min(count, layers.n_layers)
     if any_halo:
@@ -268,39 +271,52 @@ def _write_pixel(target, i, j, tr, c, g, want, acc):
 
 
 @helper
-def _shade_row(i, tile, n, kept, out, layers, surface, lighting, textures, shadows, halos, target):
-    """Shades every kept fragment of row i (both faces lit, each on the side it shows) into
-    out = (lc (TILE, K, 4) colour and opacity, lx (TILE, K | 1, 12) terms if wanted);
-    the surfaces of halo volumes are not lit."""
+def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, shadows, halos, target, batch):
+    """Shades every kept fragment of row i (both faces lit, each on the side it shows), all
+    of them together as one batch (kernels/shading.py), into out = (lc (TILE, K, 4) colour
+    and opacity, lx (TILE, K | 1, 12) terms if wanted); the surfaces of halo volumes are
+    not lit."""
+    keys, n, q = slots
     lf, lb, ld = kept
     lc, lx = out
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
-    face_material, back_of = surface.face_material, surface.back_of      # before any branch (bundles.py)
+    face_material, back_of, n_layers = surface.face_material, surface.back_of, layers.n_layers
     ti0, ti1, tj0, tj1 = tile
     height, width = target.color.shape[0], target.color.shape[1]
+    count = 0
     for j in range(tj0, tj1 + 1):
         b = j - tj0
-        for s in range(min(n[(i - ti0) * TILE + b], layers.n_layers)):
+        for s in range(min(n[(i - ti0) * TILE + b], n_layers)):
             f = lf[b, s]
             if any_halo and halo[face_material[f], H_DENSITY] > 0.0:
                 continue
             w0, w1, w2 = np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2])
-            factors = NO_FACTORS
+            batch.face[count], batch.material[count], batch.back[count] = f, face_material[f], back_of[f]
+            batch.w[0, count], batch.w[1, count], batch.w[2, count] = w0, w1, w2
+            batch.column[count] = b * n_layers + s
             if textures is not None:           # numba compiles the helper without this when None
-                factors = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
-            shaded = shade_pixel(f, w0, w1, w2, back_of[f], surface, lighting, factors, shadows)
-            lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = shaded[0], shaded[1], shaded[2], shaded[3]
-            if want:
-                for c in range(12):
-                    lx[b, s, c] = shaded[TERMS + c]
+                k = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
+                for r in range(10):
+                    batch.factors[r, count] = k[r]
+            count += 1
+    shade_batch(batch, count, surface, lighting, shadows)
+    for c in range(count):
+        b, s = batch.column[c] // n_layers, batch.column[c] % n_layers
+        lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = batch.out[0, c], batch.out[1, c], batch.out[2, c], \
+            batch.out[3, c]
+        if want:
+            for r in range(12):
+                lx[b, s, r] = batch.out[TERMS + r, c]
 
 
 @helper
-def _composite_row(i, k, tile, n, q, kept, shaded, layers, surface, lighting, halos, inside, target, acc):
+def _composite_row(i, k, tile, slots, row, layers, surface, lighting, halos, target):
     """Composites row i of tile k over the target; returns how many of its pixels had more
-    than K fragments."""
+    than K fragments. row = (kept, shaded, inside, acc), the row's scratch."""
+    keys, n, q = slots
+    kept, shaded, inside, acc = row
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
-    glow_tile, opaque_depth = layers.glow_tile, layers.opaque_depth      # before any branch (bundles.py)
+    glow_tile, opaque_depth = layers.glow_tile, layers.opaque_depth
     eye, ortho, forward = lighting.eye, lighting.ortho, lighting.forward
     ti0, ti1, tj0, tj1 = tile
     height, width = target.color.shape[0], target.color.shape[1]
@@ -347,18 +363,22 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, s
               np.empty((TILE, n_layers if want else 1, 12), dtype=np.float32))
     inside = np.empty(max(halo.shape[0], 1))                        # depth where the ray entered volume m
     acc = np.empty(12)
-    for k in range(tile0, tile1):
+    slots = (keys, n, q)
+    batch = new_batch(TILE * n_layers)                # a row's kept fragments, shaded together
+    for n in range(tile0, tile1):
+        k = raster.bins.order[n]
         if raster.bins.start[k] == raster.bins.start[k + 1] and not layers.glow_tile[k]:
             continue                                                # nothing to composite here
         tile = tile_bounds(k, raster.bins.tiles_x, height, width)
         ti0, ti1, tj0, tj1 = tile
-        _collect(raster, layers, surface.back_of, k, tile, keys, n, q)
+        _collect(raster, layers, surface.back_of, k, tile, slots)
         for m in range(inside.shape[0]):
             inside[m] = -1.0
         over = 0
         for i in range(ti0, ti1 + 1):
-            _resolve_row(raster, layers, i, tile, keys, n, kept, any_halo or n_glow > 0)
-            _shade_row(i, tile, n, kept, shaded, layers, surface, lighting, textures, shadows, halos, target)
-            over += _composite_row(i, k, tile, n, q, kept, shaded, layers, surface, lighting, halos, inside,
-                                   target, acc)
+            _resolve_row(raster, layers, i, tile, slots, kept, any_halo or n_glow > 0)
+            _shade_row(i, tile, slots, kept, shaded, layers, surface, lighting, textures, shadows, halos, target,
+                       batch)
+            over += _composite_row(i, k, tile, slots, (kept, shaded, inside, acc), layers, surface, lighting, halos,
+                                   target)
         overflow[k] = over

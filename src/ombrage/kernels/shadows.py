@@ -479,13 +479,14 @@ def shadow_points(lo, hi, p_world, n_world, faces, face, bary, sign, out):
 
 
 @kernel
-def shadow_aov(row0, row1, frags, surface, lighting, shadows, owner, out):
+def shadow_aov(row0, row1, face, bary, surface, lighting, shadows, owner, out):
     """The ``shadow`` AOV, rows row0..row1-1 of out (H, W, 3) float32: at each covered pixel's
     point (as Phong shading finds it), the product over the lights that cast shadows of
     their V (an area light's: the mean over its samples), counting only the emitters that
     light the point in the local model (N.L > 0, inside their cone); 1 where none does, 0
-    where the pixel is empty. owner (L,) int64: the light of each emitter."""
-    face, bary, faces, p_world, n_world = frags.face, frags.bary, surface.faces, surface.p_world, surface.n_world
+    where the pixel is empty. face (H, W) int32, bary (H, W, 3) float32: the frame's
+    fragments; owner (L,) int64: the light of each emitter."""
+    faces, p_world, n_world = surface.faces, surface.p_world, surface.n_world
     lights, back_of, two_sided = lighting.lights, surface.back_of, lighting.two_sided
     for i in range(row0, row1):
         for j in range(face.shape[1]):

@@ -387,15 +387,15 @@ def shadow_points(geo, face, bary, back=None) -> np.ndarray:
     return out
 
 
-def shadow_aov(frags, look, lights) -> np.ndarray:
-    """(H, W, 3) float32: the ``shadow`` AOV of a frame (kernels.shadows.shadow_aov): the
-    product of the lights' V at each covered pixel, 1 everywhere without shadows, 0 where
-    the pixel is empty."""
-    height, width = frags.face.shape
+def shadow_aov(face, bary, look, lights) -> np.ndarray:
+    """(H, W, 3) float32: the ``shadow`` AOV of a frame (kernels.shadows.shadow_aov) from its
+    fragments (face (H, W), -1 where empty; bary (H, W, 3)): the product of the lights' V at
+    each covered pixel, 1 everywhere without shadows, 0 where the pixel is empty."""
+    height, width = face.shape
     out = np.empty((height, width, 3), np.float32)
-    if look.shadows is None or frags.blank:
-        out[...] = (frags.face >= 0)[..., None]
+    if look.shadows is None:
+        out[...] = (face >= 0)[..., None]
         return out
     owner = np.asarray(emitter_lights(lights), np.int64)
-    parallel_for(k.shadow_aov, height, frags.buffers(), look.surface, look.lighting, look.shadows, owner, out)
+    parallel_for(k.shadow_aov, height, face, bary, look.surface, look.lighting, look.shadows, owner, out)
     return out
