@@ -109,7 +109,7 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     tris = clip(geo, view)                                              # clipping: RasterInput
     glows = light_glows(scene.lights, view)
     layers = bool(tris.layered.any() or len(glows))
-    maps = shadow_stage.prepare(scene.lights, geo, s.width, s.height)   # shadow maps: Shadows, or None
+    maps = shadow_stage.prepare(scene.lights, geo, s.width, s.height, kept=True)   # shadow maps, or None
     look = shading.prepare(geo, scene.lights, s, view, layers, maps)    # what shading reads: Shading
     wants = opaque.Wants(image=not layers and s.samples == 1, zndc=layers,
                          fragments="normal" in aovs or "shadow" in aovs,

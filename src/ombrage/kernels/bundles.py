@@ -138,7 +138,9 @@ class Batch(NamedTuple):
     out: np.ndarray             # (16, B) float64 colour (3), opacity, then the 12 terms (shading.TERMS)
     column: np.ndarray          # (B,) int64 where the fragment goes: its pixel's column, its layer slot
     depth: np.ndarray           # (B,) float32 its view depth
-    shadow: np.ndarray          # (9, B) float64 where it looks its shadows up (3), one light's sums (6)
+    shadow: np.ndarray          # (9, B) float64 where it looks its shadows up (3), where that falls in
+                                # the light's map (6, kernels/shadows.project_batch)
+    one_light: np.ndarray       # (6, B) float64 one light's two sums, before its V multiplies them
 
 
 class Textures(NamedTuple):
@@ -210,3 +212,4 @@ class Shadows(NamedTuple):
     first: np.ndarray           # (texels,) float32: the nearest transparent layer in front of the opaque caster
     last: np.ndarray            # (texels,) float32: the farthest one (-inf: none)
     passed: np.ndarray          # (texels, 6) float32: rgb light that the first layer lets through, then all of them
+    curved: np.ndarray          # (F,) uint8: 1 where shadow_point may move a face's points (kernels/shadows.py)

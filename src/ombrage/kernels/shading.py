@@ -53,10 +53,12 @@ from ..layout import (
     M_SPECULAR,
     PHONG,
     PHONG_SHADING,
+    SF_CUBE,
+    SF_SIZE,
 )
 from .bundles import Batch
 from .jit import allocating, helper, inline, kernel
-from .shadows import shadow_point, visibility
+from .shadows import project_batch, shadow_point, visibility, visibility_in
 
 BITS = 11       # enough squarings for any whole exponent up to 1024 (and half of one up to 2047)
 TERMS = 4       # a batch's out rows: r, g, b, opacity, then the 12 terms from this row
@@ -69,7 +71,7 @@ def new_batch(size):
                  w=np.empty((3, size)), p=np.empty((3, size)), n=np.empty((3, size)), v=np.empty((3, size)),
                  factors=np.ones((10, size)), light=np.empty((6, size)), scratch=np.empty((8, size)),
                  out=np.empty((16, size)), column=np.empty(size, np.int64), depth=np.empty(size, np.float32),
-                 shadow=np.empty((9, size)))
+                 shadow=np.empty((9, size)), one_light=np.empty((6, size)))
 
 
 @inline
@@ -293,17 +295,27 @@ def _light_sums(batch, count, lighting, materials, shadows):
 @inline
 def _shadowed_light(batch, count, lighting, k, materials, exponent, shadows):
     """Light k, which casts shadows, added to batch.light times its visibility V (r, g, b)
-    at each point it lights (batch.shadow[3:9] holds its sums first)."""
-    one = batch.shadow[3:9]
+    at each point it lights (batch.one_light holds its sums first: an array of its own, so
+    that _light is compiled as for batch.light)."""
+    one = batch.one_light
     for r in range(6):
         for c in range(count):
             one[r, c] = 0.0
     _light(batch, count, lighting.lights, k, lighting.reflection, materials, exponent, one)
     q, n, lit, sums = batch.shadow, batch.n, batch.scratch[4], batch.light     # lit: _light's N.L > 0, in its cone
+    row, at = shadows.emitter_frame[k], batch.shadow[3:9]
+    one_map = shadows.frames[row, SF_CUBE] == 0.0 and shadows.frames[row, SF_SIZE] > 0.0
+    if one_map:                                 # where each point falls in the map, all at once
+        project_batch(shadows.frames, row, q, n, count, at)
     for c in range(count):
         if lit[c] == 0.0:
             continue
-        vr, vg, vb = visibility(shadows, k, q[0, c], q[1, c], q[2, c], n[0, c], n[1, c], n[2, c])
+        if not one_map:                         # a cube: each point picks its face
+            vr, vg, vb = visibility(shadows, k, q[0, c], q[1, c], q[2, c], n[0, c], n[1, c], n[2, c])
+        elif at[5, c] == 0.0:
+            vr = vg = vb = 1.0
+        else:
+            vr, vg, vb = visibility_in(shadows, row, at[0, c], at[1, c], at[2, c], at[3, c], at[4, c])
         sums[0, c] += vr * one[0, c]
         sums[1, c] += vg * one[1, c]
         sums[2, c] += vb * one[2, c]
@@ -335,9 +347,15 @@ def _phong_points(batch, count, surface, lighting, shadows):
         nx, ny, nz = _unit(nx, ny, nz)
         flip = batch.back[c] != 0
         n[0, c], n[1, c], n[2, c] = (-nx, -ny, -nz) if flip else (nx, ny, nz)
-        if shadows is not None:                 # numba compiles the helper without this when None
+    if shadows is not None:                     # numba compiles the helper without this when None
+        for c in range(count):                  # a loop of its own: the one above stays vectorised
+            f = batch.face[c]
+            if shadows.curved[f] == 0:          # a floor: the point stays where it is
+                batch.shadow[0, c], batch.shadow[1, c], batch.shadow[2, c] = p[0, c], p[1, c], p[2, c]
+                continue
+            a, b, d = faces[f, 0], faces[f, 1], faces[f, 2]
             q = shadow_point(p_world, n_world, a, b, d, w[0, c], w[1, c], w[2, c], (p[0, c], p[1, c], p[2, c]),
-                             -1.0 if flip else 1.0)
+                             -1.0 if batch.back[c] != 0 else 1.0)
             batch.shadow[0, c], batch.shadow[1, c], batch.shadow[2, c] = q
     _view_vectors(batch, count, lighting)
 

@@ -243,6 +243,24 @@ def view_extent(lo, hi, p_world, view_from_world, ortho, use, out):
         out[4], out[5] = min(out[4], d), max(out[5], d)
 
 
+@kernel
+def curved_faces(lo, hi, faces, p_world, n_world, out):
+    """out[f] = 1 for faces lo..hi-1 where ``shadow_point`` may move a point: 0 where the
+    three vertex normals are the same and the face lies in the plane normal to them (a
+    floor: there the points would move by a rounding error only)."""
+    for f in range(lo, hi):
+        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+        nx, ny, nz = n_world[a, 0], n_world[a, 1], n_world[a, 2]
+        same = (n_world[b, 0] == nx and n_world[b, 1] == ny and n_world[b, 2] == nz
+                and n_world[c, 0] == nx and n_world[c, 1] == ny and n_world[c, 2] == nz)
+        flat = same
+        for v in (b, c):
+            ex, ey, ez = p_world[v, 0] - p_world[a, 0], p_world[v, 1] - p_world[a, 1], p_world[v, 2] - p_world[a, 2]
+            reach = abs(ex) + abs(ey) + abs(ez)
+            flat = flat and abs(ex * nx + ey * ny + ez * nz) <= 1e-12 * reach
+        out[f] = 0 if flat else 1
+
+
 # --- reading them ---------------------------------------------------------------------
 
 @inline
@@ -323,6 +341,50 @@ def _in_light_view(frames, row, px, py, pz, nx, ny, nz):
         limit, key = MAX_SLOPE * texel * inv, -frames[row, SF_NEARER] * inv
     inside = -0.5 <= u <= size - 0.5 and -0.5 <= v <= size - 0.5
     return u, v, key, _slope(gu, limit), _slope(gv, limit), inside
+
+
+@inline
+def project_batch(frames, row, q, n, count, out):
+    """``_in_light_view`` for the first count columns of a batch, q (3, B) points and n (3, B)
+    their normals, in map ``row`` (not a cube's): out (6, B) = u, v, key, gu, gv, and 1.0 where
+    the point is inside the map (else 0.0). The same arithmetic, in straight loops of
+    selects that the compiler vectorises (one point at a time cost twice as much)."""
+    m, size = SF_VIEW, frames[row, SF_SIZE]
+    r0, r1, r2, r3 = frames[row, m], frames[row, m + 1], frames[row, m + 2], frames[row, m + 3]
+    r4, r5, r6, r7 = frames[row, m + 4], frames[row, m + 5], frames[row, m + 6], frames[row, m + 7]
+    r8, r9, r10, r11 = frames[row, m + 8], frames[row, m + 9], frames[row, m + 10], frames[row, m + 11]
+    ex, ey, texel, nearer = frames[row, SF_STEP], frames[row, SF_STEP + 1], frames[row, SF_TEXEL], frames[row, SF_NEARER]
+    su, u0, sv, v0 = frames[row, SF_U], frames[row, SF_U + 1], frames[row, SF_V], frames[row, SF_V + 1]
+    ortho = frames[row, SF_ORTHO] > 0.0
+    for c in range(count):
+        px, py, pz, nx, ny, nz = q[0, c], q[1, c], q[2, c], n[0, c], n[1, c], n[2, c]
+        x = r0 * px + r1 * py + r2 * pz + r3
+        y = r4 * px + r5 * py + r6 * pz + r7
+        z = r8 * px + r9 * py + r10 * pz + r11
+        mx = r0 * nx + r1 * ny + r2 * nz
+        my = r4 * nx + r5 * ny + r6 * nz
+        mz = r8 * nx + r9 * ny + r10 * nz
+        if ortho:
+            u, v = x * su + u0, y * sv + v0
+            inv_mz = 1.0 / mz
+            gu, gv = mx * ex * inv_mz, -my * ey * inv_mz
+            limit, key, ahead = MAX_SLOPE * texel, -z - nearer, True
+        else:
+            inv = -1.0 / z
+            u, v = x * inv * su + u0, y * inv * sv + v0
+            inv_np = 1.0 / (mx * x + my * y + mz * z)
+            gu, gv = -mx * ex * inv_np, my * ey * inv_np
+            limit, key, ahead = MAX_SLOPE * texel * inv, -nearer * inv, z < 0.0
+        inside = ahead & (-0.5 <= u) & (u <= size - 0.5) & (-0.5 <= v) & (v <= size - 0.5)
+        out[0, c], out[1, c], out[2, c] = u, v, key
+        out[3, c], out[4, c] = _slope_select(gu, limit), _slope_select(gv, limit)
+        out[5, c] = 1.0 if inside else 0.0
+
+
+@inline
+def _slope_select(g, limit):
+    """``_slope`` with selects (the same value)."""
+    return limit if g > limit else (-limit if g < -limit else (g if g == g else 0.0))
 
 
 @inline
@@ -446,6 +508,14 @@ def visibility(shadows, k, px, py, pz, nx, ny, nz):
     u, v, threshold, gu, gv, inside = _in_light_view(frames, row, px, py, pz, nx, ny, nz)
     if not inside:
         return 1.0, 1.0, 1.0
+    return visibility_in(shadows, row, u, v, threshold, gu, gv)
+
+
+@inline
+def visibility_in(shadows, row, u, v, threshold, gu, gv):
+    """V in map ``row`` at a point inside it, from its place in the map (``_in_light_view``):
+    the blocks' summaries if they decide, else PCF."""
+    frames = shadows.frames
     r = int(frames[row, SF_FILTER])
     iu, iv = int(math.floor(u)), int(math.floor(v))
     lit, dark, layers = _blocks_say(shadows, row, iu, iv, u, v, threshold, gu, gv, r)

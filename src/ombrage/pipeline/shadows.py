@@ -58,6 +58,7 @@ from ..lights import AreaLight, emitter_lights, pack_lights
 from ..transforms import look_at
 from .clipping import RasterInput, clip_faces, clip_planes
 from .parallel import parallel_for
+from .raster import KEPT_BYTES, _buffer
 from .raster import prepare as raster_prepare
 from .vertex import View
 
@@ -118,10 +119,12 @@ def casters(geo) -> Casters:
     material_opaque, material_layer = t >= 1.0, (t > 0.0) & (t < 1.0)
     fm = geo.face_material
     lit = ~halo[geo.vertex_material] if len(geo.vertex_material) else np.zeros(0, bool)
-    p = geo.p_world[lit]
+    p = geo.p_world if lit.all() else geo.p_world[lit]
     bounds = np.array([p.min(axis=0), p.max(axis=0)]) if len(p) and len(geo.faces) else None
-    return Casters(material_opaque[fm], material_layer[fm], q[fm] if len(fm) else np.zeros((0, 3), np.int64),
-                   bounds, np.ascontiguousarray(lit))
+    layer = material_layer[fm]
+    per_face = q[fm] if len(fm) and material_layer.any() else np.zeros((len(fm) if material_layer.any() else 0, 3),
+                                                                         np.int64)     # read only with layers
+    return Casters(material_opaque[fm], layer, per_face, bounds, np.ascontiguousarray(lit))
 
 
 def _up(forward: np.ndarray) -> np.ndarray:
@@ -272,9 +275,12 @@ def _empty(m: LightMap, bounds: np.ndarray) -> bool:
                 or np.all(c[:, 1] > ty * depth) or np.all(c[:, 1] < -ty * depth))
 
 
-def prepare(lights, geo, width: int, height: int) -> Shadows | None:
+def prepare(lights, geo, width: int, height: int, kept: bool = False) -> Shadows | None:
     """The Shadows bundle of a frame of width x height pixels (lights: the scene's light
-    objects; geo: its Geometry), or None when no light casts shadows (or nothing is lit)."""
+    objects; geo: its Geometry), or None when no light casts shadows (or nothing is lit).
+    kept: the maps are views of the calling thread's kept arrays (pipeline.raster._buffer:
+    no fresh memory to page-fault each frame), valid until its next frame; the renderer's
+    choice, not a tool's."""
     owners = emitter_lights(lights)
     if not any(getattr(lights[o], "shadows", False) for o in owners):
         return None
@@ -287,11 +293,15 @@ def prepare(lights, geo, width: int, height: int) -> Shadows | None:
     texels = np.cumsum([0] + [s * s for s in sizes])
     blocks = np.cumsum([0] + [(-(-s // SHADOW_BLOCK)) ** 2 for s in sizes])
     any_layers = bool(cast.layer.any())
-    depth = np.empty(max(int(texels[-1]), 1), np.float32)
-    summary = np.empty((max(int(blocks[-1]), 1), BLOCK_COLUMNS))
+
+    def buffer(name, shape, dtype):
+        return _buffer(f"shadow.{name}" if kept else None, shape, dtype, limit=2 * KEPT_BYTES)
+
+    depth = buffer("depth", (max(int(texels[-1]), 1),), np.float32)
+    summary = buffer("blocks", (max(int(blocks[-1]), 1), BLOCK_COLUMNS), np.float64)
     n_layer = len(depth) if any_layers else 1
-    first, last = np.empty(n_layer, np.float32), np.empty(n_layer, np.float32)
-    passed = np.empty((n_layer, 6), np.float32)
+    first, last = buffer("first", (n_layer,), np.float32), buffer("last", (n_layer,), np.float32)
+    passed = buffer("passed", (n_layer, 6), np.float32)
     frames = np.zeros((len(maps), FRAME_COLUMNS))
     emitter_frame = np.full(len(owners), -1, np.int64)
     for index, (m, size) in enumerate(zip(maps, sizes)):
@@ -303,8 +313,10 @@ def prepare(lights, geo, width: int, height: int) -> Shadows | None:
             layer_out = ((first[t0:t1].reshape(size, size), last[t0:t1].reshape(size, size),
                           passed[t0:t1].reshape(size, size, 6)) if any_layers else None)
             _render_map(geo, cast, m, depth[t0:t1].reshape(size, size), summary, int(blocks[index]), layer_out)
+    curved = buffer("curved", (len(geo.faces),), np.uint8)
+    parallel_for(k.curved_faces, len(geo.faces), geo.faces, geo.p_world, geo.n_world, curved, grain=20_000)
     return Shadows(emitter_frame=emitter_frame, frames=frames, depth=depth, blocks=summary, any_layers=any_layers,
-                   first=first, last=last, passed=passed)
+                   first=first, last=last, passed=passed, curved=curved)
 
 
 def _frame_row(m: LightMap, size: int, offset: int, block_offset: int, light) -> np.ndarray:
