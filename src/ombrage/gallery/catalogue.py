@@ -318,6 +318,28 @@ FIGURES: tuple[Figure, ...] = (
         checks="fig11",
     ),
     Figure(
+        "shadows", "5", "Au-delà du modèle local", "Beyond the local model",
+        "Ombres portées", "Cast shadows",
+        "Le modèle local ignore les autres objets : à gauche, la sphère et le cube n'arrêtent pas la lumière et le "
+        "sol est éclairé sous eux. Au milieu, la même scène avec des ombres portées (shadows = true sur la source, "
+        "docs/shadows.md) : un point du sol que la sphère cache à la source ne reçoit que le terme ambiant "
+        "(vérifié : aucune lumière de la source là où le segment vers elle traverse la sphère). À droite, la source "
+        "ponctuelle remplacée par un carré de 16 échantillons au même endroit : chaque point voit une partie du "
+        "carré, V est cette part, d'où une pénombre, large loin de l'objet qui fait ombre, nulle là où le cube "
+        "touche le sol (vérifié : la lumière diffuse y est entre zéro et celle du modèle local).",
+        "The local model ignores the other objects: left, the sphere and the cube do not stop the light and the "
+        "floor is lit beneath them. Middle: the same scene with cast shadows (shadows = true on the light, "
+        "docs/shadows.md): a point of the floor that the sphere hides from the light gets the ambient term alone "
+        "(checked: no light from the source where the segment to it crosses the sphere). Right: the point light "
+        "replaced by a square of 16 samples in the same place: each point sees part of the square, V is that share, "
+        "hence a penumbra, wide far from the caster, none where the cube touches the floor (checked: the diffuse "
+        "light there lies between none and the local model's).",
+        ((Panel("modèle local / local model", "shadows_local"),
+          Panel("ombres portées, source ponctuelle / cast shadows, point light", "shadows_point"),
+          Panel("source étendue : pénombre / extended source: penumbra", "shadows_area")),),
+        checks="shadows",
+    ),
+    Figure(
         "fig12", "5.1", "Ombrage plat (Lambert)", "Flat (Lambert) shading",
         "Ombrage plat et bandes de Mach", "Flat shading and Mach bands",
         "À gauche, une sphère en ombrage plat : une seule valeur par facette. Au milieu, un escalier de "

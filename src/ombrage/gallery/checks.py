@@ -19,6 +19,7 @@ __all__ = ["CheckResult", "check_uniform_disc", "check_peak", "check_components_
            "check_highlight_area", "check_highlight_kept", "check_barycentric", "check_scaled",
            "check_blend", "check_checker_lookup", "check_identical", "check_between_planes",
            "check_ratio_in_set", "check_matches", "check_same_energy", "check_decreasing", "check_unlit_shadow",
+           "check_cast_shadow", "check_penumbra",
            "FIGURE_CHECKS", "run_checks"]
 
 
@@ -279,6 +280,33 @@ def check_unlit_shadow(without, with_, same_surface, shadow, name="no shadow") -
     differ = np.any(np.asarray(without)[..., :3] != np.asarray(with_)[..., :3], axis=-1) & same_surface
     return _result(name, not differ.any(), f"{same_surface.sum()} floor pixels in both, {shadow.sum()} of them "
                    f"in the sphere's shadow: {differ.sum()} differ")
+
+
+def check_cast_shadow(diffuse, specular, shadow, name="cast shadow") -> CheckResult:
+    """Cast shadows: on the pixels of ``shadow`` (where the segment to the point light meets
+    the caster), the light's diffuse and specular terms are exactly 0."""
+    shadow = np.asarray(shadow, bool)
+    if not shadow.any():
+        return _result(name, False, "no visible floor pixel lies in the shadow")
+    lit = np.any((np.asarray(diffuse)[shadow] != 0) | (np.asarray(specular)[shadow] != 0), axis=-1)
+    return _result(name, not lit.any(), f"{shadow.sum()} floor pixels in the sphere's exact shadow: "
+                   f"{lit.sum()} get some of the light")
+
+
+def check_penumbra(soft, hard, soft_local, hard_local, floor, name="penumbra", least=500) -> CheckResult:
+    """Cast shadows: an extended source's diffuse light on the floor (``soft``) lies between
+    none and the local model's under the same source (``soft_local``), strictly at ``least``
+    pixels (a penumbra) and at four times as many as the point light's (``hard`` against
+    ``hard_local``: all or nothing, but for the texel or two of its filtered edge)."""
+    floor = np.asarray(floor, bool)
+    s, h, lo, hl = (np.asarray(a, np.float64)[floor][:, 1] for a in (soft, hard, soft_local, hard_local))
+    tol = 1e-6 * max(lo.max(initial=0.0), 1e-30)
+    between = (s > tol) & (s < lo - tol)
+    hard_between = (h > tol) & (h < hl - tol)
+    ok = bool(np.all((s >= -tol) & (s <= lo + tol)) and between.sum() >= max(least, 4 * hard_between.sum()))
+    return _result(name, ok, f"{floor.sum()} floor pixels: {between.sum()} partly lit by the extended source "
+                   f"(at least {least} and 4 x the point light's expected), {hard_between.sum()} by the point "
+                   "light (its filtered edge)")
 
 
 # ----------------------------------------------------------------------------- scene helpers
@@ -586,9 +614,46 @@ def _fig11(r):
                                name="fig11_local_sphere: the floor is lit as if the sphere were not there")]
 
 
+def _shadows(r):
+    local, point, soft = r["shadows_local"], r["shadows_point"], r["shadows_area"]
+    h, w = local.frame.color.shape[:2]
+    floor_obj, sphere = _named(local.scene, "floor"), _named(point.scene, "sphere")
+    centre = transforms.transform_points(sphere.world_from_object(), np.zeros((1, 3)))[0]
+    world = transforms.transform_points(sphere.world_from_object(), sphere.mesh.positions)
+    radius = 0.95 * float(np.linalg.norm(world - centre, axis=1).min())        # well inside the polygonal sphere
+    points, _ = _plane_points(local.scene, floor_obj, w, h)
+    cam = local.scene.camera
+    forward = np.asarray(cam.target, np.float64) - cam.position
+    plane_depth = (points - np.asarray(cam.position, np.float64)) @ (forward / np.linalg.norm(forward))
+    with np.errstate(invalid="ignore"):             # the pixels where the floor shows (not the sphere, the cube)
+        floor = np.abs(local.frame.depth - plane_depth) <= 1e-4 * plane_depth
+    shadow = _in_shadow(points, _point(point.scene).position, centre, radius) & floor
+    return [check_cast_shadow(point.frame.aovs["diffuse"], point.frame.aovs["specular"], shadow,
+                              name="shadows_point: no light from the point light in the sphere's exact shadow"),
+            check_penumbra(soft.frame.aovs["diffuse"], point.frame.aovs["diffuse"], _unshadowed(soft, "diffuse"),
+                           local.frame.aovs["diffuse"], floor,
+                           name="shadows_area: a penumbra, between the shadow and the local model")]
+
+
+def _unshadowed(rendered, aov):
+    """AOV ``aov`` of a figure's scene rendered again at the same size with every light's
+    shadows off: the local model under the same lights."""
+    import dataclasses
+
+    from ..renderer import render
+
+    scene = rendered.scene
+    lights = [dataclasses.replace(light, shadows=False) if hasattr(light, "shadows") else light
+              for light in scene.lights]
+    h, w = rendered.frame.color.shape[:2]
+    local = dataclasses.replace(scene, lights=lights) if dataclasses.is_dataclass(scene) else scene
+    return render(local, aovs=(aov,), width=w, height=h).aovs[aov]
+
+
 FIGURE_CHECKS = {"fig01": _fig01, "fig03": _fig03, "fig05": _fig05, "fig06": _fig06, "fig07": _fig07,
                  "fig09": _fig09, "fig10": _fig10, "fig11": _fig11, "fig12": _fig12, "fig14": _fig14, "fig16": _fig16,
-                 "attenuation": _attenuation, "transparency": _transparency, "perspective": _perspective}
+                 "attenuation": _attenuation, "transparency": _transparency, "perspective": _perspective,
+                 "shadows": _shadows}
 
 
 def run_checks(figure, renders) -> list[CheckResult]:
