@@ -150,6 +150,21 @@ def test_the_shadow_on_the_floor_is_the_exact_one_and_the_lit_side_has_no_acne(n
                      "directional": [(True, False)], "spot": [(False, False)]}[name]
 
 
+@pytest.mark.parametrize("name", ["point", "directional"])
+def test_a_coarse_sphere_shows_no_terminator_acne(name):
+    """A 16 x 8 sphere: near the terminator its flat facets would shadow their neighbours
+    (the lit side more than 2/255 off the local model at 150 to 220 pixels without the
+    lift of kernels/shadows.shadow_point); every pixel the local model lights is the same."""
+    light = ANALYTIC[name]
+    sc = scene([light])
+    sc.objects[1] = ombrage.SceneObject(primitives.sphere(R, 16, 8), BALL, translate=tuple(ABOVE), name="ball")
+    frame, local = render(sc), render(without_shadows(sc), aovs="diffuse")
+    alone = render(ombrage.Scene(sc.objects[1:], sc.lights, sc.camera, sc.render))
+    region = interior((alone.depth < np.inf) & (local.aovs["diffuse"][..., 0] > 0), 1)
+    assert region.sum() > 1000
+    assert np.abs(frame.color[..., :3] - local.color[..., :3]).max(axis=2)[region].max() <= LIT
+
+
 def test_the_check_fails_for_a_shadow_in_the_wrong_place():
     """The agreement above can fail: the exact shadow of a light 20 cm away (3 pixels) disagrees."""
     sc = scene([POINT])
