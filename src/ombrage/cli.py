@@ -54,8 +54,9 @@ def _parser() -> argparse.ArgumentParser:
     render = commands.add_parser("render", help="render a scene file or a bare mesh to an image",
                                  description="Render SCENE (.toml/.json) or MESH (.obj .ply .stl .off .glb .gltf; "
                                  "auto-framed, default lights) to OUT (.png, .npy or .exr). Flags override the file.")
-    render.add_argument("input", metavar="SCENE|MESH")
-    render.add_argument("-o", "--output", required=True, metavar="OUT", help="image file to write (.png, .npy, .exr)")
+    render.add_argument("input", metavar="SCENE|MESH", nargs="+", help="one input, or several with -o DIR/")
+    render.add_argument("-o", "--output", required=True, metavar="OUT",
+                        help="image file to write (.png, .npy, .exr), or a folder DIR/ (one PNG per input)")
     render.add_argument("--width", type=_positive_int, help="image width in pixels")
     render.add_argument("--height", type=_positive_int, help="image height in pixels")
     render.add_argument("--shading", choices=SHADINGS, help="flat, gouraud or phong")
@@ -67,6 +68,9 @@ def _parser() -> argparse.ArgumentParser:
                         help=f"also write these, comma-separated, as OUT-stem.NAME.suffix: {','.join(AOVS)}")
     render.add_argument("--alpha", action="store_true", help="write an alpha channel (coverage)")
     render.add_argument("--samples", type=int, choices=(1, 4, 9, 16), help="supersampling: samples per pixel")
+    from .cli_animate import add_job_flags
+    from .cli_animate import add_parser as add_animate
+    add_job_flags(render)
     figures = commands.add_parser("figures", help="render the course's figures into a gallery (PNG + index.html)",
                                   description="Render every figure of the course that can be rendered, each from "
                                   "its scene file (shipped with ombrage), into DIR with an index.html.")
@@ -74,26 +78,39 @@ def _parser() -> argparse.ArgumentParser:
     figures.add_argument("--only", default="", metavar="LIST", help="comma-separated figure ids, e.g. fig10,fig14")
     figures.add_argument("--width", type=_positive_int, help="override every figure's width (height keeps the aspect)")
     figures.add_argument("--list", action="store_true", help="list the figures and exit")
+    figures.add_argument("--quiet", action="store_true", help="no progress bar, no notices")
+    add_animate(commands)
     from .explore.cli import add_parser as add_explore
     add_explore(commands)
     return parser
 
 
 def _figures(args) -> None:
+    from .cli_animate import bar_for, notices
     from .gallery import build_gallery
+    from .progress import compile_notice
 
-    result = build_gallery(Path(args.output), only=[f.strip() for f in args.only.split(",") if f.strip()],
-                           width=args.width, list_only=args.list)
+    with bar_for(args, "figure", _say) as bar, compile_notice(bar.say, notices(args)):
+        result = build_gallery(Path(args.output), only=[f.strip() for f in args.only.split(",") if f.strip()],
+                               width=args.width, list_only=args.list, progress=bar)
     if args.list:
         print("\n".join(result))
 
 
 def _render(args) -> None:
+    from .cli_animate import notices, render_many
     from .errors import SceneError
     from .io.files import os_reason
     from .io.scene_file import load_scene
+    from .progress import compile_notice
     from .renderer import render
 
+    if len(args.input) > 1 or args.output.endswith(("/", os.sep)):
+        return render_many(args, _say)
+    if args.scheduler or args.workers:
+        raise SceneError("Dask renders many images: give several inputs and -o DIR/", where="--workers"
+                         if args.workers else "--scheduler")
+    args.input = args.input[0]
     out, source = Path(args.output), Path(args.input)
     aovs = list(dict.fromkeys(a.strip() for a in args.aov.split(",") if a.strip()))
     targets = [out] + [out.with_name(f"{out.stem}.{name}{out.suffix}") for name in aovs]
@@ -111,7 +128,7 @@ def _render(args) -> None:
                                                "samples") if getattr(args, k) is not None}
     try:                                          # before framing or allocating anything
         settings = dataclasses.replace(scene.render, **overrides).validated()
-        _check_memory(settings, aovs, out.suffix.lower(), scene_texels(scene))
+        _check_memory(settings, aovs, out.suffix.lower(), scene_textures(scene))
     except SceneError as error:
         key = error.where.rpartition(".")[2]
         size = ("width", "height", "samples")
@@ -122,7 +139,8 @@ def _render(args) -> None:
         scene.render.width = overrides.pop("width", scene.render.width)
         scene.render.height = overrides.pop("height", scene.render.height)
         scene.frame_objects()
-    frame = render(scene, aovs=aovs, **overrides)
+    with compile_notice(_say, notices(args)):
+        frame = render(scene, aovs=aovs, **overrides)
     _check_finite(frame, out)
     _write_all(frame, out, aovs, args.bits, args.alpha)
 
@@ -173,11 +191,13 @@ BYTES_PER_NORMAL_SAMPLE = 180   # --aov normal: the fragments kept for it, the i
 BYTES_PER_COMPONENT_SAMPLE = 56  # any of emission, ambient, diffuse, specular: all four at once
 BYTES_PER_OUTPUT_PIXEL = {".png": 6, ".exr": 36, ".npy": 24}   # encoding the image
 BYTES_PER_DEPTH_PIXEL = {".png": 16, ".exr": 14, ".npy": 4}    # --aov depth, normalised for a PNG
-# Textures: every texel of every texture costs this much more while a frame is rendered
-# (RGBA float32 levels, packed for the kernels; measured 16-67 bytes a texel, 1000^2 and
-# 3000^2 PNG textures, grey to RGBA, nearest to trilinear). To be lowered when the kernels
-# store texels compactly.
-BYTES_PER_TEXEL = 70
+BYTES_PER_FRAME = 1 << 20        # whatever the size: a tile's buffers per thread, the packed tables
+# Textures: a loaded texture holds its texels once, compactly (4 bytes a texel for an 8-bit
+# image, 8 for a 16-bit one, 16 for a float one: texture.py), already in memory when the
+# check runs. A frame adds what texture.pack_bytes counts, exactly from the sizes: the
+# mipmaps of a trilinear texture the first time (float32 RGBA, 16/3 bytes a texel of level 0)
+# and the largest texture moved when a frame's several textures are gathered into one
+# buffer (once). tests/test_robustness.py measures it (docs/performance.md, Memory).
 
 
 def _available_memory() -> int | None:
@@ -199,9 +219,10 @@ def _available_memory() -> int | None:
     return avail
 
 
-def memory_estimate(settings, aovs, suffix: str = ".png", texels: int = 0) -> int:
+def memory_estimate(settings, aovs, suffix: str = ".png", texture_bytes: int = 0) -> int:
     """Bytes a render of ``settings`` (checked) with ``aovs`` written as ``suffix`` needs
-    beyond what the loaded scene holds: at least its measured peak (see the constants)."""
+    beyond what the loaded scene holds: at least its measured peak (see the constants);
+    ``texture_bytes``: what its textures add (texture.pack_bytes)."""
     samples = settings.width * settings.height * settings.samples
     pixels = settings.width * settings.height
     per_sample = BYTES_PER_SAMPLE
@@ -212,30 +233,33 @@ def memory_estimate(settings, aovs, suffix: str = ".png", texels: int = 0) -> in
     per_pixel = BYTES_PER_OUTPUT_PIXEL.get(suffix, max(BYTES_PER_OUTPUT_PIXEL.values()))
     if "depth" in aovs:
         per_pixel += BYTES_PER_DEPTH_PIXEL.get(suffix, max(BYTES_PER_DEPTH_PIXEL.values()))
-    return samples * per_sample + pixels * per_pixel + texels * BYTES_PER_TEXEL
+    return BYTES_PER_FRAME + samples * per_sample + pixels * per_pixel + texture_bytes
 
 
-def scene_texels(scene) -> int:
-    """The texels of every texture of the scene's materials (each texture counted once)."""
+def scene_textures(scene) -> list:
+    """Every texture of the scene's materials, each once."""
     seen = {}
     for obj in scene.objects:
         for texture in obj.material.maps():
             if texture is not None:
-                seen[id(texture)] = texture.data.shape[0] * texture.data.shape[1]
-    return sum(seen.values())
+                seen[id(texture)] = texture
+    return list(seen.values())
 
 
-def _check_memory(settings, aovs, suffix: str = ".png", texels: int = 0) -> None:
+def _check_memory(settings, aovs, suffix: str = ".png", textures=()) -> None:
     """Refuse, before allocating anything, a render bigger than the memory left."""
     from .errors import SceneError
+    from .texture import pack_bytes
 
-    need = memory_estimate(settings, aovs, suffix, texels)
+    texture_bytes = pack_bytes(list(textures))
+    need = memory_estimate(settings, aovs, suffix, texture_bytes)
     avail = _available_memory()
     if avail is not None and need > avail:
         size = f"{settings.width}x{settings.height}"
         if settings.samples > 1:
             size += f" with {settings.samples} samples per pixel"
-        if texels:
+        if texture_bytes:
+            texels = sum(h * w for h, w in {id(t.texels): t.shape for t in textures}.values())
             size += f" and {texels / 1e6:.1f} million texels of textures"
         raise SceneError(f"{size} would need about {need / 2**30:.1f} GiB of memory, but only "
                          f"{max(avail, 0) / 2**30:.1f} GiB is available", where="render.width")
@@ -371,6 +395,7 @@ def _main(argv) -> int:
     from .errors import OmbrageError
 
     subject = getattr(args, "input", None) or args.output
+    subject = subject[0] if isinstance(subject, list) else subject
     shown = set()
 
     def show(message, category, filename, lineno, file=None, line=None):
@@ -383,8 +408,10 @@ def _main(argv) -> int:
         warnings.simplefilter("always")
         warnings.showwarning = show
         try:
+            from .cli_animate import animate
             from .explore.cli import run as _explore
-            {"render": _render, "figures": _figures, "explore": _explore}[args.command](args)
+            {"render": _render, "figures": _figures, "explore": _explore,
+             "animate": lambda a: animate(a, _say)}[args.command](args)
             status = 0
         except OmbrageError as error:
             _say(f"error: {_one_line(error.line())}")
@@ -393,8 +420,8 @@ def _main(argv) -> int:
             named = f"{error.filename}: " if error.filename else f"{args.output}: cannot write: "
             _say(f"error: {_one_line(named + str(error.strerror or error))}")
             status = EXIT_BAD_INPUT
-        except KeyboardInterrupt:
-            _say("error: interrupted; nothing was written")
+        except KeyboardInterrupt as stop:             # a job's says what it kept (cli_animate.Interrupted)
+            _say(f"error: {getattr(stop, 'message', 'interrupted; nothing was written')}")
             status = EXIT_INTERRUPTED
         except MemoryError:
             _say(f"error: {subject}: not enough memory for this render")
