@@ -353,7 +353,8 @@ def project_batch(frames, row, q, n, count, out):
     r0, r1, r2, r3 = frames[row, m], frames[row, m + 1], frames[row, m + 2], frames[row, m + 3]
     r4, r5, r6, r7 = frames[row, m + 4], frames[row, m + 5], frames[row, m + 6], frames[row, m + 7]
     r8, r9, r10, r11 = frames[row, m + 8], frames[row, m + 9], frames[row, m + 10], frames[row, m + 11]
-    ex, ey, texel, nearer = frames[row, SF_STEP], frames[row, SF_STEP + 1], frames[row, SF_TEXEL], frames[row, SF_NEARER]
+    ex, ey = frames[row, SF_STEP], frames[row, SF_STEP + 1]
+    texel, nearer = frames[row, SF_TEXEL], frames[row, SF_NEARER]
     su, u0, sv, v0 = frames[row, SF_U], frames[row, SF_U + 1], frames[row, SF_V], frames[row, SF_V + 1]
     ortho = frames[row, SF_ORTHO] > 0.0
     for c in range(count):
