@@ -42,7 +42,9 @@ def test_light_sums_match_the_readable_form_for_every_light_type(reflection, shi
               ombrage.DirectionalLight(direction=(0.3, -1, -0.2), color=(0.2, 0.5, 1.0)),
               ombrage.SpotLight(position=(0, 2, 0), cutoff=50, exponent=4),
               ombrage.SpotLight(position=(0.5, 2, 0.5), cutoff=70, exponent=2.5),
-              ombrage.AreaLight(position=(0, 1.5, 1), samples=4)]
+              ombrage.AreaLight(position=(0, 1.5, 1), samples=4),
+              ombrage.SpotLight(position=(0, 1, 0.5), cutoff=45, inner_cutoff=20, exponent=1),   # glTF's
+              ombrage.PointLight(position=(0.3, -1, 0.2), attenuation=(0, 0, 1), range=1.6)]
     p = rng.uniform(-0.5, 0.5, (600, 3))
     n = rng.normal(size=(600, 3))
     n /= np.linalg.norm(n, axis=1, keepdims=True)

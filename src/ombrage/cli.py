@@ -52,8 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"ombrage {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     render = commands.add_parser("render", help="render a scene file or a bare mesh to an image",
-                                 description="Render SCENE (.toml/.json) or MESH (.obj .ply .stl .off .glb .gltf; "
-                                 "auto-framed, default lights) to OUT (.png, .npy or .exr). Flags override the file.")
+                                 description="Render SCENE (.toml/.json), a glTF scene (.glb .gltf: its nodes, camera "
+                                 "and lights) or MESH (.obj .ply .stl .off; auto-framed, default lights) to OUT "
+                                 "(.png, .npy or .exr). Flags override the file.")
     render.add_argument("input", metavar="SCENE|MESH", nargs="+", help="one input, or several with -o DIR/")
     render.add_argument("-o", "--output", required=True, metavar="OUT",
                         help="image file to write (.png, .npy, .exr), or a folder DIR/ (one PNG per input)")
@@ -68,6 +69,7 @@ def _parser() -> argparse.ArgumentParser:
                         help=f"also write these, comma-separated, as OUT-stem.NAME.suffix: {','.join(AOVS)}")
     render.add_argument("--alpha", action="store_true", help="write an alpha channel (coverage)")
     render.add_argument("--samples", type=int, choices=(1, 4, 9, 16), help="supersampling: samples per pixel")
+    render.add_argument("--camera", metavar="NAME", help="a glTF's camera to look through (default: its first)")
     from .cli_animate import add_job_flags
     from .cli_animate import add_parser as add_animate
     add_job_flags(render)
@@ -82,6 +84,8 @@ def _parser() -> argparse.ArgumentParser:
     add_animate(commands)
     from .explore.cli import add_parser as add_explore
     add_explore(commands)
+    from .convert import add_parser as add_convert
+    add_convert(commands)
     return parser
 
 
@@ -116,7 +120,7 @@ def _render(args) -> None:
     targets = [out] + [out.with_name(f"{out.stem}.{name}{out.suffix}") for name in aovs]
     _check_outputs(targets, source, aovs)
     try:
-        scene = load_scene(source)
+        scene = load_scene(source, camera=args.camera)
     except OSError as e:                          # a last net: every reader names the file it cannot read
         raise SceneError(os_reason(e), e.filename or str(source)) from None
     for target in targets:                        # nor any file the scene was read from
@@ -135,7 +139,7 @@ def _render(args) -> None:
         flag = (key if key in overrides else
                 next((k for k in size if k in overrides), None) if key in ("width", "samples") else None)
         raise SceneError(error.what, "" if flag else scene.source, f"--{flag}" if flag else error.where) from None
-    if source.suffix.lower() not in (".toml", ".json") and ("width" in overrides or "height" in overrides):
+    if scene.framed and ("width" in overrides or "height" in overrides):      # a bare mesh: framed anew
         scene.render.width = overrides.pop("width", scene.render.width)
         scene.render.height = overrides.pop("height", scene.render.height)
         scene.frame_objects()
@@ -409,9 +413,12 @@ def _main(argv) -> int:
         warnings.showwarning = show
         try:
             from .cli_animate import animate
+            from .convert import run as _convert
             from .explore.cli import run as _explore
-            {"render": _render, "figures": _figures, "explore": _explore,
-             "animate": lambda a: animate(a, _say)}[args.command](args)
+            said = {"render": _render, "figures": _figures, "explore": _explore, "convert": _convert,
+                    "animate": lambda a: animate(a, _say)}[args.command](args)
+            for line in said if args.command == "convert" else ():
+                _say(_one_line(line))
             status = 0
         except OmbrageError as error:
             _say(f"error: {_one_line(error.line())}")

@@ -208,7 +208,7 @@ def animate(args, say) -> None:
 
 def render_many(args, say) -> None:
     """``ombrage render A B ... -o DIR/``: one image per input, named after it."""
-    from .io.scene_file import MESH_SUFFIXES, load_scene
+    from .io.scene_file import load_scene
     from .jobs import Output, scenes_job
 
     if args.aov:
@@ -225,8 +225,8 @@ def render_many(args, say) -> None:
     overrides = _overrides(args)
     scenes = []
     for path in inputs:
-        scene = load_scene(path)
-        scenes.append((f"{path.stem}.png", _with_overrides(scene, overrides, path.suffix.lower() in MESH_SUFFIXES)))
+        scene = load_scene(path, camera=getattr(args, "camera", None))
+        scenes.append((f"{path.stem}.png", _with_overrides(scene, overrides, scene.framed)))
     job = scenes_job(scenes, Output(".png", args.bits, args.alpha))
     _run(args, job, folder, _protected([s for _, s in scenes]), cluster, "image", say, kept_where=str(folder))
 

@@ -14,9 +14,13 @@ L_RADIANCE = 7          # 3: colour * intensity (an area light's share)
 L_ATTENUATION = 10      # 3: constant, linear, quadratic: F_a(d) = 1 / (c + l d + q d^2)
 L_COS_CUTOFF = 13       # cosine of the cone's half-angle (NO_CONE: no cone)
 L_EXPONENT = 14         # concentration: S = max(0, -L.D)^exponent
-LIGHT_COLUMNS = 15
+L_COS_INNER = 15        # cosine of a spot's inner_cutoff: S *= t^2, t = (cos - cos_cutoff) / (cos_inner - cos_cutoff)
+                        # clamped to [0, 1] (glTF's smooth edge); equal to L_COS_CUTOFF: a hard edge
+L_RANGE = 16            # glTF's range: nothing at d >= range, F_a times (1 - (d/range)^4)^2 before; NO_RANGE: none
+LIGHT_COLUMNS = 17
 POSITIONAL, DIRECTIONAL = 0, 1
 NO_CONE = -2.0          # a cos_cutoff that no cosine is below
+NO_RANGE = float("inf")  # a range no distance reaches
 
 # Material.packed() rows (M, MATERIAL_COLUMNS) float64
 M_AMBIENT = 0           # 3: p_a

@@ -82,9 +82,23 @@ class _Source:
 
 
 def load_mesh(path, files: InputFiles | None = None) -> list[MeshPart]:
-    """Load a mesh file as one MeshPart per material (or per glTF node); at least one.
-    ``files``: the policy it and the files it names (MTL, textures, glTF buffers) are read
-    under (io/files.py; by default, anywhere: relative names are relative to its folder)."""
+    """Load a mesh file as one MeshPart per material (or per glTF node's primitive, its
+    transform applied); at least one. ``files``: the policy it and the files it names
+    (MTL, textures, glTF buffers) are read under (io/files.py; by default, anywhere:
+    relative names are relative to its folder)."""
+    readers = {".obj": _read_obj, ".ply": _read_ply, ".off": _read_off, ".glb": _read_gltf, ".gltf": _read_gltf}
+    return _load(path, files, lambda ext: readers.get(ext, _read_trimesh))
+
+
+def load_gltf_scene(path, files: InputFiles | None = None):
+    """A .glb or .gltf file's default scene (io/gltf.GltfScene: primitives in their nodes'
+    space, cameras, lights), every array checked as ``load_mesh`` checks them."""
+    return _load(path, files, lambda ext: _read_gltf_scene)
+
+
+def _load(path, files, reader_of):
+    """Opens the mesh file ``path`` and runs ``reader_of(extension)(source)`` on it: every
+    failure, whatever the reader, is one MeshError naming the file."""
     file = os.fspath(path)
     p = Path(file)
     src = _Source(p, file, files or InputFiles())
@@ -94,7 +108,7 @@ def load_mesh(path, files: InputFiles | None = None) -> list[MeshPart]:
                         f"{', '.join(SUPPORTED_EXTENSIONS)})", file)
     if src.size == 0:
         raise MeshError("empty file", file)
-    reader = {".obj": _read_obj, ".ply": _read_ply, ".off": _read_off}.get(ext, _read_trimesh)
+    reader = reader_of(ext)
     try:
         with np.errstate(all="ignore"):
             return reader(src)
@@ -162,14 +176,17 @@ def _part(file, name, positions, faces, normals=None, uvs=None, colors=None, mat
     arrays = {k: None if a is None else np.ascontiguousarray(a, np.float64)
               for k, a in arrays.items()}
     for what, a in arrays.items():
-        bad = None if a is None else np.flatnonzero(~np.isfinite(a).all(axis=1))
-        if bad is not None and bad.size:
+        if a is None or np.isfinite(np.add.reduce(a, axis=None)):     # one pass, no mask: the common case
+            continue
+        bad = np.flatnonzero(~np.isfinite(a).all(axis=1))                # (or a sum that overflowed)
+        if bad.size:
             raise MeshError(f"non-finite {what} {a[bad[0]].tolist()}", file, f"vertex {bad[0]}")
-    faces = np.asarray(faces, np.int64).reshape(-1, 3)
+    faces = np.asarray(faces).reshape(-1, 3)
     if not len(faces):
         raise MeshError("no faces in the file", file)
-    bad = np.flatnonzero(((faces < 0) | (faces >= len(positions))).any(axis=1))
-    if bad.size:
+    if faces.min() < 0 or faces.max() >= len(positions):
+        faces = faces.astype(np.int64)
+        bad = np.flatnonzero(((faces < 0) | (faces >= len(positions))).any(axis=1))
         raise MeshError(f"vertex index out of range in {faces[bad[0]].tolist()} (there are "
                         f"{len(positions)} vertices)", file, f"face {bad[0]}")
     c = arrays["colour"]
@@ -276,6 +293,48 @@ def _obj_face(parts, line, tables, corners) -> None:
             k += 1
 
 
+# "f" lines whose corners are all of one form, positive indices: (pattern, numbers per
+# corner, the corner arrays (v, vt, vn) they go to)
+_UNIFORM_FACES = ((re.compile(r"\s*f(?:\s+\d+/\d+/\d+)+\s*"), 3, (0, 1, 2)),      # v/vt/vn
+                  (re.compile(r"\s*f(?:\s+\d+//\d+)+\s*"), 2, (0, 2)),            # v//vn
+                  (re.compile(r"\s*f(?:\s+\d+/\d+)+\s*"), 2, (0, 1)))             # v/vt
+
+
+class _FaceLines:
+    """"f" lines of per-corner indices of one uniform form ("v/vt/vn", "v//vn", "v/vt"),
+    kept until a line of another form (or the end, or 4096 lines) and then parsed
+    together by numpy into the corner arrays: twice as fast as ``_obj_face`` a line at a
+    time (docs/meshes.md). Any other line is read after a flush, so that the corners stay
+    in the file's order."""
+
+    def __init__(self, corners, file):
+        self.corners, self.file, self.lines, self.form = corners, file, [], None
+
+    def add(self, no: int, line: str) -> bool:
+        """Keeps the line and returns True if it is of a uniform form; else flushes and
+        returns False."""
+        form = next((f for f in _UNIFORM_FACES if f[0].fullmatch(line)), None)
+        if form is not self.form or len(self.lines) >= 4096:
+            self.flush()
+            self.form = form
+        if form is not None:
+            self.lines.append((no, line))
+        return form is not None
+
+    def flush(self) -> None:
+        if not self.lines:
+            return
+        _, per, columns = self.form
+        nums = np.array(" ".join(line for _, line in self.lines).replace("/", " ").replace("f", " ").split(),
+                        np.int64)
+        if nums.size and nums.max() > np.iinfo(np.int32).max:          # as array("i") says it, with the line
+            no = next(no for no, line in self.lines if max(map(int, re.findall(r"\d+", line))) >= 2 ** 31)
+            raise MeshError("bad 'f' line: an index too large", self.file, f"line {no}")
+        for k, column in enumerate(columns):
+            self.corners[column].frombytes(nums[k::per].astype(np.int32).tobytes())
+        self.lines = []
+
+
 def _parse_obj(src: _Source):
     """Stream the OBJ into compact arrays (no copy of the text is kept in memory)."""
     file = src.file
@@ -283,6 +342,7 @@ def _parse_obj(src: _Source):
     cv, ct, cn = (array("i") for _ in range(3))  # per corner: raw v / vt / vn numbers
     counts = array("i")  # per polygon: its number of corners
     runs, libs = [], []  # (first polygon, material name); mtllib names
+    faces = _FaceLines((cv, ct, cn), file)
     try:
         with src.text() as fh:
             for no, line in _obj_lines(fh):
@@ -299,9 +359,10 @@ def _parse_obj(src: _Source):
                         n = len(parts) - 1
                         if n < 3:
                             raise _FormatError(f"a face has {n} vertices, needs at least 3")
-                        if "/" not in line and "-" not in line:  # the common "f 1 2 3"
+                        if "/" not in line and "-" not in line:     # the common "f 1 2 3"
+                            faces.flush()
                             cv.extend(map(int, parts[1:]))
-                        else:
+                        elif not faces.add(no, line):
                             _obj_face(parts, line, (v, vt, vn), (cv, ct, cn))
                         counts.append(n)
                     elif key == "vt":
@@ -324,6 +385,7 @@ def _parse_obj(src: _Source):
                     what = e if isinstance(e, (_FormatError, OverflowError)) else (
                         "expected vertex indices (integers)" if key == "f" else "expected numbers")
                     raise MeshError(f"bad '{key}' line: {what}", file, f"line {no}") from None
+        faces.flush()
     except UnicodeDecodeError:
         _text(src, "OBJ")  # raises, naming the line
     if not counts:
@@ -362,8 +424,8 @@ def _read_obj(src: _Source) -> list[MeshPart]:
     extra = [None, None]  # uvs, normals per output vertex
     corner = idx[0]
     if idx[1] is not None or idx[2] is not None:  # split v used with several vt/vn
-        keys = np.stack([i for i in idx if i is not None], axis=1)
-        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+        uniq, inv = _unique_corners([i for i in idx if i is not None], [len(t) for t, i in zip(tables, idx)
+                                                                        if i is not None])
         first = np.r_[True, uniq[1:, 0] != uniq[:-1, 0]]  # one copy per v keeps its place
         slot = uniq[:, 0].copy()
         slot[~first] = nv + np.arange(np.count_nonzero(~first))
@@ -398,6 +460,23 @@ def _read_obj(src: _Source) -> list[MeshPart]:
         parts.append(_part(file, name or p.stem, positions[keep], f.reshape(-1, 3), pick[2],
                            pick[1], pick[0], materials.get(name)))
     return parts
+
+
+def _unique_corners(columns, sizes) -> tuple:
+    """np.unique(np.stack(columns, axis=1), axis=0, return_inverse=True) for index columns
+    in [0, size): the same rows, in the same (lexicographic) order, from one int64 key per
+    corner, (v * size_vt + vt) * size_vn + vn, where those keys fit (a 1-D unique is many
+    times faster than one over rows)."""
+    if float(np.prod([max(size, 1) for size in sizes], dtype=np.float64)) >= 2.0 ** 62:
+        return np.unique(np.stack(columns, axis=1), axis=0, return_inverse=True)
+    key = np.zeros(len(columns[0]), np.int64)
+    for column, size in zip(columns, sizes):
+        key = key * max(size, 1) + column
+    uniq_key, inv = np.unique(key, return_inverse=True)
+    uniq = np.empty((len(uniq_key), len(columns)), np.int64)
+    for k in range(len(columns) - 1, -1, -1):
+        uniq_key, uniq[:, k] = np.divmod(uniq_key, max(sizes[k], 1))
+    return uniq, inv
 
 
 _MTL_COLOURS = {"Ka": "ambient", "Kd": "diffuse", "Ks": "specular", "Ke": "emission"}
@@ -938,71 +1017,48 @@ def _parse_off(file, name, rows) -> list[MeshPart]:
 
 
 def _read_trimesh(src: _Source) -> list[MeshPart]:
-    """STL, glTF, GLB via trimesh: one part per scene node, its transform applied. A glTF
-    is read and resolved by io/gltf.py first: trimesh itself opens no file."""
+    """STL via trimesh (one part; trimesh's guesses at garbage give odd messages: the
+    file's kind is checked first)."""
     import trimesh  # imported when needed: it is slow to import
 
     p, file = src.path, src.file
-    if p.suffix.lower() == ".stl":  # trimesh's guesses at garbage give odd messages
-        data = src.read()
-        head = data[:1024]
-        count = int.from_bytes(head[80:84], "little") if len(head) >= 84 else -1
-        binary = len(data) == 84 + 50 * count
-        if not binary and not (head.lstrip().lower().startswith(b"solid") and b"\0" not in head):
-            raise MeshError("not an STL file (neither 'solid' text nor binary STL of the size "
-                            "its triangle count gives)", file)
-        loaded = trimesh.load(io.BytesIO(data), file_type="stl", process=False, maintain_order=True)
-    else:
-        from .gltf import prepare_gltf
-
-        doc, resolver = prepare_gltf(src, MeshWarning)
-        loaded = trimesh.load(io.BytesIO(doc), file_type="gltf", resolver=resolver, process=False,
-                              maintain_order=True)
-    single = not isinstance(loaded, trimesh.Scene)
-    scene = trimesh.Scene(loaded) if single else loaded
-    parts = []
-    for node in scene.graph.nodes_geometry:
-        transform, geometry = scene.graph[node]
-        g = scene.geometry[geometry]
-        if not isinstance(g, trimesh.Trimesh) or not len(g.faces):
-            continue
-        m = np.asarray(transform, np.float64)
-        positions = g.vertices @ m[:3, :3].T + m[:3, 3]
-        normals = None
-        if "vertex_normals" in g._cache.cache:  # only normals the file gave
-            normals = g.vertex_normals @ np.linalg.inv(m[:3, :3])
-            length = np.linalg.norm(normals, axis=1, keepdims=True)
-            normals = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
-        vis = g.visual
-        uvs = getattr(vis, "uv", None)
-        colors = vis.vertex_colors[:, :3] / 255.0 if vis.kind == "vertex" else None
-        parts.append(_part(file, p.stem if single else str(node), positions, g.faces, normals,
-                           uvs, colors, _pbr(getattr(vis, "material", None))))
+    data = src.read()
+    head = data[:1024]
+    count = int.from_bytes(head[80:84], "little") if len(head) >= 84 else -1
+    binary = len(data) == 84 + 50 * count
+    if not binary and not (head.lstrip().lower().startswith(b"solid") and b"\0" not in head):
+        raise MeshError("not an STL file (neither 'solid' text nor binary STL of the size "
+                        "its triangle count gives)", file)
+    loaded = trimesh.load(io.BytesIO(data), file_type="stl", process=False, maintain_order=True)
+    meshes = [loaded] if isinstance(loaded, trimesh.Trimesh) else list(loaded.geometry.values())
+    parts = [_part(file, p.stem, g.vertices, g.faces) for g in meshes
+             if isinstance(g, trimesh.Trimesh) and len(g.faces)]
     if not parts:
         raise MeshError("no faces in the file", file)
     return parts
 
 
-def _pbr(mat) -> dict | None:
-    """The glTF material's base colour / opacity / emission as a material dict."""
-    out = {}
-    base = getattr(mat, "baseColorFactor", None)
-    if base is not None:
-        base = np.asarray(base, np.float64) / (255.0 if np.asarray(base).dtype.kind == "u" else 1)
-        out["diffuse"] = base[:3].tolist()
-        if len(base) > 3:
-            out["opacity"] = float(base[3])
-    emission = getattr(mat, "emissiveFactor", None)
-    if emission is not None:
-        out["emission"] = [float(e) for e in emission][:3]
-    mode = getattr(mat, "alphaMode", None)
-    if isinstance(mode, str) and mode.lower() in ("opaque", "mask", "blend"):
-        out["alpha_mode"] = mode.lower()
-    cutoff = getattr(mat, "alphaCutoff", None)
-    if cutoff is not None:
-        out["alpha_cutoff"] = float(cutoff)
-    for key, attr in (("texture", "baseColorTexture"), ("emission_map", "emissiveTexture")):
-        image = getattr(mat, attr, None)
-        if image is not None and hasattr(image, "size"):             # a PIL image inside the file
-            out[key] = np.asarray(image.convert("RGBA" if key == "texture" else "RGB"))  # uint8: k / 255
-    return out or None
+def _read_gltf(src: _Source) -> list[MeshPart]:
+    """glTF, GLB (io/gltf.py): one part per primitive of the default scene's nodes, each
+    node's transform applied."""
+    from .gltf import primitives, read_document
+
+    parts = []
+    for prim in primitives(read_document(src, MeshWarning), MeshWarning):
+        positions, faces, normals = prim.baked()
+        parts.append(_part(src.file, prim.name, positions, faces, normals, prim.uvs, prim.colors, prim.material))
+    if not parts:
+        raise MeshError("no faces in the file", src.file)
+    return parts
+
+
+def _read_gltf_scene(src: _Source):
+    """The GltfScene of a glTF, each primitive's arrays checked and converted (``_part``)."""
+    from .gltf import read_document, read_scene
+
+    scene = read_scene(read_document(src, MeshWarning), MeshWarning)
+    for prim in scene.primitives:
+        part = _part(src.file, prim.name, prim.positions, prim.faces, prim.normals, prim.uvs, prim.colors)
+        prim.positions, prim.faces, prim.normals = part.positions, part.faces, part.normals
+        prim.uvs, prim.colors = part.uvs, part.colors
+    return scene

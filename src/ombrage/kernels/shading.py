@@ -36,10 +36,12 @@ from ..layout import (
     L_ATTENUATION,
     L_AXIS,
     L_COS_CUTOFF,
+    L_COS_INNER,
     L_EXPONENT,
     L_KIND,
     L_POSITION,
     L_RADIANCE,
+    L_RANGE,
     LIT_BACK,
     LIT_DIFFUSE,
     LIT_SPECULAR,
@@ -51,6 +53,7 @@ from ..layout import (
     M_OPACITY,
     M_SHININESS,
     M_SPECULAR,
+    NO_RANGE,
     PHONG,
     PHONG_SHADING,
     SF_CUBE,
@@ -160,7 +163,10 @@ def _view_vectors(batch, count, lighting):
 def _directions(batch, count, lights, k):
     """Light k seen from each point of the batch: scratch rows L (3, unit, towards the
     light), its falloff F_a(d) S, and whether it gives light at all (1.0 or 0.0: not from
-    on the surface, d = 0, nor from outside its cone). Straight loops per kind of light."""
+    on the surface, d = 0, nor from outside its cone, nor beyond its range). Straight loops
+    per kind of light; a spot's smooth edge (L_COS_INNER) and a light's range (L_RANGE)
+    are loops of their own, run only for a light that has them, so that the arithmetic of
+    every other light is the course's alone."""
     p, l, f, ok = batch.p, batch.scratch[0:3], batch.scratch[3], batch.scratch[4]
     ax, ay, az = lights[k, L_AXIS], lights[k, L_AXIS + 1], lights[k, L_AXIS + 2]
     if lights[k, L_KIND] == DIRECTIONAL:
@@ -190,6 +196,22 @@ def _directions(batch, count, lights, k):
                 power[c] = _pow_fraction(base[c], exponent)
         for c in range(count):
             f[c] *= power[c]
+        cos_inner = lights[k, L_COS_INNER]
+        if cos_inner > cos_cutoff:                      # inner_cutoff: f *= t^2, t clamped to [0, 1]
+            for c in range(count):
+                cos_a = -(l[0, c] * ax + l[1, c] * ay + l[2, c] * az)
+                t = min(max((cos_a - cos_cutoff) / (cos_inner - cos_cutoff), 0.0), 1.0)
+                f[c] *= t * t
+    reach = lights[k, L_RANGE]
+    if reach != NO_RANGE:                               # glTF's range: (1 - (d/range)^4)^2, nothing at d >= range
+        for c in range(count):
+            lx, ly, lz = x - p[0, c], y - p[1, c], z - p[2, c]
+            d = math.sqrt(lx * lx + ly * ly + lz * lz)
+            q = d / reach
+            q *= q
+            w = max(1.0 - q * q, 0.0)
+            f[c] *= w * w
+            ok[c] = ok[c] if d < reach else 0.0
 
 
 @inline
