@@ -12,6 +12,7 @@ from .errors import SceneError
 from .frame import AOVS, Frame
 from .kernels.resolve import box_filter, min_filter
 from .pipeline import opaque, shading
+from .pipeline import shadows as shadow_stage
 from .pipeline.blending import composite, light_glows
 from .pipeline.clipping import clip
 from .pipeline.parallel import parallel_for
@@ -36,8 +37,8 @@ def render(scene: Scene, aovs=(), **overrides) -> Frame:
     """Renders ``scene``; keyword arguments override its ``[render]`` settings
     (width=, height=, shading=, reflection=, background=, threads=, ...).
 
-    ``aovs``: names among depth, normal, emission, ambient, diffuse, specular (one name
-    as a string, or several). Every value is checked and converted to a Python number
+    ``aovs``: names among depth, normal, emission, ambient, diffuse, specular, shadow (one
+    name as a string, or several). Every value is checked and converted to a Python number
     first (numpy numbers are welcome); raises SceneError for invalid settings or geometry.
     """
     import difflib
@@ -108,8 +109,10 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     tris = clip(geo, view)                                              # clipping: RasterInput
     glows = light_glows(scene.lights, view)
     layers = bool(tris.layered.any() or len(glows))
-    look = shading.prepare(geo, scene.lights, s, view, layers)          # what shading reads: Shading
-    wants = opaque.Wants(image=not layers and s.samples == 1, zndc=layers, fragments="normal" in aovs,
+    maps = shadow_stage.prepare(scene.lights, geo, s.width, s.height, kept=True)   # shadow maps, or None
+    look = shading.prepare(geo, scene.lights, s, view, layers, maps)    # what shading reads: Shading
+    wants = opaque.Wants(image=not layers and s.samples == 1, zndc=layers,
+                         fragments="normal" in aovs or "shadow" in aovs,
                          components=any(a in COMPONENTS for a in aovs))
     image = opaque.render(tris, look, s, wants)                         # raster + shading: Target
     if layers:
@@ -117,6 +120,8 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     out = {name: image.components[index] for index, name in enumerate(COMPONENTS) if name in aovs}
     if "normal" in aovs:
         out["normal"] = _normals(image.face, image.bary, geo)
+    if "shadow" in aovs:
+        out["shadow"] = shadow_stage.shadow_aov(image.face, image.bary, look, scene.lights)
     return Frame(image.color, image.depth, out, s.encoding, tuple(s.background),
                  image8=image.image if wants.image else None)
 

@@ -19,7 +19,9 @@ spot: position, direction, cutoff (half-angle, degrees), exponent, attenuation,
 inner_cutoff (degrees, optional: glTF's smooth edge, full light inside it, none at cutoff);
 point and spot lights may have halo = { radius, intensity } (a glow around the light) and
 range (glTF's: no light at that distance and beyond, a smooth window before it);
-area: position, u and v (rectangle edges) or radius (a sphere), samples, attenuation.
+area: position, u and v (rectangle edges) or radius (a sphere), samples, attenuation;
+every light but ambient: shadows (true: cast shadows, docs/shadows.md), shadow_map_size
+(texels per side of each map), shadow_bias (texels), shadow_filter (PCF radius, texels).
 Without a ``lights`` key, the default lights; ``lights = []`` means none.
 ``[[objects]]``: mesh (a file) or primitive (one of ``PRIMITIVES``, with that function's
 parameters as keys, e.g. segments, rings), name, fit (centre, largest side 1), then
@@ -82,14 +84,16 @@ HALO_KEYS = {"color": VEC3, "density": float}
 LIGHT_HALO_KEYS = {"radius": float, "intensity": float}
 TEXTURE_KEYS = ("texture", "specular_map", "emission_map", "opacity_map")
 COMMON_LIGHT_KEYS = {"type": str, "color": VEC3, "intensity": float}
+SHADOW_KEYS = {"shadows": bool, "shadow_map_size": int, "shadow_bias": float, "shadow_filter": int}
 LIGHT_KEYS = {
     "ambient": {},
     "point": {"position": VEC3, "attenuation": VEC3, "direction": VEC3, "exponent": float, "halo": dict,
-              "range": float},
-    "directional": {"direction": VEC3},
+              "range": float, **SHADOW_KEYS},
+    "directional": {"direction": VEC3, **SHADOW_KEYS},
     "spot": {"position": VEC3, "direction": VEC3, "cutoff": float, "exponent": float, "attenuation": VEC3,
-             "halo": dict, "inner_cutoff": float, "range": float},
-    "area": {"position": VEC3, "u": VEC3, "v": VEC3, "radius": float, "samples": int, "attenuation": VEC3},
+             "halo": dict, "inner_cutoff": float, "range": float, **SHADOW_KEYS},
+    "area": {"position": VEC3, "u": VEC3, "v": VEC3, "radius": float, "samples": int, "attenuation": VEC3,
+             **SHADOW_KEYS},
 }
 OBJECT_KEYS = {"mesh": str, "primitive": str, "fit": bool, "translate": VEC3, "rotate": VEC3,
                "scale": "scale", "material": dict, "name": str}

@@ -153,6 +153,9 @@ class Batch(NamedTuple):
     out: np.ndarray             # (16, B) float64 colour (3), opacity, then the 12 terms (shading.TERMS)
     column: np.ndarray          # (B,) int64 where the fragment goes: its pixel's column, its layer slot
     depth: np.ndarray           # (B,) float32 its view depth
+    shadow: np.ndarray          # (9, B) float64 where it looks its shadows up (3), where that falls in
+                                # the light's map (6, kernels/shadows.project_batch)
+    one_light: np.ndarray       # (6, B) float64 one light's two sums, before its V multiplies them
 
 
 class Textures(NamedTuple):
@@ -209,3 +212,19 @@ class Halos(NamedTuple):
     world_from_view: np.ndarray  # (4, 4) float64: the pixel rays
     tan_x: float                # tan of the half field of view (or the half width, orthographic)
     tan_y: float
+
+
+class Shadows(NamedTuple):
+    """The shadow maps of the lights that cast shadows (pipeline/shadows.py, docs/shadows.md).
+    None for a frame where no light casts shadows: the shading kernels are then compiled
+    without any shadow code, and render as before."""
+
+    emitter_frame: np.ndarray   # (L,) int64: each emitter's row in frames (its first cube face); -1: no shadows
+    frames: np.ndarray          # (N, FRAME_COLUMNS) float64, one row per map (layout.SF_*)
+    depth: np.ndarray           # (texels,) float32: the nearest opaque caster's depth from the light (+inf: none)
+    blocks: np.ndarray          # (blocks, BLOCK_COLUMNS) float64: each block's plane and how far its texels are off it
+    any_layers: bool            # whether transparent surfaces cast shadows (else the next three are (1,) stand-ins)
+    first: np.ndarray           # (texels,) float32: the nearest transparent layer in front of the opaque caster
+    last: np.ndarray            # (texels,) float32: the farthest one (-inf: none)
+    passed: np.ndarray          # (texels, 6) float32: rgb light that the first layer lets through, then all of them
+    curved: np.ndarray          # (F,) uint8: 1 where shadow_point may move a face's points (kernels/shadows.py)

@@ -271,7 +271,7 @@ def _write_pixel(target, i, j, tr, c, g, want, acc):
 
 
 @helper
-def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, halos, target, batch):
+def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, shadows, halos, target, batch):
     """Shades every kept fragment of row i (both faces lit, each on the side it shows), all
     of them together as one batch (kernels/shading.py), into out = (lc (TILE, K, 4) colour
     and opacity, lx (TILE, K | 1, 12) terms if wanted); the surfaces of halo volumes are
@@ -299,7 +299,7 @@ def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, h
                 for r in range(10):
                     batch.factors[r, count] = k[r]
             count += 1
-    shade_batch(batch, count, surface, lighting)
+    shade_batch(batch, count, surface, lighting, shadows)
     for c in range(count):
         b, s = batch.column[c] // n_layers, batch.column[c] % n_layers
         lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = batch.out[0, c], batch.out[1, c], batch.out[2, c], \
@@ -340,12 +340,12 @@ def _composite_row(i, k, tile, slots, row, layers, surface, lighting, halos, tar
 
 
 @allocating
-def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, halos, target, overflow):
+def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, shadows, halos, target, overflow):
     """Composites the binned layered (transparent or halo) triangles of tiles tile0..tile1-1
     over target.color, which holds the opaque colour (and over target.components likewise).
 
     raster: their Raster bundle; layers: the Layers bundle; surface, lighting (two-sided
-    tables), textures: the shading bundles; halos: the Halos bundle, or None for a frame
+    tables), textures, shadows: the shading bundles; halos: the Halos bundle, or None for a frame
     with no halo volume, no light glow and no components to make (bundles.py: the kernel
     is then compiled without that code). Writes overflow (tiles,) int64: per tile, the
     pixels that had more than K fragments (their farthest merged into the last slot).
@@ -377,7 +377,8 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, h
         over = 0
         for i in range(ti0, ti1 + 1):
             _resolve_row(raster, layers, i, tile, slots, kept, any_halo or n_glow > 0)
-            _shade_row(i, tile, slots, kept, shaded, layers, surface, lighting, textures, halos, target, batch)
+            _shade_row(i, tile, slots, kept, shaded, layers, surface, lighting, textures, shadows, halos, target,
+                       batch)
             over += _composite_row(i, k, tile, slots, (kept, shaded, inside, acc), layers, surface, lighting, halos,
                                    target)
         overflow[k] = over

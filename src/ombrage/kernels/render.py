@@ -139,13 +139,14 @@ def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textur
 
 
 @helper
-def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, zbuf, tbuf, batch):
+def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat, zbuf, tbuf,
+               batch):
     """Row i of a drawn tile: its covered pixels shaded together (kernels/shading.py), then
     each one's colour and depth written; the background where no triangle is."""
     width = out.depth.shape[1]
     count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, tbuf, zbuf,
                          batch)
-    shade_batch(batch, count, surface, lighting)
+    shade_batch(batch, count, surface, lighting, shadows)
     plane = np.uint64(out.depth.size * 3)
     for c in range(count):
         _put_shaded(flat, frame_offset(i, batch.column[c], width), batch, c, batch.depth[c], plane,
@@ -153,7 +154,7 @@ def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures
 
 
 @helper
-def render_tile(k, raster, perspective_correct, surface, lighting, textures, out, zbuf, tbuf, batch):
+def render_tile(k, raster, perspective_correct, surface, lighting, textures, shadows, out, zbuf, tbuf, batch):
     """Tile k of the opaque frame: rasterized, then every pixel resolved, shaded, written."""
     height, width = out.depth.shape
     tile = tile_bounds(k, raster.bins.tiles_x, height, width)
@@ -165,17 +166,18 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, out
     clear_tile(zbuf, tbuf)
     draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)
     for i in range(ti0, ti1 + 1):
-        _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, zbuf, tbuf, batch)
+        _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat, zbuf, tbuf,
+                   batch)
     _tile_image(out, flat, tile)
 
 
 @allocating
-def render_tiles(tile0, tile1, raster, perspective_correct, surface, lighting, textures, out):
+def render_tiles(tile0, tile1, raster, perspective_correct, surface, lighting, textures, shadows, out):
     """Tiles order[tile0:tile1] of the opaque frame into ``out`` (Target); no pixel is
     shared between tiles, so threads may render any of them side by side."""
     zbuf = np.empty(TILE * TILE, dtype=np.float32)
     tbuf = np.empty(TILE * TILE, dtype=np.int32)
     batch = new_batch(TILE)                         # a row of fragments, shaded together
     for n in range(tile0, tile1):
-        render_tile(raster.bins.order[n], raster, perspective_correct, surface, lighting, textures, out, zbuf, tbuf,
-                    batch)
+        render_tile(raster.bins.order[n], raster, perspective_correct, surface, lighting, textures, shadows, out, zbuf,
+                    tbuf, batch)

@@ -12,6 +12,10 @@ fragments per instruction); shading a fragment alone cost several times as much
 (docs/performance.md). The arithmetic of each fragment is the same, in the same order,
 as the readable form's.
 
+Where lights cast shadows (docs/shadows.md), each such light's two sums at a point are
+multiplied by its visibility V_i there (kernels/shadows.py), and the shadow code is compiled
+only into the kernels of a frame that has such lights (the Shadows bundle is None otherwise).
+
 ``shade_batch`` gives a batch's colour and terms under flat, Gouraud or Phong shading;
 ``light_points`` the light at points (vertices for Gouraud, facet centres for flat).
 Tables are read by their named columns (``ombrage.layout``).
@@ -52,9 +56,12 @@ from ..layout import (
     NO_RANGE,
     PHONG,
     PHONG_SHADING,
+    SF_CUBE,
+    SF_SIZE,
 )
 from .bundles import Batch
 from .jit import allocating, helper, inline, kernel
+from .shadows import project_batch, shadow_point, visibility, visibility_in
 
 BITS = 11       # enough squarings for any whole exponent up to 1024 (and half of one up to 2047)
 TERMS = 4       # a batch's out rows: r, g, b, opacity, then the 12 terms from this row
@@ -66,7 +73,8 @@ def new_batch(size):
     return Batch(face=np.empty(size, np.int64), material=np.empty(size, np.int64), back=np.empty(size, np.uint8),
                  w=np.empty((3, size)), p=np.empty((3, size)), n=np.empty((3, size)), v=np.empty((3, size)),
                  factors=np.ones((10, size)), light=np.empty((6, size)), scratch=np.empty((8, size)),
-                 out=np.empty((16, size)), column=np.empty(size, np.int64), depth=np.empty(size, np.float32))
+                 out=np.empty((16, size)), column=np.empty(size, np.int64), depth=np.empty(size, np.float32),
+                 shadow=np.empty((9, size)), one_light=np.empty((6, size)))
 
 
 @inline
@@ -284,21 +292,58 @@ def _shared_exponent(batch, count, materials):
 
 
 @helper
-def _light_sums(batch, count, lighting, materials):
-    """batch.light = p_d * sum F S I max(0, N.L) (3) and p_s * sum F S I spec (3), over the
-    lights, at the batch's points (p, n, v)."""
+def _light_sums(batch, count, lighting, materials, shadows):
+    """batch.light = p_d * sum V F S I max(0, N.L) (3) and p_s * sum V F S I spec (3), over
+    the lights, at the batch's points (p, n, v). shadows: the Shadows bundle, V looked up at
+    the points batch.shadow[0:3]; None: V = 1 (no shadow code compiled)."""
     sums = batch.light
     for r in range(6):
         for c in range(count):
             sums[r, c] = 0.0
     exponent = _shared_exponent(batch, count, materials)
     for k in range(lighting.lights.shape[0]):
+        if shadows is not None:                 # numba compiles the helper without this when None
+            if shadows.emitter_frame[k] >= 0:
+                _shadowed_light(batch, count, lighting, k, materials, exponent, shadows)
+                continue
         _light(batch, count, lighting.lights, k, lighting.reflection, materials, exponent, sums)
     for c in range(count):
         m = batch.material[c]
         for r in range(3):
             sums[r, c] = materials[m, M_DIFFUSE + r] * sums[r, c]
             sums[3 + r, c] = materials[m, M_SPECULAR + r] * sums[3 + r, c]
+
+
+@inline
+def _shadowed_light(batch, count, lighting, k, materials, exponent, shadows):
+    """Light k, which casts shadows, added to batch.light times its visibility V (r, g, b)
+    at each point it lights (batch.one_light holds its sums first: an array of its own, so
+    that _light is compiled as for batch.light)."""
+    one = batch.one_light
+    for r in range(6):
+        for c in range(count):
+            one[r, c] = 0.0
+    _light(batch, count, lighting.lights, k, lighting.reflection, materials, exponent, one)
+    q, n, lit, sums = batch.shadow, batch.n, batch.scratch[4], batch.light     # lit: _light's N.L > 0, in its cone
+    row, at = shadows.emitter_frame[k], batch.shadow[3:9]
+    one_map = shadows.frames[row, SF_CUBE] == 0.0 and shadows.frames[row, SF_SIZE] > 0.0
+    if one_map:                                 # where each point falls in the map, all at once
+        project_batch(shadows.frames, row, q, n, count, at)
+    for c in range(count):
+        if lit[c] == 0.0:
+            continue
+        if not one_map:                         # a cube: each point picks its face
+            vr, vg, vb = visibility(shadows, k, q[0, c], q[1, c], q[2, c], n[0, c], n[1, c], n[2, c])
+        elif at[5, c] == 0.0:
+            vr = vg = vb = 1.0
+        else:
+            vr, vg, vb = visibility_in(shadows, row, at[0, c], at[1, c], at[2, c], at[3, c], at[4, c])
+        sums[0, c] += vr * one[0, c]
+        sums[1, c] += vg * one[1, c]
+        sums[2, c] += vb * one[2, c]
+        sums[3, c] += vr * one[3, c]
+        sums[4, c] += vg * one[4, c]
+        sums[5, c] += vb * one[5, c]
 
 
 @inline
@@ -310,9 +355,10 @@ def _interp3(arr, a, b, c, w0, w1, w2, o):
 
 
 @helper
-def _phong_points(batch, count, surface, lighting):
+def _phong_points(batch, count, surface, lighting, shadows):
     """Phong shading (course 5.3): each fragment's position and normal interpolated, the
-    normal renormalised (and flipped on a back face lit on its side), its view vector."""
+    normal renormalised (and flipped on a back face lit on its side), its view vector; with
+    shadows, where it looks them up (batch.shadow[0:3], shadows.shadow_point)."""
     faces, p_world, n_world = surface.faces, surface.p_world, surface.n_world
     w, p, n = batch.w, batch.p, batch.n
     for c in range(count):
@@ -323,6 +369,16 @@ def _phong_points(batch, count, surface, lighting):
         nx, ny, nz = _unit(nx, ny, nz)
         flip = batch.back[c] != 0
         n[0, c], n[1, c], n[2, c] = (-nx, -ny, -nz) if flip else (nx, ny, nz)
+    if shadows is not None:                     # numba compiles the helper without this when None
+        for c in range(count):                  # a loop of its own: the one above stays vectorised
+            f = batch.face[c]
+            if shadows.curved[f] == 0:          # a floor: the point stays where it is
+                batch.shadow[0, c], batch.shadow[1, c], batch.shadow[2, c] = p[0, c], p[1, c], p[2, c]
+                continue
+            a, b, d = faces[f, 0], faces[f, 1], faces[f, 2]
+            q = shadow_point(p_world, n_world, a, b, d, w[0, c], w[1, c], w[2, c], (p[0, c], p[1, c], p[2, c]),
+                             -1.0 if batch.back[c] != 0 else 1.0)
+            batch.shadow[0, c], batch.shadow[1, c], batch.shadow[2, c] = q
     _view_vectors(batch, count, lighting)
 
 
@@ -385,24 +441,26 @@ def _terms(batch, count, materials, ambient):
 
 
 @helper
-def shade_batch(batch, count, surface, lighting):
+def shade_batch(batch, count, surface, lighting, shadows):
     """The first ``count`` fragments of the batch (face, w, back, material and factors
-    filled) shaded: batch.out, their colour and terms (see ``_terms``)."""
+    filled) shaded: batch.out, their colour and terms (see ``_terms``). shadows: the
+    Shadows bundle, or None (no light casts shadows: no shadow code compiled)."""
     if lighting.shading == PHONG_SHADING:
-        _phong_points(batch, count, surface, lighting)
-        _light_sums(batch, count, lighting, surface.materials)
+        _phong_points(batch, count, surface, lighting, shadows)
+        _light_sums(batch, count, lighting, surface.materials, shadows)
     else:
         _table_light(batch, count, surface, lighting)
     _terms(batch, count, surface.materials, lighting.ambient)
 
 
 @allocating
-def light_points(lo, hi, p, n, material_id, materials, lighting, out):
+def light_points(lo, hi, p, n, material_id, materials, lighting, shadows, out):
     """Diffuse and specular light at points lo..hi-1: out (N, 6) = p_d * d (3), p_s * s (3).
 
     p, n: (N, 3) float64 positions and unit normals (world); material_id (N,) int32;
-    materials (M, MATERIAL_COLUMNS). Used per vertex (Gouraud) and per facet centre (flat),
-    a batch of points at a time."""
+    materials (M, MATERIAL_COLUMNS); shadows: the Shadows bundle or None (V is then looked
+    up at the points themselves). Used per vertex (Gouraud) and per facet centre (flat), a
+    batch of points at a time."""
     size = 256
     batch = new_batch(size)
     for first in range(lo, hi, size):
@@ -412,8 +470,11 @@ def light_points(lo, hi, p, n, material_id, materials, lighting, out):
             batch.material[c] = material_id[i]
             for r in range(3):
                 batch.p[r, c], batch.n[r, c] = p[i, r], n[i, r]
+            if shadows is not None:             # numba compiles the kernel without this when None
+                for r in range(3):
+                    batch.shadow[r, c] = p[i, r]     # V looked up at the point itself
         _view_vectors(batch, count, lighting)
-        _light_sums(batch, count, lighting, materials)
+        _light_sums(batch, count, lighting, materials, shadows)
         for c in range(count):
             for r in range(6):
                 out[first + c, r] = batch.light[r, c]

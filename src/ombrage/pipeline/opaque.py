@@ -41,7 +41,7 @@ def render(ri: RasterInput, look: Shading, settings, wants: Wants) -> Target:
     select = ~ri.layered if ri.layered is not None and ri.layered.any() else None
     raster = prepare(ri, width, height, settings.cull_backfaces, select, kept="opaque")
     parallel_for(render_tiles, len(raster.bins.start) - 1, raster, bool(settings.perspective_correct),
-                 look.surface, look.lighting, look.textures, target)
+                 look.surface, look.lighting, look.textures, look.shadows, target)
     return target
 
 
