@@ -4,7 +4,9 @@ numba keys a cached kernel on its own file only: a kernel that inlines a functio
 another file (the shading kernels inline texture sampling) keeps running the old code
 after that other file changes, until its own file changes too (numba issue #1833). Here
 every kernel is keyed on the contents of all the files of this folder, so any edit
-recompiles them all: a developer never measures or tests stale code. An installed
+recompiles them all: a developer never measures or tests stale code. Each version of the
+sources has a subfolder of its own in the cache (``ombrage-<digest>``): numba reads a
+cache's index before it checks its stamp, and an index of other sources can fail to load. An installed
 release does not change, so its cache is unaffected.
 
 This uses numba's cache-locator classes (``numba.core.caching``), the mechanism numba
@@ -82,11 +84,18 @@ def install() -> bool:
     except (ImportError, AttributeError):
         return False
     stamp = ("ombrage.kernels", sources_digest())
+    version = f"ombrage-{stamp[1][:16]}"
 
     def kernel_locator(base):
         class KernelLocator(base):
             def get_source_stamp(self):
                 return stamp
+
+            def get_cache_path(self):
+                # a folder per version of the sources: numba unpickles an index before it
+                # compares stamps, and an index written by other sources (an upgrade in
+                # place, another checkout) can name classes these lack: a crash, not a miss
+                return os.path.join(super().get_cache_path(), version)
 
             @classmethod
             def from_function(cls, py_func, py_file):

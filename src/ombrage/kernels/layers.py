@@ -270,20 +270,33 @@ def _write_pixel(target, i, j, tr, c, g, want, acc):
             _over(components, comp, i, j, tr, acc[3 * comp], acc[3 * comp + 1], acc[3 * comp + 2])
 
 
+@inline
+def _shade_kept(batch, count, surface, lighting, shadows, n_layers, out, want):
+    """The batch's fragments shaded together (kernels/shading.py), each into its slot of
+    out = (lc, lx)."""
+    lc, lx = out
+    shade_batch(batch, count, surface, lighting, shadows)
+    for c in range(count):
+        b, s = batch.column[c] // n_layers, batch.column[c] % n_layers
+        lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = batch.out[0, c], batch.out[1, c], batch.out[2, c], \
+            batch.out[3, c]
+        if want:
+            for r in range(12):
+                lx[b, s, r] = batch.out[TERMS + r, c]
+
+
 @helper
 def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, shadows, halos, target, batch):
-    """Shades every kept fragment of row i (both faces lit, each on the side it shows), all
-    of them together as one batch (kernels/shading.py), into out = (lc (TILE, K, 4) colour
-    and opacity, lx (TILE, K | 1, 12) terms if wanted); the surfaces of halo volumes are
-    not lit."""
+    """Shades every kept fragment of row i (both faces lit, each on the side it shows), a
+    batch at a time (kernels/shading.py), into out = (lc (TILE, K, 4) colour and opacity,
+    lx (TILE, K | 1, 12) terms if wanted); the surfaces of halo volumes are not lit."""
     keys, n, q = slots
     lf, lb, ld = kept
-    lc, lx = out
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
     face_material, back_of, n_layers = surface.face_material, surface.back_of, layers.n_layers
     ti0, ti1, tj0, tj1 = tile
     height, width = target.color.shape[0], target.color.shape[1]
-    count = 0
+    count, size = 0, batch.face.shape[0]
     for j in range(tj0, tj1 + 1):
         b = j - tj0
         for s in range(min(n[(i - ti0) * TILE + b], n_layers)):
@@ -299,14 +312,10 @@ def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, s
                 for r in range(10):
                     batch.factors[r, count] = k[r]
             count += 1
-    shade_batch(batch, count, surface, lighting, shadows)
-    for c in range(count):
-        b, s = batch.column[c] // n_layers, batch.column[c] % n_layers
-        lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = batch.out[0, c], batch.out[1, c], batch.out[2, c], \
-            batch.out[3, c]
-        if want:
-            for r in range(12):
-                lx[b, s, r] = batch.out[TERMS + r, c]
+            if count == size:
+                _shade_kept(batch, count, surface, lighting, shadows, n_layers, out, want)
+                count = 0
+    _shade_kept(batch, count, surface, lighting, shadows, n_layers, out, want)
 
 
 @helper
@@ -364,7 +373,7 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, s
     inside = np.empty(max(halo.shape[0], 1))                        # depth where the ray entered volume m
     acc = np.empty(12)
     slots = (keys, n, q)
-    batch = new_batch(TILE * n_layers)                # a row's kept fragments, shaded together
+    batch = new_batch(TILE)             # kept fragments shaded together: a row's K layers would outgrow L1
     for n in range(tile0, tile1):
         k = raster.bins.order[n]
         if raster.bins.start[k] == raster.bins.start[k + 1] and not layers.glow_tile[k]:
