@@ -15,6 +15,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from .cli import _positive_int  # cli imports this module only inside its functions
 from .errors import SceneError, cut
 
 __all__ = ["add_parser", "add_job_flags", "animate", "render_many", "is_folder_output", "Interrupted", "bar_for",
@@ -31,23 +32,11 @@ class Interrupted(KeyboardInterrupt):
         self.message = message
 
 
-def _positive(text: str) -> int:
-    import argparse
-
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
-
-
 def add_job_flags(parser) -> None:
     """--scheduler, --workers, --quiet: for the commands that render many images."""
     parser.add_argument("--scheduler", metavar="ADDRESS", help="render on this Dask scheduler, e.g. "
                         f"tcp://10.0.0.5:8786 (default ${SCHEDULER_ENV}; needs ombrage[dask])")
-    parser.add_argument("--workers", type=_positive, metavar="N",
+    parser.add_argument("--workers", type=_positive_int, metavar="N",
                         help="render on a local Dask cluster of N processes (many small images)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no notices")
 
@@ -62,13 +51,13 @@ def add_parser(commands) -> None:
     p.add_argument("input", metavar="SCENE")
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.mp4, OUT.gif or a folder DIR/")
     p.add_argument("--frames", metavar="A:B", help="render frames A to B-1 only (A:, :B, or one frame K)")
-    p.add_argument("--width", type=_positive, help="image width in pixels")
-    p.add_argument("--height", type=_positive, help="image height in pixels")
+    p.add_argument("--width", type=_positive_int, help="image width in pixels")
+    p.add_argument("--height", type=_positive_int, help="image height in pixels")
     p.add_argument("--shading", choices=SHADINGS, help="flat, gouraud or phong")
     p.add_argument("--reflection", choices=REFLECTIONS, help="lambert, phong or blinn-phong")
     p.add_argument("--encoding", choices=ENCODINGS, help="linear or srgb")
     p.add_argument("--samples", type=int, choices=(1, 4, 9, 16), help="supersampling: samples per pixel")
-    p.add_argument("--threads", type=_positive, help="threads per frame (default: all cores)")
+    p.add_argument("--threads", type=_positive_int, help="threads per frame (default: all cores)")
     p.add_argument("--bits", type=int, choices=(8, 16), default=8, help="PNG bit depth of a folder's frames")
     p.add_argument("--alpha", action="store_true", help="an alpha channel in a folder's frames")
     add_job_flags(p)
