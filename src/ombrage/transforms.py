@@ -47,12 +47,18 @@ def rotate_xyz(degrees) -> np.ndarray:
     return _rotation(2, rz) @ _rotation(1, ry) @ _rotation(0, rx)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of two 3-vectors, the same products and differences without its dispatch
+    (15 us a call: look_at is called for each candidate view of a shadow map, every frame)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def look_at(eye, target, up) -> np.ndarray:
     """``view_from_world`` (4, 4): the eye at the origin, looking down -Z, ``up`` towards +Y."""
     eye = np.asarray(eye, dtype=np.float64)
     f = normalize(np.asarray(target, dtype=np.float64) - eye)
-    s = normalize(np.cross(f, up))
-    u = np.cross(s, f)
+    s = normalize(_cross(f, np.asarray(up, dtype=np.float64)))
+    u = _cross(s, f)
     m = np.eye(4)
     m[0, :3], m[1, :3], m[2, :3] = s, u, -f
     m[:3, 3] = -m[:3, :3] @ eye

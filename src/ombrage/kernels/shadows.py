@@ -86,9 +86,10 @@ def _draw_small(edges, bias, t, i0, i1, j0, j1, key, out):
         py = i * SUBPIXEL + HALF
         w0, w1, w2 = e0a * px + e0b * py + e0c, e1a * px + e1b * py + e1c, e2a * px + e2b * py + e2c
         krow = kb * py + kc
-        for j in range(j0, j1 + 1):
-            if w0 >= 0 and w1 >= 0 and w2 >= 0:
-                out[i, j] = min(out[i, j], np.float32(ka * (j * SUBPIXEL + HALF) + krow))
+        for j in range(j0, j1 + 1):             # selects, not branches: half the texels are in
+            inside = (w0 >= 0) & (w1 >= 0) & (w2 >= 0)
+            key_j = np.float32(ka * (j * SUBPIXEL + HALF) + krow)
+            out[i, j] = min(out[i, j], key_j if inside else np.float32(np.inf))
             w0, w1, w2 = w0 + e0a * SUBPIXEL, w1 + e1a * SUBPIXEL, w2 + e2a * SUBPIXEL
 
 
@@ -138,14 +139,35 @@ def _summarize(out, i0, i1, j0, j1, blocks, row):
         a = 0.0
     below, above = np.inf, -np.inf
     for i in range(i0, i1 + 1):
-        level = a + pv * (i - i0)
-        for j in range(j0, j1 + 1):
-            e = np.float64(out[i, j]) - (level + pu * (j - j0))     # +inf where empty: above becomes +inf
-            below, above = min(below, e), max(above, e)
+        lo, hi = _row_extremes(out, i, j0, j1, a + pv * (i - i0), pu)
+        below, above = min(below, lo), max(above, hi)
     if below == np.inf:                             # every texel empty
         a, below, above = np.inf, 0.0, 0.0
     blocks[row, B_PLANE], blocks[row, B_PLANE + 1], blocks[row, B_PLANE + 2] = a, pu, pv
     blocks[row, B_BELOW], blocks[row, B_ABOVE], blocks[row, B_LAYER] = below, above, np.inf
+
+
+@inline
+def _row_extremes(out, i, j0, j1, level, pu):
+    """The least and greatest of out[i, j] - (level + pu (j - j0)) over j0..j1 (+inf where a
+    texel is empty: the greatest is then +inf). Four running extremes, not one: min and max
+    are exact in any order, and one chain of them waits on each (4 cycles) a texel."""
+    b0 = b1 = b2 = b3 = np.inf
+    c0 = c1 = c2 = c3 = -np.inf
+    j = j0
+    while j + 3 <= j1:
+        e0 = np.float64(out[i, j]) - (level + pu * (j - j0))
+        e1 = np.float64(out[i, j + 1]) - (level + pu * (j + 1 - j0))
+        e2 = np.float64(out[i, j + 2]) - (level + pu * (j + 2 - j0))
+        e3 = np.float64(out[i, j + 3]) - (level + pu * (j + 3 - j0))
+        b0, b1, b2, b3 = min(b0, e0), min(b1, e1), min(b2, e2), min(b3, e3)
+        c0, c1, c2, c3 = max(c0, e0), max(c1, e1), max(c2, e2), max(c3, e3)
+        j += 4
+    while j <= j1:
+        e0 = np.float64(out[i, j]) - (level + pu * (j - j0))
+        b0, c0 = min(b0, e0), max(c0, e0)
+        j += 1
+    return min(min(b0, b1), min(b2, b3)), max(max(c0, c1), max(c2, c3))
 
 
 @kernel
@@ -221,26 +243,28 @@ def layer_tiles(tile0, tile1, raster, q, k0, k1, depth, out):
 
 
 @kernel
-def view_extent(lo, hi, p_world, view_from_world, ortho, use, out):
-    """out (6,) = the least and greatest x, y (perspective: x / depth, y / depth) and depth
-    of vertices lo..hi-1 where use (V,) is true, in the view view_from_world (4, 4) (depth
-    = -z_view); out must start at (inf, -inf, inf, -inf, inf, -inf)."""
-    m = view_from_world
-    for i in range(lo, hi):
-        if not use[i]:
-            continue
-        x, y, z = p_world[i, 0], p_world[i, 1], p_world[i, 2]
-        vx = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]
-        vy = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]
-        d = -(m[2, 0] * x + m[2, 1] * y + m[2, 2] * z + m[2, 3])
-        if not ortho:
-            if not d > 0.0:
-                out[4] = min(out[4], d)
+def view_extents(lo, hi, p_world, views, ortho, use, out):
+    """out[k] (6,) = the least and greatest x, y (perspective: x / depth, y / depth) and
+    depth of the vertices where use (V,) is true, in views lo..hi-1 of views (K, 4, 4)
+    (view_from_world; depth = -z_view); out (K, 6) must start at (inf, -inf, inf, -inf,
+    inf, -inf). One view a thread: each view's extent is the same whatever the count."""
+    for k in range(lo, hi):
+        m = views[k]
+        for i in range(p_world.shape[0]):
+            if not use[i]:
                 continue
-            vx, vy = vx / d, vy / d
-        out[0], out[1] = min(out[0], vx), max(out[1], vx)
-        out[2], out[3] = min(out[2], vy), max(out[3], vy)
-        out[4], out[5] = min(out[4], d), max(out[5], d)
+            x, y, z = p_world[i, 0], p_world[i, 1], p_world[i, 2]
+            vx = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]
+            vy = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]
+            d = -(m[2, 0] * x + m[2, 1] * y + m[2, 2] * z + m[2, 3])
+            if not ortho:
+                if not d > 0.0:
+                    out[k, 4] = min(out[k, 4], d)
+                    continue
+                vx, vy = vx / d, vy / d
+            out[k, 0], out[k, 1] = min(out[k, 0], vx), max(out[k, 1], vx)
+            out[k, 2], out[k, 3] = min(out[k, 2], vy), max(out[k, 3], vy)
+            out[k, 4], out[k, 5] = min(out[k, 4], d), max(out[k, 5], d)
 
 
 @kernel

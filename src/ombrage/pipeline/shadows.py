@@ -118,13 +118,14 @@ def casters(geo) -> Casters:
     q = np.where((t > 0)[:, None], q, 0).astype(np.int64)
     material_opaque, material_layer = t >= 1.0, (t > 0.0) & (t < 1.0)
     fm = geo.face_material
-    lit = ~halo[geo.vertex_material] if len(geo.vertex_material) else np.zeros(0, bool)
-    p = geo.p_world if lit.all() else geo.p_world[lit]
-    bounds = np.array([p.min(axis=0), p.max(axis=0)]) if len(p) and len(geo.faces) else None
+    lit = np.ascontiguousarray(~halo[geo.vertex_material] if len(geo.vertex_material) else np.zeros(0, bool))
+    e = _extents(geo, lit, [np.eye(4)], True)[0]             # x, y and depth = -z: the box (numpy's min
+    bounds = (np.array([[e[0], e[2], -e[5]], [e[1], e[3], -e[4]]])    # along axis 0 took 1.4 ms)
+              if e[0] <= e[1] and len(geo.faces) else None)
     layer = material_layer[fm]
     per_face = q[fm] if len(fm) and material_layer.any() else np.zeros((len(fm) if material_layer.any() else 0, 3),
                                                                          np.int64)     # read only with layers
-    return Casters(material_opaque[fm], layer, per_face, bounds, np.ascontiguousarray(lit))
+    return Casters(material_opaque[fm], layer, per_face, bounds, lit)
 
 
 def _up(forward: np.ndarray) -> np.ndarray:
@@ -137,11 +138,12 @@ def _corners(bounds: np.ndarray) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
-def _extent(geo, used: np.ndarray, view_from_world: np.ndarray, ortho: bool) -> np.ndarray:
-    """(6,): the least and greatest x, y (perspective: x / depth, y / depth) and depth of the
-    used vertices in the view (kernels.shadows.view_extent)."""
-    out = np.array([np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf])
-    k.view_extent(0, len(geo.p_world), geo.p_world, view_from_world, ortho, used, out)
+def _extents(geo, used: np.ndarray, views: list, ortho: bool) -> np.ndarray:
+    """(K, 6): for each of the views (view_from_world (4, 4)), the least and greatest x, y
+    (perspective: x / depth, y / depth) and depth of the used vertices
+    (kernels.shadows.view_extents: the views side by side on the threads)."""
+    out = np.tile(np.array([np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf]), (len(views), 1))
+    parallel_for(k.view_extents, len(views), geo.p_world, np.array(views), ortho, used, out)
     return out
 
 
@@ -179,7 +181,7 @@ def _directional(k_row: int, axis: np.ndarray, geo, cast: Casters, size: int, r:
     centre, radius = cast.bounds.mean(axis=0), max(float(np.linalg.norm(cast.bounds[1] - cast.bounds[0])) / 2, 1e-9)
     eye = centre - axis * 2.0 * radius
     vfw = look_at(eye, centre, _up(axis))
-    e = _extent(geo, cast.used, vfw, True)
+    e = _extents(geo, cast.used, [vfw], True)[0]
     window = (*_window(e[0], e[1], size, r, 1e-6 * radius), *_window(e[2], e[3], size, r, 1e-6 * radius))
     pad = 1e-3 * radius
     return _map(k_row, eye, axis, vfw, True, window, max(e[4] - pad, 1e-6 * radius), e[5] + pad, size)
@@ -196,20 +198,20 @@ def _positional(k_row: int, row: np.ndarray, geo, cast: Casters, sizes: tuple, r
     eye, size = row[L_POSITION:L_POSITION + 3].copy(), sizes[0]
     to_centre = cast.bounds.mean(axis=0) - eye
     axes = list(AXES) + ([to_centre / np.linalg.norm(to_centre)] if np.linalg.norm(to_centre) > 0 else [])
+    cos_cut, axis = row[L_COS_CUTOFF], row[L_AXIS:L_AXIS + 3]
+    cone = cos_cut >= 0.5 and np.any(axis)                  # a spot's cone of at most 60 degrees
+    views = [look_at(eye, eye + forward, _up(forward)) for forward in axes + ([axis] if cone else [])]
+    extents = _extents(geo, cast.used, views, False)        # all candidates in one pass
     best = None
-    for forward in axes:
-        vfw = look_at(eye, eye + forward, _up(forward))
-        e = _extent(geo, cast.used, vfw, False)
+    for forward, vfw, e in zip(axes, views, extents):
         if not (e[5] > 0.0 and e[4] > 1e-6 * e[5]) or not max(-e[0], e[1], -e[2], e[3]) <= WIDEST:
             continue                                            # a vertex behind the light, or beyond 60 degrees
         area = (e[1] - e[0]) * (e[3] - e[2])
         if best is None or area < best[0]:
             best = (area, forward, vfw, e, False)
-    cos_cut, axis = row[L_COS_CUTOFF], row[L_AXIS:L_AXIS + 3]
-    if cos_cut >= 0.5 and np.any(axis):                       # a cone of at most 60 degrees
+    if cone:
         tan_c = max(math.tan(math.acos(min(cos_cut, 1.0))), 1e-6)
-        vfw = look_at(eye, eye + axis, _up(axis))
-        e = _extent(geo, cast.used, vfw, False)
+        vfw, e = views[-1], extents[-1]
         if e[5] > 0:                                          # something in front of the spot
             window = np.array([max(e[0], -tan_c), min(e[1], tan_c), max(e[2], -tan_c), min(e[3], tan_c)])
             near = e[4] if e[4] > e[5] * 1e-6 else e[5] * 1e-6
