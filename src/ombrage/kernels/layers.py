@@ -32,6 +32,9 @@ from .raster import HALF, SUBPIXEL, TILE, covered_columns, resolve_fragment, til
 from .shading import TERMS, clamp01, new_batch, shade_batch
 from .texture import texture_factors
 
+SLOTS = 64      # at most max_layers slots a pixel: a batch column is pixel * SLOTS + slot (a division
+                # by the frame's n_layers cost a 64-bit idiv a fragment: docs/performance.md)
+
 
 @intrinsic
 def _float32_bits(typingctx, z):
@@ -271,13 +274,13 @@ def _write_pixel(target, i, j, tr, c, g, want, acc):
 
 
 @inline
-def _shade_kept(batch, count, surface, lighting, shadows, n_layers, out, want):
+def _shade_kept(batch, count, surface, lighting, shadows, out, want):
     """The batch's fragments shaded together (kernels/shading.py), each into its slot of
     out = (lc, lx)."""
     lc, lx = out
-    shade_batch(batch, count, surface, lighting, shadows)
+    shade_batch(batch, count, surface, lighting, shadows, want)
     for c in range(count):
-        b, s = batch.column[c] // n_layers, batch.column[c] % n_layers
+        b, s = batch.column[c] // SLOTS, batch.column[c] % SLOTS        # shifts: SLOTS is a constant
         lc[b, s, 0], lc[b, s, 1], lc[b, s, 2], lc[b, s, 3] = batch.out[0, c], batch.out[1, c], batch.out[2, c], \
             batch.out[3, c]
         if want:
@@ -306,16 +309,16 @@ def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, s
             w0, w1, w2 = np.float64(lb[b, s, 0]), np.float64(lb[b, s, 1]), np.float64(lb[b, s, 2])
             batch.face[count], batch.material[count], batch.back[count] = f, face_material[f], back_of[f]
             batch.w[0, count], batch.w[1, count], batch.w[2, count] = w0, w1, w2
-            batch.column[count] = b * n_layers + s
+            batch.column[count] = b * SLOTS + s
             if textures is not None:           # numba compiles the helper without this when None
                 k = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
                 for r in range(10):
                     batch.factors[r, count] = k[r]
             count += 1
             if count == size:
-                _shade_kept(batch, count, surface, lighting, shadows, n_layers, out, want)
+                _shade_kept(batch, count, surface, lighting, shadows, out, want)
                 count = 0
-    _shade_kept(batch, count, surface, lighting, shadows, n_layers, out, want)
+    _shade_kept(batch, count, surface, lighting, shadows, out, want)
 
 
 @helper
@@ -373,7 +376,7 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, s
     inside = np.empty(max(halo.shape[0], 1))                        # depth where the ray entered volume m
     acc = np.empty(12)
     slots = (keys, n, q)
-    batch = new_batch(TILE)             # kept fragments shaded together: a row's K layers would outgrow L1
+    batch = new_batch(3 * TILE)             # kept fragments shaded together: a row's K layers would outgrow L1
     for n in range(tile0, tile1):
         k = raster.bins.order[n]
         if raster.bins.start[k] == raster.bins.start[k + 1] and not layers.glow_tile[k]:

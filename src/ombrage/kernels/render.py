@@ -146,7 +146,7 @@ def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures
     width = out.depth.shape[1]
     count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, tbuf, zbuf,
                          batch)
-    shade_batch(batch, count, surface, lighting, shadows)
+    shade_batch(batch, count, surface, lighting, shadows, out.want_components)
     plane = np.uint64(out.depth.size * 3)
     for c in range(count):
         _put_shaded(flat, frame_offset(i, batch.column[c], width), batch, c, batch.depth[c], plane,

@@ -361,12 +361,13 @@ def _phong_points(batch, count, surface, lighting, shadows):
     shadows, where it looks them up (batch.shadow[0:3], shadows.shadow_point)."""
     faces, p_world, n_world = surface.faces, surface.p_world, surface.n_world
     w, p, n = batch.w, batch.p, batch.n
-    for c in range(count):
+    for c in range(count):                      # gathers from the face's vertices: scalar code
         f = batch.face[c]
         a, b, d = faces[f, 0], faces[f, 1], faces[f, 2]
         p[0, c], p[1, c], p[2, c] = _interp3(p_world, a, b, d, w[0, c], w[1, c], w[2, c], 0)
-        nx, ny, nz = _interp3(n_world, a, b, d, w[0, c], w[1, c], w[2, c], 0)
-        nx, ny, nz = _unit(nx, ny, nz)
+        n[0, c], n[1, c], n[2, c] = _interp3(n_world, a, b, d, w[0, c], w[1, c], w[2, c], 0)
+    for c in range(count):                      # a loop of its own, vectorised: its square root
+        nx, ny, nz = _unit(n[0, c], n[1, c], n[2, c])   # and division no longer wait on the gathers
         flip = batch.back[c] != 0
         n[0, c], n[1, c], n[2, c] = (-nx, -ny, -nz) if flip else (nx, ny, nz)
     if shadows is not None:                     # numba compiles the helper without this when None
@@ -418,11 +419,12 @@ def _opacity(materials, m, factor):
 
 
 @helper
-def _terms(batch, count, materials, ambient):
+def _terms(batch, count, materials, ambient, terms):
     """batch.out: each fragment's clamped colour (3), opacity, then its 12 terms, emission,
     ambient, diffuse, specular (unclamped: they add up to the colour), from its light and
     its texture and vertex-colour factors k (k_ad (3) multiply p_a and p_d, k_s (3) p_s,
-    k_e (3) the emission, then the opacity)."""
+    k_e (3) the emission, then the opacity). terms: whether the 12 terms are wanted (an AOV:
+    their stores, 12 a fragment, cost more than the arithmetic when not)."""
     light, k, out = batch.light, batch.factors, batch.out
     for c in range(count):
         m = batch.material[c]
@@ -436,21 +438,22 @@ def _terms(batch, count, materials, ambient):
         out[0, c], out[1, c], out[2, c] = clamp01(er + ar + dr + sr), clamp01(eg + ag + dg + sg), \
             clamp01(eb + ab + db + sb)
         out[3, c] = _opacity(materials, m, k[9, c])
-        for r, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
-            out[TERMS + r, c] = x
+        if terms:                               # loop-invariant: the compiler makes two loops
+            for r, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
+                out[TERMS + r, c] = x
 
 
 @helper
-def shade_batch(batch, count, surface, lighting, shadows):
+def shade_batch(batch, count, surface, lighting, shadows, terms):
     """The first ``count`` fragments of the batch (face, w, back, material and factors
-    filled) shaded: batch.out, their colour and terms (see ``_terms``). shadows: the
-    Shadows bundle, or None (no light casts shadows: no shadow code compiled)."""
+    filled) shaded: batch.out, their colour and, if ``terms``, their terms (see ``_terms``).
+    shadows: the Shadows bundle, or None (no light casts shadows: no shadow code compiled)."""
     if lighting.shading == PHONG_SHADING:
         _phong_points(batch, count, surface, lighting, shadows)
         _light_sums(batch, count, lighting, surface.materials, shadows)
     else:
         _table_light(batch, count, surface, lighting)
-    _terms(batch, count, surface.materials, lighting.ambient)
+    _terms(batch, count, surface.materials, lighting.ambient, terms)
 
 
 @allocating
