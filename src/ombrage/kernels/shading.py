@@ -457,8 +457,9 @@ def shade_batch(batch, count, surface, lighting, shadows, terms):
 
 
 @allocating
-def light_points(lo, hi, p, n, material_id, materials, lighting, shadows, out):
-    """Diffuse and specular light at points lo..hi-1: out (N, 6) = p_d * d (3), p_s * s (3).
+def light_points(lo, hi, p, n, material_id, materials, lighting, shadows, out, column):
+    """Diffuse and specular light at points lo..hi-1: out[:, column:column + 6] = p_d * d (3),
+    p_s * s (3) (out (N, LIT_COLUMNS): the lit table itself, no copy).
 
     p, n: (N, 3) float64 positions and unit normals (world); material_id (N,) int32;
     materials (M, MATERIAL_COLUMNS); shadows: the Shadows bundle or None (V is then looked
@@ -480,7 +481,7 @@ def light_points(lo, hi, p, n, material_id, materials, lighting, shadows, out):
         _light_sums(batch, count, lighting, materials, shadows)
         for c in range(count):
             for r in range(6):
-                out[first + c, r] = batch.light[r, c]
+                out[first + c, column + r] = batch.light[r, c]
 @inline
 def _face_cross(p_world, a, b, c):
     """G = (B - A) x (C - A): the counter-clockwise normal of the face a, b, c, twice its

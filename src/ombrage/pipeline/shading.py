@@ -79,15 +79,15 @@ def _lit_tables(geo: Geometry, lighting: Lighting, both_sides: bool, shadows) ->
 
 
 def _lit_points(p, n, material_id, geo: Geometry, lighting: Lighting, both_sides: bool, shadows) -> np.ndarray:
-    """(N, LIT_COLUMNS) float64: p_d*d and p_s*s for normal n, then the same for -n if both_sides."""
-    out = np.zeros((len(p), LIT_COLUMNS))
-    side = np.empty((len(p), LIT_BACK))
-    parallel_for(k.light_points, len(p), p, n, material_id, geo.materials, lighting, shadows, side, grain=4_000)
-    out[:, :LIT_BACK] = side
+    """(N, LIT_COLUMNS) float64: p_d*d and p_s*s for normal n, then the same for -n if both_sides
+    (else zeros)."""
+    out = np.empty((len(p), LIT_COLUMNS))
+    parallel_for(k.light_points, len(p), p, n, material_id, geo.materials, lighting, shadows, out, 0, grain=4_000)
     if both_sides:
         parallel_for(k.light_points, len(p), p, np.ascontiguousarray(-n), material_id, geo.materials, lighting,
-                     shadows, side, grain=4_000)
-        out[:, LIT_BACK:] = side
+                     shadows, out, LIT_BACK, grain=4_000)
+    else:
+        out[:, LIT_BACK:] = 0.0
     return out
 
 
