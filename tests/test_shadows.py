@@ -382,6 +382,23 @@ def test_the_shadow_aov_is_the_product_of_the_lights_v():
     assert frame.aovs["shadow"].min() == 0.0
 
 
+def test_the_shadow_aov_counts_only_the_lights_that_reach_the_point():
+    """A point light with a glTF range: beyond it the light gives nothing, so its shadow is
+    not counted there (the AOV is 1 where no light that casts shadows lights the point),
+    while the ball's shadow within the range still is."""
+    reach = 2.3                         # the middle of the ball's shadow on the floor
+    sc = scene([ombrage.PointLight(position=(0.6, 1.3, 0.0), range=reach, shadows=True)])
+    frame = render(sc, aovs="shadow")
+    mask, p = floor_pixels(sc, [ABOVE])
+    d = np.linalg.norm(p - np.array([0.6, 1.3, 0.0]), axis=-1)
+    lit = sees(p, (0.6, 1.3, 0.0), [ABOVE])
+    aov = frame.aovs["shadow"][..., 0]
+    beyond, within = interior(mask & (d > reach * 1.01), 1), interior(mask & (d < reach * 0.99) & ~lit, 2)
+    assert within.sum() > 50 and (beyond & ~lit).sum() > 50      # the ball's shadow on both sides of the range
+    assert np.all(aov[beyond] == 1.0)
+    assert np.mean(aov[within] == 0.0) > 0.95
+
+
 # --- the readable equation and explain --------------------------------------------------
 
 def test_the_kernels_apply_v_as_the_readable_equation_does():

@@ -31,8 +31,10 @@ from ..layout import (
     DIRECTIONAL,
     L_AXIS,
     L_COS_CUTOFF,
+    L_COS_INNER,
     L_KIND,
     L_POSITION,
+    L_RANGE,
     SF_BLOCK_OFFSET,
     SF_BLOCKS,
     SF_CUBE,
@@ -618,14 +620,18 @@ def shadow_aov(row0, row1, face, bary, surface, lighting, shadows, owner, out):
 
 @inline
 def _lights_point(lights, k, p, nx, ny, nz):
-    """Whether emitter k gives light at point p with normal n in the local model (the test
-    of kernels/shading.py's _incidence and light_sums: not on the point, inside its cone,
+    """Whether emitter k gives light at point p with normal n in the local model (the tests
+    of kernels/shading.py's _directions and _light: not on the point, within its range,
+    inside its cone, and past its edge where an inner cutoff fades it to nothing there,
     N.L > 0; F_a(d) is never 0)."""
     ax, ay, az = lights[k, L_AXIS], lights[k, L_AXIS + 1], lights[k, L_AXIS + 2]
     if lights[k, L_KIND] == DIRECTIONAL:
         return -(nx * ax + ny * ay + nz * az) > 0.0
     lx, ly, lz = lights[k, L_POSITION] - p[0], lights[k, L_POSITION + 1] - p[1], lights[k, L_POSITION + 2] - p[2]
     d = math.sqrt(lx * lx + ly * ly + lz * lz)
-    if d == 0.0 or nx * lx + ny * ly + nz * lz <= 0.0:
+    if d == 0.0 or nx * lx + ny * ly + nz * lz <= 0.0 or not d < lights[k, L_RANGE]:
         return False
-    return -(lx * ax + ly * ay + lz * az) / d >= lights[k, L_COS_CUTOFF]
+    cos_a, cos_cutoff = -(lx * ax + ly * ay + lz * az) / d, lights[k, L_COS_CUTOFF]
+    if lights[k, L_COS_INNER] > cos_cutoff:         # the smooth edge: t = 0, no light, at the cutoff
+        return cos_a > cos_cutoff
+    return cos_a >= cos_cutoff
