@@ -461,6 +461,29 @@ def test_a_render_larger_than_the_free_memory_is_refused_before_allocating(tmp_p
     assert cli._available_memory() is None or cli._available_memory() > 1 << 20
 
 
+def test_many_renders_and_animations_are_checked_for_memory_too(tmp_path, capsys, monkeypatch):
+    """``render A B -o DIR/`` and ``animate``: the same pre-check, per input, before any
+    image is rendered: one line naming the file that does not fit, nothing written."""
+    monkeypatch.setattr(cli, "_available_memory", lambda: 3 << 20)            # 16x12 fits, 400x300 does not
+    small = write(tmp_path / "small.toml", "[render]\nwidth = 16\nheight = 12\n" + SPHERE)
+    large = write(tmp_path / "large.toml", "[render]\nwidth = 400\nheight = 300\n" + SPHERE)
+    moving = write(tmp_path / "moving.toml", "[render]\nwidth = 400\nheight = 300\n" + SPHERE
+                   + "[animation]\nframes = 3\n[animation.orbit]\ndegrees = 90.0\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    for argv in (("render", small, large, "-o", f"{out}/"), ("animate", moving, "-o", f"{out}/")):
+        status, err = run(capsys, *argv)
+        assert status == 2, err
+        line = error_line(err)
+        assert line.startswith(f"error: {argv[2] if argv[0] == 'render' else moving}: render.width: 400x300 "
+                               "would need about"), line
+        assert list(out.iterdir()) == []
+    monkeypatch.undo()
+    status, err = run(capsys, "render", small, large, "-o", f"{out}/", "--quiet")
+    assert status == 0, err
+    assert {"large.png", "small.png"} <= {p.name for p in out.iterdir()}
+
+
 def test_json_scene_errors_are_one_line_too(tmp_path, capsys, old_output):
     for text, expected in [
         ('{"render": {"width": 32,}}', "line 1, column 25: invalid JSON"),

@@ -121,6 +121,20 @@ def _with_overrides(scene, overrides: dict, reframe: bool):
     return out
 
 
+def _check_fits(scene, source, cluster: dict) -> None:
+    """``ombrage render``'s memory pre-check (cli._check_memory) for one scene rendered
+    here, before anything is rendered: a SceneError naming its file. Not for a cluster (its
+    workers' memory is theirs)."""
+    from .cli import _check_memory, scene_textures
+
+    if any(cluster.values()):
+        return
+    try:
+        _check_memory(scene.render.validated(), [], ".png", scene_textures(scene))
+    except SceneError as error:
+        raise SceneError(error.what, str(source), error.where) from None
+
+
 def _frames(text: str | None, frames: int) -> tuple[int, int]:
     """--frames A:B -> (A, B) within [0, frames]."""
     if text is None:
@@ -178,6 +192,7 @@ def animate(args, say) -> None:
         warnings.warn(f"{source}: nothing is animated (no [animation] tracks, no orbit): every frame is the "
                       "still scene", UserWarning)
     animation.scene = _with_overrides(animation.scene, _overrides(args), reframe=False)
+    _check_fits(animation.scene, source, cluster)
     start, stop = _frames(args.frames, animation.frames)
     job = animation_job(animation, start, stop, Output(".png", args.bits, args.alpha))
     frames_folder = out if folder else out.with_name(f".{out.name}.frames")
@@ -216,6 +231,7 @@ def render_many(args, say) -> None:
     for path in inputs:
         scene = load_scene(path, camera=getattr(args, "camera", None))
         scenes.append((f"{path.stem}.png", _with_overrides(scene, overrides, scene.framed)))
+        _check_fits(scenes[-1][1], path, cluster)
     job = scenes_job(scenes, Output(".png", args.bits, args.alpha))
     _run(args, job, folder, _protected([s for _, s in scenes]), cluster, "image", say, kept_where=str(folder))
 
