@@ -289,10 +289,14 @@ def _shade_kept(batch, count, surface, lighting, shadows, out, want):
 
 
 @helper
-def _shade_row(i, tile, slots, kept, out, layers, surface, lighting, textures, shadows, halos, target, batch):
+def _shade_row(i, tile, row, layers, surface, lighting, textures, shadows, halos, target, batch):
     """Shades every kept fragment of row i (both faces lit, each on the side it shows), a
-    batch at a time (kernels/shading.py), into out = (lc (TILE, K, 4) colour and opacity,
-    lx (TILE, K | 1, 12) terms if wanted); the surfaces of halo volumes are not lit."""
+    batch at a time (kernels/shading.py): row = (slots, kept, out), the tile's slots, the
+    row's kept fragments, and out = (lc (TILE, K, 4) colour and opacity, lx (TILE, K | 1,
+    12) terms if wanted); the surfaces of halo volumes are not lit. (textures and halos
+    stay arguments of their own: numba drops the code under ``is not None`` only for an
+    argument that is None.)"""
+    slots, kept, out = row
     keys, n, q = slots
     lf, lb, ld = kept
     any_halo, halo, n_glow, glows, want = _effects(halos, target, surface)
@@ -389,7 +393,7 @@ def composite_tiles(tile0, tile1, raster, layers, surface, lighting, textures, s
         over = 0
         for i in range(ti0, ti1 + 1):
             _resolve_row(raster, layers, i, tile, slots, kept, any_halo or n_glow > 0)
-            _shade_row(i, tile, slots, kept, shaded, layers, surface, lighting, textures, shadows, halos, target,
+            _shade_row(i, tile, (slots, kept, shaded), layers, surface, lighting, textures, shadows, halos, target,
                        batch)
             over += _composite_row(i, k, tile, slots, (kept, shaded, inside, acc), layers, surface, lighting, halos,
                                    target)

@@ -99,10 +99,12 @@ def _tile_image(out, flat, tile):
 
 
 @helper
-def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, tbuf, zbuf, batch):
+def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch):
     """Row i of a drawn tile: the background where no triangle is; each covered pixel's
     fragment resolved into the next column of the batch, with its texture factors (and its
-    z-buffer value and fragment written, if wanted). Returns how many columns it filled."""
+    z-buffer value and fragment written, if wanted). scratch = (zbuf, tbuf, batch), the
+    tile's. Returns how many columns it filled."""
+    zbuf, tbuf, batch = scratch
     ti0, ti1, tj0, tj1 = tile
     height, width = out.depth.shape
     b = out.background
@@ -139,13 +141,12 @@ def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textur
 
 
 @helper
-def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat, zbuf, tbuf,
-               batch):
+def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat, scratch):
     """Row i of a drawn tile: its covered pixels shaded together (kernels/shading.py), then
-    each one's colour and depth written; the background where no triangle is."""
-    width = out.depth.shape[1]
-    count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, tbuf, zbuf,
-                         batch)
+    each one's colour and depth written; the background where no triangle is. scratch =
+    (zbuf, tbuf, batch), the tile's."""
+    width, batch = out.depth.shape[1], scratch[2]
+    count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch)
     shade_batch(batch, count, surface, lighting, shadows, out.want_components)
     plane = np.uint64(out.depth.size * 3)
     for c in range(count):
@@ -166,8 +167,8 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, sha
     clear_tile(zbuf, tbuf)
     draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)
     for i in range(ti0, ti1 + 1):
-        _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat, zbuf, tbuf,
-                   batch)
+        _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat,
+                   (zbuf, tbuf, batch))
     _tile_image(out, flat, tile)
 
 

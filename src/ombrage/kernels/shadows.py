@@ -427,11 +427,13 @@ def _through_layers(shadows, texel, threshold):
 
 
 @inline
-def _block_says(blocks, k, bi, bj, ia, ib, ja, jb, u, v, threshold, gu, gv):
-    """(lit, dark) for the texels ia..ib, ja..jb of block k (row bi, column bj): all behind
-    the receiver's plane (its key there, threshold + gu (j - u) + gv (i - v), at least), all
-    in front. The block's plane against the receiver's is linear: its extremes are at the
-    corners."""
+def _block_says(blocks, k, bi, bj, span, receiver):
+    """(lit, dark) for the texels span = (ia, ib, ja, jb), ia..ib, ja..jb, of block k (row bi,
+    column bj): all behind the receiver's plane (receiver = (u, v, threshold, gu, gv): its key
+    there, threshold + gu (j - u) + gv (i - v), at least), all in front. The block's plane
+    against the receiver's is linear: its extremes are at the corners."""
+    ia, ib, ja, jb = span
+    u, v, threshold, gu, gv = receiver
     a, pu, pv = blocks[k, B_PLANE], blocks[k, B_PLANE + 1], blocks[k, B_PLANE + 2]
     gap = (a + pu * (ja - bj * SHADOW_BLOCK) + pv * (ia - bi * SHADOW_BLOCK)      # an empty block: a = +inf,
            - (threshold + gu * (ja - u) + gv * (ia - v)))                         # lit, never dark
@@ -456,17 +458,17 @@ def _blocks_say(shadows, row, iu, iv, u, v, threshold, gu, gv, r):
     bi, bj = i0 // SHADOW_BLOCK, j0 // SHADOW_BLOCK
     ie, je = min(i1, bi * SHADOW_BLOCK + SHADOW_BLOCK - 1), min(j1, bj * SHADOW_BLOCK + SHADOW_BLOCK - 1)
     k = first + bi * n_blocks + bj
-    lit, dark = _block_says(blocks, k, bi, bj, i0, ie, j0, je, u, v, threshold, gu, gv)
+    receiver = (u, v, threshold, gu, gv)
+    lit, dark = _block_says(blocks, k, bi, bj, (i0, ie, j0, je), receiver)
     wide, tall = je < j1, ie < i1                   # the texels reach into the next block(s)
     if wide:
-        a, b = _block_says(blocks, k + 1, bi, bj + 1, i0, ie, je + 1, j1, u, v, threshold, gu, gv)
+        a, b = _block_says(blocks, k + 1, bi, bj + 1, (i0, ie, je + 1, j1), receiver)
         lit, dark = lit and a, dark and b
     if tall:
-        a, b = _block_says(blocks, k + n_blocks, bi + 1, bj, ie + 1, i1, j0, je, u, v, threshold, gu, gv)
+        a, b = _block_says(blocks, k + n_blocks, bi + 1, bj, (ie + 1, i1, j0, je), receiver)
         lit, dark = lit and a, dark and b
         if wide:
-            a, b = _block_says(blocks, k + n_blocks + 1, bi + 1, bj + 1, ie + 1, i1, je + 1, j1, u, v, threshold,
-                               gu, gv)
+            a, b = _block_says(blocks, k + n_blocks + 1, bi + 1, bj + 1, (ie + 1, i1, je + 1, j1), receiver)
             lit, dark = lit and a, dark and b
     layers = False
     if shadows.any_layers:
