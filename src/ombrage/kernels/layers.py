@@ -28,7 +28,7 @@ from numba.extending import intrinsic
 from ..layout import G_COLOR, G_DEPTH, H_COLOR, H_DENSITY
 from .blending import Q_SCALE, glow, pixel_ray
 from .jit import allocating, helper, inline
-from .raster import HALF, SUBPIXEL, TILE, covered_columns, resolve_fragment, tile_bounds, tile_span
+from .raster import HALF, SUBPIXEL, TILE, covered_columns, prefetch_setup, resolve_fragment, tile_bounds, tile_span
 from .shading import TERMS, clamp01, new_batch, shade_batch
 from .texture import texture_factors
 
@@ -108,6 +108,7 @@ def _collect(raster, layers, back_of, k, tile, slots):
     for side in range(2):
         for item in range(start[k], start[k + 1]):
             t = items[item]
+            prefetch_setup(setup, raster.bins, item + 2, start[k + 1] - 1)
             if back_of[t if t < n_direct else parent[t - n_direct]] != side:
                 continue
             i0, i1, j0, j1 = tile_span(bbox, t, ti0, ti1, tj0, tj1)

@@ -9,6 +9,10 @@ Screen space has y down: pixel (i, j) has its centre at (j + 0.5, i + 0.5).
 from __future__ import annotations
 
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from .interpolation import perspective_weights
 from .jit import allocating, helper, inline, kernel
@@ -17,6 +21,24 @@ SUBPIXEL = 256          # fixed-point steps per pixel
 HALF = SUBPIXEL // 2    # a pixel centre's offset
 TILE = 64               # tile side in pixels: fewer triangles straddle tiles than at 32, and a
                         # tile's layer slots still fit in L2 (docs/performance.md)
+
+
+@intrinsic
+def _prefetch(typingctx, arr, index):
+    """A hint that arr[index, ...] (a C-contiguous 2-D or 3-D array) will be read soon:
+    LLVM's prefetch (read, keep in all cache levels); no effect on any value."""
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, signature.args[0], ary,
+                                       [args[1]] + [context.get_constant(types.intp, 0)] * (signature.args[0].ndim - 1),
+                                       wraparound=False, boundscheck=False)
+        i8p = ir.IntType(8).as_pointer()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, ir.IntType(32),
+                                            ir.IntType(32), ir.IntType(32)]), "llvm.prefetch.p0i8")
+        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(ir.IntType(32), 0), ir.Constant(ir.IntType(32), 3),
+                          ir.Constant(ir.IntType(32), 1)])
+        return context.get_dummy_value()
+    return types.void(arr, types.intp), codegen
 
 
 @inline
@@ -176,6 +198,19 @@ def tile_bounds(k, tiles_x, height, width):
     return ti0, min(ti0 + TILE, height) - 1, tj0, min(tj0 + TILE, width) - 1
 
 
+@inline
+def prefetch_setup(setup, bins, n, last):
+    """Asks the cache for the set-up of the triangle at bins.items[min(n, last)], a few
+    triangles ahead of the one being drawn: a tile's triangles are scattered over the
+    set-up arrays (in mesh order, 150 bytes each, 10 MB for the bunny), and their loads,
+    each a miss, cost a quarter of the tile's drawing (docs/performance.md)."""
+    t = np.intp(bins.items[min(n, last)])
+    _prefetch(setup.bbox, t)
+    _prefetch(setup.edges, t)
+    _prefetch(setup.zplane, t)
+    _prefetch(setup.bias, t)
+
+
 @helper
 def draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf):
     """Z-buffers tile k's triangles into zbuf (TILE * TILE,) float32 and tbuf (TILE * TILE,)
@@ -186,6 +221,7 @@ def draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf):
     edges, bias, zplane, bbox = setup.edges, setup.bias, setup.zplane, setup.bbox
     for n in range(bins.start[k], bins.start[k + 1]):
         t = bins.items[n]
+        prefetch_setup(setup, bins, n + 2, bins.start[k + 1] - 1)
         i0, i1, j0, j1 = tile_span(bbox, t, ti0, ti1, tj0, tj1)
         za, zb, zc = zplane[t, 0], zplane[t, 1], zplane[t, 2]
         a0, a1, a2 = edges[t, 0, 0] * SUBPIXEL, edges[t, 1, 0] * SUBPIXEL, edges[t, 2, 0] * SUBPIXEL

@@ -53,7 +53,7 @@ from ..layout import (
 )
 from .blending import Q_SCALE
 from .jit import allocating, helper, inline, kernel
-from .raster import HALF, SUBPIXEL, TILE, covered_columns, tile_bounds, tile_span
+from .raster import HALF, SUBPIXEL, TILE, covered_columns, prefetch_setup, tile_bounds, tile_span
 
 MAX_SLOPE = 100.0       # a receiver plane's depth changes by at most this many texels per texel
 
@@ -110,6 +110,7 @@ def _depth_tile(raster, k, k0, k1, out, blocks, first_block, n_blocks):
             out[i, j] = np.inf
     for n in range(bins.start[k], bins.start[k + 1]):
         t = bins.items[n]
+        prefetch_setup(setup, bins, n + 2, bins.start[k + 1] - 1)
         i0, i1, j0, j1 = tile_span(bbox, t, ti0, ti1, tj0, tj1)
         ka, kb, kc = k1 * zplane[t, 0], k1 * zplane[t, 1], k0 + k1 * zplane[t, 2]
         if j1 - j0 < SMALL:
