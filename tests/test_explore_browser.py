@@ -174,7 +174,7 @@ def test_every_display_mode(page, running):
     assert len({v.tobytes() for v in seen.values()}) == len(seen)
 
 
-def test_explain_a_pixel(page):
+def test_explain_a_pixel(page, tmp_path):
     data, _ = shown(page)
     box = page.locator("#view").bounding_box()
     page.mouse.click(box["x"] + 160, box["y"] + 120)
@@ -186,7 +186,8 @@ def test_explain_a_pixel(page):
     assert (x, y) == (160, 120)
     color = np.array(eval(page.get_attribute("#explain", "data-color")))     # a JSON list of numbers
     assert np.array_equal(np.floor(color * 255 + 0.5).astype(np.uint8), pixels(data)[y, x])
-    page.screenshot(path=str(DOCS / "explorer-explain.png"), full_page=True)
+    shots = DOCS if os.environ.get("OMBRAGE_DOC_SCREENSHOTS") else tmp_path      # a test run leaves the clone as it is
+    page.screenshot(path=str(shots / "explorer-explain.png"), full_page=True)
 
 
 def test_a_bad_value_shows_the_message_and_keeps_the_image(page):
