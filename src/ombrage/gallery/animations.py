@@ -11,24 +11,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from .catalogue import Entry
+
 __all__ = ["Animated", "ANIMATIONS", "AnimationResult", "build_animation", "FOLDER"]
 
 FOLDER = "animated"          # under the figures' scene folder
 
 
 @dataclass(frozen=True)
-class Animated:
+class Animated(Entry):
     """An animated figure: panels (label, scene stem) side by side; ``caption_key``: a
     key path whose value at each frame is shown under the panels, with ``caption_format``."""
 
-    id: str
-    section: str
-    section_fr: str
-    section_en: str
-    title_fr: str
-    title_en: str
-    caption_fr: str
-    caption_en: str
     panels: tuple
     caption_key: str | None = None
     caption_format: str = "{}"

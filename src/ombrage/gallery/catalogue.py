@@ -39,8 +39,9 @@ class Panel:
 
 
 @dataclass(frozen=True)
-class Figure:
-    """A figure of the course: rows of panels, captions, the section, the numeric checks."""
+class Entry:
+    """What every entry of the gallery has (a figure, an animated figure): its id, the
+    course's section, titles and captions in French and English."""
 
     id: str
     section: str                  # the course's section number, e.g. "4.2"
@@ -50,6 +51,12 @@ class Figure:
     title_en: str
     caption_fr: str
     caption_en: str
+
+
+@dataclass(frozen=True)
+class Figure(Entry):
+    """A figure of the course: rows of panels, captions, the section, the numeric checks."""
+
     rows: tuple                   # tuple of tuples of Panel
     checks: str | None = None     # name of the function of checks.py for this figure
     notes: tuple = field(default=())

@@ -183,6 +183,16 @@ def _pairs(n, k):
     return (2 * k, 2 * k + 1) if n > 1 else (0, 0)
 
 
+@inline
+def _quad(h, w, r, c):
+    """The flat offsets (top left, top right, bottom left, bottom right) in a level of h x w
+    RGBA texels of the four that make texel (r, c) of the next level."""
+    i0, i1 = _pairs(h, r)
+    j0, j1 = _pairs(w, c)
+    return (np.uint64((i0 * w + j0) * 4), np.uint64((i0 * w + j1) * 4),
+            np.uint64((i1 * w + j0) * 4), np.uint64((i1 * w + j1) * 4))
+
+
 @kernel
 def half_values(lo, hi, src, out):
     """Rows lo..hi-1 of the next mipmap level out (h', w', 4) float32 of src (h, w, 4) float32:
@@ -193,12 +203,9 @@ def half_values(lo, hi, src, out):
     flat, dst = src.reshape(-1), out.reshape(-1)
     zero, four = np.float32(0.0), np.float32(4.0)
     for r in range(lo, hi):
-        i0, i1 = _pairs(h, r)
         o = np.uint64(r * w2 * 4)
         for c in range(w2):
-            j0, j1 = _pairs(w, c)
-            a, b = np.uint64((i0 * w + j0) * 4), np.uint64((i0 * w + j1) * 4)
-            d, e = np.uint64((i1 * w + j0) * 4), np.uint64((i1 * w + j1) * 4)
+            a, b, d, e = _quad(h, w, r, c)
             for k in range(4):
                 q = np.uint64(k)
                 dst[o + q] = (zero + flat[a + q] + flat[b + q] + flat[d + q] + flat[e + q]) / four
@@ -214,12 +221,9 @@ def half_codes(lo, hi, codes, table, out):
     flat, dst, colour, alpha = codes.reshape(-1), out.reshape(-1), table[0], table[1]
     zero, four = np.float32(0.0), np.float32(4.0)
     for r in range(lo, hi):
-        i0, i1 = _pairs(h, r)
         o = np.uint64(r * w2 * 4)
         for c in range(w2):
-            j0, j1 = _pairs(w, c)
-            a, b = np.uint64((i0 * w + j0) * 4), np.uint64((i0 * w + j1) * 4)
-            d, e = np.uint64((i1 * w + j0) * 4), np.uint64((i1 * w + j1) * 4)
+            a, b, d, e = _quad(h, w, r, c)
             for k in range(3):
                 q = np.uint64(k)
                 dst[o + q] = (zero + colour[flat[a + q]] + colour[flat[b + q]] + colour[flat[d + q]]
