@@ -188,6 +188,8 @@ class Target(NamedTuple):
     background: np.ndarray      # (3,) float64
     blank: bool                 # colour and image were made as zeros, which is the background
                                 # (black): pixels with no surface need not be written
+    stale: np.ndarray           # (tiles,) bool: tiles of a blank colour that hold an earlier
+                                # frame's pixels, cleared first (pipeline/recycle.py)
 
 
 class Layers(NamedTuple):

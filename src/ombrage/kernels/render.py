@@ -84,6 +84,14 @@ def _fill(out, flat, tile):
 
 
 @inline
+def _clear_color(color, tile, width):
+    """Zero (the black background, alpha 0) in every pixel of the tile's colour."""
+    ti0, ti1, tj0, tj1 = tile
+    for i in range(ti0, ti1 + 1):
+        color[frame_offset(i, tj0, width) * U4:(frame_offset(i, tj1, width) + U1) * U4] = np.float32(0.0)
+
+
+@inline
 def _tile_image(out, flat, tile):
     """The tile's 8-bit image from its float32 colour (as kernels/encode.py converts it); a
     pass of its own after the colour's (in the same loop, the compiler optimised both worse)."""
@@ -161,6 +169,8 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, sha
     tile = tile_bounds(k, raster.bins.tiles_x, height, width)
     ti0, ti1, tj0, tj1 = tile
     flat = _flat(out)
+    if out.blank and out.stale[k]:                  # a recycled colour: the last frame drew here
+        _clear_color(flat[0], tile, width)
     if raster.bins.start[k] == raster.bins.start[k + 1]:          # no triangle: the background only
         _fill(out, flat, tile)
         return

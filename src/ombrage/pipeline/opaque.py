@@ -17,7 +17,8 @@ from ..kernels.bundles import Target
 from ..kernels.render import render_tiles
 from .clipping import RasterInput
 from .parallel import parallel_for
-from .raster import _buffer, prepare
+from .raster import _buffer, prepare, tile_grid
+from .recycle import Recycled, lend, take
 from .shading import Shading
 
 __all__ = ["Wants", "render"]
@@ -37,17 +38,35 @@ def render(ri: RasterInput, look: Shading, settings, wants: Wants) -> Target:
     """The opaque surfaces of a frame (the triangles not flagged ``ri.layered``) at
     settings.width x settings.height."""
     width, height = settings.width, settings.height
-    target = _target(width, height, settings, wants)
+    recycled = _recycled(width, height, settings, wants)
+    target = _target(width, height, settings, wants, recycled)
     select = ~ri.layered if ri.layered is not None and ri.layered.any() else None
     raster = prepare(ri, width, height, settings.cull_backfaces, select, kept="opaque")
     parallel_for(render_tiles, len(raster.bins.start) - 1, raster, bool(settings.perspective_correct),
                  look.surface, look.lighting, look.textures, look.shadows, target)
+    if recycled is not None:                    # the tiles drawn are those with a triangle
+        target = target._replace(color=lend(recycled, np.diff(raster.bins.start) > 0))
     return target
 
 
-def _target(width: int, height: int, settings, wants: Wants) -> Target:
-    """The frame's output arrays: fresh ones for what the Frame keeps, the thread's kept ones
-    for the z-buffer and the fragments (used within the frame only); stand-ins elsewhere."""
+def _recycled(width: int, height: int, settings, wants: Wants) -> Recycled | None:
+    """A recycled colour buffer (pipeline/recycle.py) for a frame whose colour nothing
+    writes after this stage and its user only reads (one with its 8-bit image: no layers),
+    on a black background; None otherwise."""
+    if not wants.image or _background_bits(settings):
+        return None
+    return take((height, width, 4), int(np.prod(tile_grid(width, height))))
+
+
+def _background_bits(settings) -> bool:
+    """Whether the background has any bit set (black is +0.0 exactly, as zeroed memory)."""
+    return bool(np.asarray(settings.background, np.float32).view(np.uint32).any())
+
+
+def _target(width: int, height: int, settings, wants: Wants, recycled: Recycled | None = None) -> Target:
+    """The frame's output arrays: fresh ones for what the Frame keeps (or the recycled
+    colour), the thread's kept ones for the z-buffer and the fragments (used within the
+    frame only); stand-ins elsewhere."""
     from ..io.images import srgb8_table
 
     def wanted(on, shape, dtype, kept=None):
@@ -57,9 +76,11 @@ def _target(width: int, height: int, settings, wants: Wants) -> Target:
 
     # a black background is what fresh zeroed memory already holds: the kernel then writes
     # only the pixels a surface covers, and the pages of the others are never touched
-    blank = not np.asarray(settings.background, np.float32).view(np.uint32).any()     # +0.0 exactly
+    blank = not _background_bits(settings)
     fresh = np.zeros if blank else np.empty
-    return Target(color=fresh((height, width, 4), np.float32), depth=np.empty((height, width), np.float32),
+    color = recycled.array if recycled is not None else fresh((height, width, 4), np.float32)
+    stale = recycled.stale if recycled is not None else np.zeros(int(np.prod(tile_grid(width, height))), bool)
+    return Target(color=color, depth=np.empty((height, width), np.float32),
                   zndc=wanted(wants.zndc, (height, width), np.float32, "frame.zndc"),
                   face=wanted(wants.fragments, (height, width), np.int32, "frame.face"),
                   bary=wanted(wants.fragments, (height, width, 3), np.float32, "frame.bary"),
@@ -67,4 +88,4 @@ def _target(width: int, height: int, settings, wants: Wants) -> Target:
                   image=fresh((height, width, 3), np.uint8) if wants.image else np.empty((1, 1, 1), np.uint8),
                   want_zndc=wants.zndc, want_fragments=wants.fragments, want_components=wants.components,
                   want_image=wants.image, srgb=settings.encoding == "srgb", srgb_table=srgb8_table(),
-                  background=np.asarray(settings.background, np.float64), blank=blank)
+                  background=np.asarray(settings.background, np.float64), blank=blank, stale=stale)

@@ -16,7 +16,7 @@ from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, setup_triangl
 from .clipping import RasterInput
 from .parallel import dealt, parallel_for
 
-__all__ = ["Fragments", "prepare", "rasterize"]
+__all__ = ["Fragments", "prepare", "rasterize", "tile_grid"]
 
 
 @dataclass
@@ -74,6 +74,11 @@ def _buffer(name: str | None, shape: tuple, dtype, limit: int | None = KEPT_BYTE
     return buf[:size].reshape(shape)
 
 
+def tile_grid(width: int, height: int) -> tuple:
+    """(tiles_x, tiles_y): the TILE x TILE tiles a frame is cut into, in a row and a column."""
+    return -(-width // TILE), -(-height // TILE)
+
+
 def prepare(ri: RasterInput, width: int, height: int, cull_backfaces: bool, select, kept: str | None = None) -> Raster:
     """Triangle set-up and tile binning: the Raster bundle the tile kernels read.
     select (T,) bool or None: the triangles to draw. kept: a name under which the calling
@@ -91,7 +96,7 @@ def prepare(ri: RasterInput, width: int, height: int, cull_backfaces: bool, sele
                             z=_buffer(kept and f"{kept}.z", (n_v,), np.float64))
     parallel_for(snap_vertices, n_v, ri.clip, width, height, screen, grain=20_000)
     parallel_for(setup_triangles, n_t, screen, ri.tris, skip, width, height, cull_backfaces, setup)
-    tiles_x, tiles_y = -(-width // TILE), -(-height // TILE)
+    tiles_x, tiles_y = tile_grid(width, height)
     start, items = bin_triangles(setup.bbox, tiles_x, tiles_y)
     order = dealt(np.argsort(-np.diff(start), kind="stable"))
     return Raster(triangles=ri.triangles(), setup=setup,

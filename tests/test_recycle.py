@@ -1,0 +1,90 @@
+"""Recycled colour buffers (pipeline/recycle.py): a frame drawn into the buffer of a frame
+that is gone is the frame drawn into fresh memory, and a buffer comes back only when no
+view of it is left, and nobody can have written to it."""
+
+import gc
+
+import numpy as np
+import pytest
+
+import ombrage
+from ombrage import primitives
+from ombrage.pipeline import opaque, recycle
+
+
+def _scene(x: float, radius: float, background=(0.0, 0.0, 0.0)) -> ombrage.Scene:
+    """A sphere at (x, 0, 0) of the given radius, 200 x 150 (4 x 3 tiles of 64)."""
+    ball = ombrage.SceneObject(primitives.sphere(radius, 32, 17), ombrage.Material(diffuse=(0.9, 0.5, 0.2)),
+                               translate=(x, 0.0, 0.0))
+    lights = [ombrage.AmbientLight(intensity=0.2), ombrage.PointLight(position=(2, 2, 2), intensity=1.5)]
+    camera = ombrage.Camera(position=(0.0, 0.0, 4.0), target=(0.0, 0.0, 0.0))
+    return ombrage.Scene([ball], lights, camera,
+                         ombrage.RenderSettings(width=200, height=150, background=background))
+
+
+# a ball crossing the frame and shrinking: tiles it covered are left empty, or part covered
+PATH = [(-1.2, 0.9), (-0.4, 0.7), (0.6, 0.5), (1.3, 0.3), (0.0, 0.15), (0.0, 0.6)]
+
+
+def _address(a: np.ndarray) -> int:
+    return a.__array_interface__["data"][0]
+
+
+def test_frames_in_recycled_buffers_are_the_frames_in_fresh_ones(monkeypatch):
+    recycled, addresses = [], set()
+    for x, r in PATH:
+        frame = ombrage.render(_scene(x, r))
+        addresses.add(_address(frame.color))
+        recycled.append((frame.color.copy(), frame.image().copy(), frame.depth.copy()))
+        del frame
+        gc.collect()
+    assert len(addresses) < len(PATH)                   # buffers were taken back and drawn into again
+
+    monkeypatch.setattr(opaque, "take", lambda shape, tiles: recycle.Recycled(np.zeros(shape, np.float32),
+                                                                            np.zeros(tiles, bool)))
+    for (x, r), (color, image, depth) in zip(PATH, recycled):
+        fresh = ombrage.render(_scene(x, r))
+        assert np.array_equal(fresh.color, color)
+        assert np.array_equal(fresh.image(), image)
+        assert np.array_equal(fresh.depth, depth)
+
+
+def test_a_buffer_comes_back_only_when_no_view_of_it_is_left():
+    frame = ombrage.render(_scene(0.0, 0.6))
+    assert frame.image8 is not None                     # the case that lends its buffer
+    held = frame.color[40:100, 50:150]
+    before, address = held.copy(), _address(frame.color)
+    del frame
+    gc.collect()
+    for x, r in PATH:                                   # none of them may draw into ``held``
+        other = ombrage.render(_scene(x, r))
+        assert _address(other.color) != address
+        del other
+    assert np.array_equal(held, before)
+    del held
+    gc.collect()
+    assert any(_address(ombrage.render(_scene(0.0, 0.3)).color) == address for _ in range(2))
+
+
+def test_a_lent_colour_cannot_be_made_writable():
+    frame = ombrage.render(_scene(0.0, 0.6))
+    for array in (frame.color, frame.color[1:, ::2], frame.color.view(), frame.color.reshape(-1)):
+        with pytest.raises(ValueError):
+            array.flags.writeable = True
+        with pytest.raises(ValueError):
+            array[0] = 1.0
+    # np.copy and arithmetic give arrays of their own, which may be written
+    mine = frame.color.copy()
+    mine[0] = 1.0
+
+
+@pytest.mark.parametrize("background", [(0.25, 0.5, 0.75), (0.0, 0.0, 1e-30)])
+def test_a_frame_over_another_background_is_not_drawn_into_a_recycled_buffer(background):
+    # only a black background is zero memory: any other is written in every pixel, fresh
+    frame = ombrage.render(_scene(0.0, 0.6))
+    del frame
+    gc.collect()
+    frame = ombrage.render(_scene(0.0, 0.6, background))
+    assert type(frame.color.base) is not recycle._Lease
+    empty = frame.color[..., 3] == 0
+    assert np.array_equal(frame.color[empty][:, :3], np.broadcast_to(np.float32(background), (empty.sum(), 3)))
