@@ -22,7 +22,7 @@ def _kernel_sums(lights, p, n, eye, reflection, shininess=17.0):
                         reflection=REFLECTION_MODELS[reflection], two_sided=False, eye=eye, ortho=False,
                         forward=np.zeros(3))
     material = Material(diffuse=(1, 1, 1), specular=(1, 1, 1), shininess=shininess)
-    shading.light_points(0, len(p), p, n, np.zeros(len(p), np.int32), material.packed()[None], lighting, None,
+    shading.light_points(0, len(p), np.arange(len(p)), p, n, np.zeros(len(p), np.int32), material.packed()[None], lighting, None,
                          out, 0)
     return out
 

@@ -57,7 +57,7 @@ def test_light_sums_match_the_readable_form_for_every_light_type(reflection, shi
     lighting = Lighting(lights=packed.table, ambient=packed.ambient, shading=PHONG_SHADING,
                         reflection=REFLECTION_MODELS[reflection], two_sided=False, eye=eye, ortho=False,
                         forward=np.zeros(3))
-    shading.light_points(0, 600, p, n, material_id, np.array([m.packed() for m in materials]), lighting, None,
+    shading.light_points(0, 600, np.arange(600), p, n, material_id, np.array([m.packed() for m in materials]), lighting, None,
                          out, 0)
     for m, material in enumerate(materials):
         at = material_id == m

@@ -231,3 +231,39 @@ def test_unsigned_face_indices_are_the_same_numbers_without_a_copy():
     wide = unsigned(faces.astype(np.int64))             # converted, not read as pairs of halves
     assert wide.shape == (2, 3)
     np.testing.assert_array_equal(wide, faces)
+
+
+@pytest.mark.parametrize("shading", ["flat", "gouraud"])
+def test_the_faces_lit_for_flat_and_gouraud_are_every_face_a_pixel_shows(shading):
+    # flat and Gouraud light only the faces the set-up kept (opaque.drawn) and their
+    # vertices: every face at a pixel must be among them, clipped pieces' faces included
+    # (a floor crossing the near plane), while culled and unseen faces are left out
+    from ombrage.pipeline import opaque
+    from ombrage.pipeline import shading as stage
+    from ombrage.pipeline.clipping import clip
+    from ombrage.pipeline.raster import rasterize
+    from ombrage.pipeline.vertex import View, gather
+
+    floor = ombrage.SceneObject(primitives.plane(8.0, 24), ombrage.Material(diffuse=(0.8, 0.8, 0.8)),
+                                rotate=(-90.0, 0.0, 0.0), translate=(0.0, -0.5, 0.0))
+    ball = ombrage.SceneObject(primitives.sphere(0.5, 24, 12), ombrage.Material(diffuse=(0.9, 0.4, 0.2)),
+                               translate=(1.2, 0.0, -1.0))
+    lights = [ombrage.PointLight(position=(1, 2, 1), intensity=1.5)]
+    camera = ombrage.Camera(position=(0.0, -0.3, 2.0), target=(0.3, -0.5, 1.0), near=0.3)
+    settings = ombrage.RenderSettings(width=160, height=120, shading=shading)
+    scene = ombrage.Scene([floor, ball], lights, camera, settings)
+    view = View.of(scene.camera, 160, 120)
+    geo = gather(scene.objects, view)
+    tris = clip(geo, view)
+    assert len(tris.parent) > 0                              # the near plane cuts the floor
+    drawn = opaque.drawn(opaque.setup(tris, settings), tris)
+    face = rasterize(tris, 160, 120, True, True).face
+    shown = np.unique(face[face >= 0])
+    assert drawn[shown].all()
+    assert np.isin(tris.parent, shown).any() and not drawn.all()
+    all_lit, lit = (stage.prepare(geo, lights, settings, view, False, None, d).surface for d in (None, drawn))
+    if shading == "flat":
+        assert np.array_equal(lit.face_light[shown], all_lit.face_light[shown])
+    else:
+        corners = np.unique(geo.faces[shown])
+        assert np.array_equal(lit.vertex_light[corners], all_lit.vertex_light[corners])

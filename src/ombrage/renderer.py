@@ -110,11 +110,13 @@ def _render_samples(scene: Scene, s, aovs) -> Frame:
     glows = light_glows(scene.lights, view)
     layers = bool(tris.layered.any() or len(glows))
     maps = shadow_stage.prepare(scene.lights, geo, s.width, s.height, kept=True)   # shadow maps, or None
-    look = shading.prepare(geo, scene.lights, s, view, layers, maps)    # what shading reads: Shading
+    raster = opaque.setup(tris, s)                                      # triangle set-up, tile bins: Raster
+    drawn = None if layers else opaque.drawn(raster, tris)              # (the layers light every face)
+    look = shading.prepare(geo, scene.lights, s, view, layers, maps, drawn)    # what shading reads: Shading
     wants = opaque.Wants(image=not layers and s.samples == 1, zndc=layers,
                          fragments="normal" in aovs or "shadow" in aovs,
                          components=any(a in COMPONENTS for a in aovs))
-    image = opaque.render(tris, look, s, wants)                         # raster + shading: Target
+    image = opaque.render(raster, look, s, wants)                       # raster + shading: Target
     if layers:
         composite(tris, geo, look, s, view, glows, image)               # blending, over the image
     out = {name: image.components[index] for index, name in enumerate(COMPONENTS) if name in aovs}

@@ -35,7 +35,8 @@ def _flat(out):
 @inline
 def _put_empty(flat, p, background, plane, wants):
     """Pixel p (frame offset) where no opaque surface is: the background, alpha 0 (unless
-    the colour is blank: it holds them already), depth +inf, no fragment, no lighting."""
+    the colour is blank there: it holds them already), depth +inf, no fragment, no
+    lighting. wants = (blank, want_zndc, want_fragments, want_components)."""
     color, depth, zndc, face, bary, image, components = flat
     blank, want_zndc, want_fragments, want_components = wants
     if not blank:
@@ -68,27 +69,33 @@ def _put_shaded(flat, p, batch, c, depth_value, plane, want_components):
 
 
 @helper
-def _fill(out, flat, tile):
-    """The background in every pixel of the tile (one with no triangle)."""
+def _fill(out, flat, tile, wants):
+    """The background in every pixel of the tile (one with no triangle), a row at a time
+    (slices the compiler turns into stores of whole vectors); wants as for ``_put_empty``."""
+    color, depth, zndc, face, bary, image, components = flat
+    blank, want_zndc, want_fragments, want_components = wants
     ti0, ti1, tj0, tj1 = tile
     width = out.depth.shape[1]
     b = out.background
     background = (np.float32(b[0]), np.float32(b[1]), np.float32(b[2]), np.float32(0.0))
     plane = np.uint64(out.depth.size * 3)
-    wants = (out.blank, out.want_zndc, out.want_fragments, out.want_components)
     for i in range(ti0, ti1 + 1):
-        for j in range(tj0, tj1 + 1):
-            _put_empty(flat, frame_offset(i, j, width), background, plane, wants)
+        p0, p1 = frame_offset(i, tj0, width), frame_offset(i, tj1, width) + U1
+        depth[p0:p1] = np.inf
+        if not blank:
+            for p in range(p0, p1):
+                color[U4 * p], color[U4 * p + U1], color[U4 * p + U2], color[U4 * p + U3] = background
+        if want_zndc:
+            zndc[p0:p1] = np.inf
+        if want_fragments:
+            face[p0:p1] = -1
+            bary[U3 * p0:U3 * p1] = 0.0
+        if want_components:
+            for c in range(4):
+                base = np.uint64(c) * plane
+                components[base + U3 * p0:base + U3 * p1] = 0.0
     if not out.blank:                               # a blank image holds the background's bytes
         _tile_image(out, flat, tile)
-
-
-@inline
-def _clear_color(color, tile, width):
-    """Zero (the black background, alpha 0) in every pixel of the tile's colour."""
-    ti0, ti1, tj0, tj1 = tile
-    for i in range(ti0, ti1 + 1):
-        color[frame_offset(i, tj0, width) * U4:(frame_offset(i, tj1, width) + U1) * U4] = np.float32(0.0)
 
 
 @inline
@@ -107,18 +114,17 @@ def _tile_image(out, flat, tile):
 
 
 @helper
-def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch):
-    """Row i of a drawn tile: the background where no triangle is; each covered pixel's
-    fragment resolved into the next column of the batch, with its texture factors (and its
-    z-buffer value and fragment written, if wanted). scratch = (zbuf, tbuf, batch), the
-    tile's. Returns how many columns it filled."""
+def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch, wants):
+    """Row i of a drawn tile: the background where no triangle is (wants as for
+    ``_put_empty``); each covered pixel's fragment resolved into the next column of the
+    batch, with its texture factors (and its z-buffer value and fragment written, if
+    wanted). scratch = (zbuf, tbuf, batch), the tile's. Returns how many columns it filled."""
     zbuf, tbuf, batch = scratch
     ti0, ti1, tj0, tj1 = tile
     height, width = out.depth.shape
     b = out.background
     background = (np.float32(b[0]), np.float32(b[1]), np.float32(b[2]), np.float32(0.0))
     plane = np.uint64(out.depth.size * 3)
-    wants = (out.blank, out.want_zndc, out.want_fragments, out.want_components)
     two_sided, back_of, face_material = lighting.two_sided, surface.back_of, surface.face_material
     zndc, face, bary = flat[2], flat[3], flat[4]
     count = 0
@@ -149,12 +155,13 @@ def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textur
 
 
 @helper
-def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat, scratch):
+def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat, scratch, wants):
     """Row i of a drawn tile: its covered pixels shaded together (kernels/shading.py), then
-    each one's colour and depth written; the background where no triangle is. scratch =
-    (zbuf, tbuf, batch), the tile's."""
+    each one's colour and depth written; the background where no triangle is (wants as for
+    ``_put_empty``). scratch = (zbuf, tbuf, batch), the tile's."""
     width, batch = out.depth.shape[1], scratch[2]
-    count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch)
+    count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch,
+                         wants)
     shade_batch(batch, count, surface, lighting, shadows, out.want_components)
     plane = np.uint64(out.depth.size * 3)
     for c in range(count):
@@ -169,16 +176,16 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, sha
     tile = tile_bounds(k, raster.bins.tiles_x, height, width)
     ti0, ti1, tj0, tj1 = tile
     flat = _flat(out)
-    if out.blank and out.stale[k]:                  # a recycled colour: the last frame drew here
-        _clear_color(flat[0], tile, width)
+    # a recycled colour holds the last frame's pixels in its stale tiles: write the background there
+    wants = (out.blank and not out.stale[k], out.want_zndc, out.want_fragments, out.want_components)
     if raster.bins.start[k] == raster.bins.start[k + 1]:          # no triangle: the background only
-        _fill(out, flat, tile)
+        _fill(out, flat, tile, wants)
         return
     clear_tile(zbuf, tbuf)
     draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)
     for i in range(ti0, ti1 + 1):
         _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat,
-                   (zbuf, tbuf, batch))
+                   (zbuf, tbuf, batch), wants)
     _tile_image(out, flat, tile)
 
 

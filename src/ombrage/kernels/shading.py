@@ -457,20 +457,21 @@ def shade_batch(batch, count, surface, lighting, shadows, terms):
 
 
 @allocating
-def light_points(lo, hi, p, n, material_id, materials, lighting, shadows, out, column):
-    """Diffuse and specular light at points lo..hi-1: out[:, column:column + 6] = p_d * d (3),
-    p_s * s (3) (out (N, LIT_COLUMNS): the lit table itself, no copy).
+def light_points(lo, hi, rows, p, n, material_id, materials, lighting, shadows, out, column):
+    """Diffuse and specular light at points rows[lo..hi-1]: out[i, column:column + 6] = p_d * d
+    (3), p_s * s (3) for each such row i (out (N, LIT_COLUMNS): the lit table itself, no copy;
+    the other rows are not written).
 
-    p, n: (N, 3) float64 positions and unit normals (world); material_id (N,) int32;
-    materials (M, MATERIAL_COLUMNS); shadows: the Shadows bundle or None (V is then looked
-    up at the points themselves). Used per vertex (Gouraud) and per facet centre (flat), a
-    batch of points at a time."""
+    rows: int64 indices into p, n: (N, 3) float64 positions and unit normals (world);
+    material_id (N,) int32; materials (M, MATERIAL_COLUMNS); shadows: the Shadows bundle or
+    None (V is then looked up at the points themselves). Used per vertex (Gouraud) and per
+    facet centre (flat), a batch of points at a time."""
     size = 256
     batch = new_batch(size)
     for first in range(lo, hi, size):
         count = min(size, hi - first)
         for c in range(count):
-            i = first + c
+            i = rows[first + c]
             batch.material[c] = material_id[i]
             for r in range(3):
                 batch.p[r, c], batch.n[r, c] = p[i, r], n[i, r]
@@ -480,8 +481,11 @@ def light_points(lo, hi, p, n, material_id, materials, lighting, shadows, out, c
         _view_vectors(batch, count, lighting)
         _light_sums(batch, count, lighting, materials, shadows)
         for c in range(count):
+            i = rows[first + c]
             for r in range(6):
-                out[first + c, column + r] = batch.light[r, c]
+                out[i, column + r] = batch.light[r, c]
+
+
 @inline
 def _face_cross(p_world, a, b, c):
     """G = (B - A) x (C - A): the counter-clockwise normal of the face a, b, c, twice its

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels.bundles import Target
+from ..kernels.bundles import Raster, Target
 from ..kernels.render import render_tiles
 from .clipping import RasterInput
 from .parallel import parallel_for
@@ -21,7 +21,7 @@ from .raster import _buffer, prepare, tile_grid
 from .recycle import Recycled, lend, take
 from .shading import Shading
 
-__all__ = ["Wants", "render"]
+__all__ = ["Wants", "drawn", "render", "setup"]
 
 
 @dataclass(frozen=True)
@@ -34,14 +34,30 @@ class Wants:
     components: bool = False        # its lighting components (AOVs)
 
 
-def render(ri: RasterInput, look: Shading, settings, wants: Wants) -> Target:
-    """The opaque surfaces of a frame (the triangles not flagged ``ri.layered``) at
-    settings.width x settings.height."""
+def setup(ri: RasterInput, settings) -> Raster:
+    """The set-up and tile bins of a frame's opaque triangles (those not flagged
+    ``ri.layered``) at settings.width x settings.height: the calling thread's kept arrays,
+    valid until its next frame."""
+    select = ~ri.layered if ri.layered is not None and ri.layered.any() else None
+    return prepare(ri, settings.width, settings.height, settings.cull_backfaces, select, kept="opaque")
+
+
+def drawn(raster: Raster, ri: RasterInput) -> np.ndarray:
+    """(F,) bool: the scene faces with a triangle, or a clipped piece, that the set-up kept
+    (in front, facing the camera if culling, not degenerate, with a pixel centre in its
+    box): the only faces whose pixels the frame can show."""
+    box = raster.setup.bbox
+    kept = (box[:, 1] >= box[:, 0]) & (box[:, 3] >= box[:, 2])
+    faces = kept[:ri.n_faces].copy()
+    faces[ri.parent[kept[ri.n_faces:]]] = True
+    return faces
+
+
+def render(raster: Raster, look: Shading, settings, wants: Wants) -> Target:
+    """The opaque surfaces of a frame from their set-up (``setup``)."""
     width, height = settings.width, settings.height
     recycled = _recycled(width, height, settings, wants)
     target = _target(width, height, settings, wants, recycled)
-    select = ~ri.layered if ri.layered is not None and ri.layered.any() else None
-    raster = prepare(ri, width, height, settings.cull_backfaces, select, kept="opaque")
     parallel_for(render_tiles, len(raster.bins.start) - 1, raster, bool(settings.perspective_correct),
                  look.surface, look.lighting, look.textures, look.shadows, target)
     if recycled is not None:                    # the tiles drawn are those with a triangle

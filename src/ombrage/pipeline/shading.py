@@ -44,17 +44,20 @@ class Shading:
     shadows: Shadows | None = None  # None: no light casts shadows (kernels without shadow code)
 
 
-def prepare(geo: Geometry, lights, settings, view: View, layers: bool, shadows: Shadows | None = None) -> Shading:
+def prepare(geo: Geometry, lights, settings, view: View, layers: bool, shadows: Shadows | None = None,
+            drawn: np.ndarray | None = None) -> Shading:
     """The Shading record of a frame. lights: the scene's light objects; settings: its
     RenderSettings; layers: whether transparent layers will be composited (they are lit on
     both sides, so the flat and Gouraud tables then hold both); shadows: the frame's shadow
-    maps (pipeline/shadows.py), None if no light casts shadows."""
+    maps (pipeline/shadows.py), None if no light casts shadows; drawn (F,) bool: the only
+    faces the frame draws (opaque.drawn), whose facets or vertices alone flat and Gouraud
+    shading then light (the other rows of their tables are not written); None: all."""
     packed = pack_lights(lights)
     lighting = Lighting(lights=packed.table, ambient=packed.ambient,
                         shading=SHADING_MODELS[settings.shading], reflection=REFLECTION_MODELS[settings.reflection],
                         two_sided=bool(settings.two_sided), eye=view.eye, ortho=view.ortho, forward=view.forward)
     both_sides = settings.two_sided or layers
-    face_light, vertex_light = _lit_tables(geo, lighting, both_sides, shadows)
+    face_light, vertex_light = _lit_tables(geo, lighting, both_sides, shadows, drawn)
     back_of = face_sides(geo, view) if both_sides else np.zeros(1, np.uint8)
     materials = geo.materials if len(geo.materials) else np.zeros((1, MATERIAL_COLUMNS))   # the kernels index it
     surface = Surface(faces=unsigned(geo.faces), p_world=geo.p_world, n_world=geo.n_world,
@@ -63,29 +66,42 @@ def prepare(geo: Geometry, lights, settings, view: View, layers: bool, shadows: 
     return Shading(surface=surface, lighting=lighting, textures=_textures(geo), shadows=shadows)
 
 
-def _lit_tables(geo: Geometry, lighting: Lighting, both_sides: bool, shadows) -> tuple:
+def _lit_tables(geo: Geometry, lighting: Lighting, both_sides: bool, shadows, drawn) -> tuple:
     """(face_light, vertex_light) (N, LIT_COLUMNS): the light flat shading reads per face (at
     its centre, with its geometric normal) and Gouraud per vertex, p_d * d and p_s * s for
     the front and, if both_sides, the back; (1, LIT_COLUMNS) zeros for the one not read.
-    Shadows are looked up where the light is computed: at the facet's centre, the vertex."""
+    Shadows are looked up where the light is computed: at the facet's centre, the vertex.
+    drawn: as for ``prepare`` (a frame seldom draws more than half its faces: the others
+    face away or lie outside the view)."""
     face_light = vertex_light = np.zeros((1, LIT_COLUMNS))
     if lighting.shading == FLAT and len(geo.faces):
         centre, n = np.empty((len(geo.faces), 3)), np.empty((len(geo.faces), 3))
         parallel_for(k.face_frames, len(geo.faces), geo.p_world, geo.faces, centre, n, grain=20_000)
-        face_light = _lit_points(centre, n, geo.face_material, geo, lighting, both_sides, shadows)
+        rows = np.arange(len(geo.faces)) if drawn is None else np.flatnonzero(drawn)
+        face_light = _lit_points(centre, n, geo.face_material, rows, geo, lighting, both_sides, shadows)
     elif lighting.shading == GOURAUD and len(geo.p_world):
-        vertex_light = _lit_points(geo.p_world, geo.n_world, geo.vertex_material, geo, lighting, both_sides, shadows)
+        rows = np.arange(len(geo.p_world)) if drawn is None else np.flatnonzero(_corners(geo, drawn))
+        vertex_light = _lit_points(geo.p_world, geo.n_world, geo.vertex_material, rows, geo, lighting, both_sides,
+                                   shadows)
     return face_light, vertex_light
 
 
-def _lit_points(p, n, material_id, geo: Geometry, lighting: Lighting, both_sides: bool, shadows) -> np.ndarray:
-    """(N, LIT_COLUMNS) float64: p_d*d and p_s*s for normal n, then the same for -n if both_sides
-    (else zeros)."""
+def _corners(geo: Geometry, drawn: np.ndarray) -> np.ndarray:
+    """(V,) bool: the vertices of the faces drawn (F,) bool."""
+    used = np.zeros(len(geo.p_world), bool)
+    used[geo.faces[drawn].reshape(-1)] = True
+    return used
+
+
+def _lit_points(p, n, material_id, rows, geo: Geometry, lighting: Lighting, both_sides: bool, shadows) -> np.ndarray:
+    """(N, LIT_COLUMNS) float64: at rows (int64 indices), p_d*d and p_s*s for normal n, then the
+    same for -n if both_sides (else zeros); the other rows are not written."""
     out = np.empty((len(p), LIT_COLUMNS))
-    parallel_for(k.light_points, len(p), p, n, material_id, geo.materials, lighting, shadows, out, 0, grain=4_000)
+    parallel_for(k.light_points, len(rows), rows, p, n, material_id, geo.materials, lighting, shadows, out, 0,
+                 grain=4_000)
     if both_sides:
-        parallel_for(k.light_points, len(p), p, np.ascontiguousarray(-n), material_id, geo.materials, lighting,
-                     shadows, out, LIT_BACK, grain=4_000)
+        parallel_for(k.light_points, len(rows), rows, p, np.ascontiguousarray(-n), material_id, geo.materials,
+                     lighting, shadows, out, LIT_BACK, grain=4_000)
     else:
         out[:, LIT_BACK:] = 0.0
     return out
