@@ -10,8 +10,9 @@ import ombrage
 from ombrage.kernels import clipping as kclip
 from ombrage.kernels import raster as kr
 from ombrage.kernels.bundles import Bins, FragmentBuffers, Raster, ScreenVertices, TriangleSetup
+from ombrage.pipeline import raster as pipeline_raster
 from ombrage.pipeline.clipping import RasterInput, clip_faces, clip_planes
-from ombrage.pipeline.raster import rasterize
+from ombrage.pipeline.raster import bin_triangles, rasterize
 
 
 def screen_triangles(tris_xy, width, height):
@@ -153,7 +154,7 @@ def kernel_raster(ri: RasterInput, width, height, cull=False, perspective_correc
     kr.snap_vertices(0, len(ri.clip), ri.clip, width, height, screen)
     kr.setup_triangles(0, t, screen, ri.tris, ri.skip, width, height, cull, setup)
     tiles_x, tiles_y = -(-width // kr.TILE), -(-height // kr.TILE)
-    start, items = kr.bin_triangles(setup.bbox, tiles_x, tiles_y)
+    start, items = bin_triangles(setup.bbox, tiles_x, tiles_y)
     raster = Raster(triangles=ri.triangles(), setup=setup,
                     bins=Bins(start=start, items=items, tiles_x=tiles_x, order=np.arange(len(start) - 1)))
     out = FragmentBuffers(face=np.empty((height, width), np.int32), bary=np.empty((height, width, 3), np.float32),
@@ -271,3 +272,22 @@ def test_scratch_fragments_reuse_the_largest_frame_memory_and_plain_ones_are_fre
     assert np.array_equal(small.color, ombrage.render(scene, width=12, height=10).color)
     assert np.array_equal(first.color, again.color) and np.array_equal(first.depth, again.depth)
     assert np.array_equal(first.aovs["normal"], again.aovs["normal"]) and not np.array_equal(first.color, other.color)
+
+
+@pytest.mark.parametrize("chunks", [1, 2, 3, 16])
+def test_tile_lists_ascend_and_are_the_same_in_any_number_of_chunks(monkeypatch, chunks):
+    # the binning counts, then writes, chunk by chunk on the threads: each tile's list must
+    # still be every triangle whose box touches it, in increasing order
+    rng = np.random.default_rng(chunks)
+    tiles_x, tiles_y = 5, 3
+    lo = rng.integers(0, [tiles_y * kr.TILE, tiles_x * kr.TILE], (500, 2))
+    size = rng.integers(-3, 90, (500, 2))                   # some boxes empty (size < 0)
+    bbox = np.stack([lo[:, 0], np.minimum(lo[:, 0] + size[:, 0], tiles_y * kr.TILE - 1),
+                     lo[:, 1], np.minimum(lo[:, 1] + size[:, 1], tiles_x * kr.TILE - 1)], axis=1).astype(np.int32)
+    monkeypatch.setattr(pipeline_raster, "chunk_count", lambda n, grain=1: chunks)
+    start, items = bin_triangles(bbox, tiles_x, tiles_y)
+    for k in range(tiles_x * tiles_y):
+        ty, tx = divmod(k, tiles_x)
+        touch = ((bbox[:, 0] // kr.TILE <= ty) & (ty <= bbox[:, 1] // kr.TILE) & (bbox[:, 2] // kr.TILE <= tx)
+                 & (tx <= bbox[:, 3] // kr.TILE) & (bbox[:, 1] >= bbox[:, 0]) & (bbox[:, 3] >= bbox[:, 2]))
+        assert items[start[k]:start[k + 1]].tolist() == np.flatnonzero(touch).tolist()

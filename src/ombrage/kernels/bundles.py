@@ -186,7 +186,7 @@ class Target(NamedTuple):
     srgb: bool                  # the image is sRGB-encoded
     srgb_table: tuple           # kernels.encode.Srgb8
     background: np.ndarray      # (3,) float64
-    blank: bool                 # colour and image were made as zeros, which is the background
+    blank: bool                 # the colour was made as zeros, which is the background
                                 # (black): pixels with no surface need not be written
     stale: np.ndarray           # (tiles,) bool: tiles of a blank colour that hold an earlier
                                 # frame's pixels, cleared first (pipeline/recycle.py)

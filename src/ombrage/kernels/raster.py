@@ -116,32 +116,44 @@ def setup_triangles(t0, t1, screen, tris, skip, width, height, cull_back, setup)
         bbox[t, 3] = min(width - 1, (max(x0, x1, x2) - HALF) // SUBPIXEL)
 
 
-@allocating
-def bin_triangles(bbox, tiles_x, tiles_y):
-    """Lists, per TILE x TILE tile, the triangles whose bounding box touches it.
+@inline
+def _chunk(c, n_chunks, n):
+    """Chunk c of range(n) cut into n_chunks: its first and one-past-last index."""
+    return c * n // n_chunks, (c + 1) * n // n_chunks
 
-    Returns (start (tiles+1,) int64, items (N,) int32): tile k's triangles, in increasing
-    triangle order, are items[start[k]:start[k + 1]].
-    """
-    count = np.zeros(tiles_x * tiles_y + 1, dtype=np.int64)
-    for t in range(bbox.shape[0]):
-        if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
-            continue
-        for ty in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
-            for tx in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
-                count[ty * tiles_x + tx + 1] += 1
-    start = np.cumsum(count)
-    fill = start[:-1].copy()
-    items = np.empty(start[-1], dtype=np.int32)
-    for t in range(bbox.shape[0]):
-        if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
-            continue
-        for ty in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
-            for tx in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
-                k = ty * tiles_x + tx
-                items[fill[k]] = t
-                fill[k] += 1
-    return start, items
+
+@kernel
+def count_bins(c0, c1, bbox, tiles_x, counts):
+    """Binning, first pass, for chunks c0..c1-1 of the triangles (``_chunk``; counts (C,
+    tiles) int64, C chunks): counts[c, k] = how many of chunk c's triangles have a
+    bounding box that touches tile k."""
+    for c in range(c0, c1):
+        for k in range(counts.shape[1]):
+            counts[c, k] = 0
+        t0, t1 = _chunk(c, counts.shape[0], bbox.shape[0])
+        for t in range(t0, t1):
+            if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
+                continue
+            for ty in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
+                for tx in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
+                    counts[c, ty * tiles_x + tx] += 1
+
+
+@kernel
+def fill_bins(c0, c1, bbox, tiles_x, fill, items):
+    """Binning, second pass: chunk c's triangles written into items from fill[c, k] on, in
+    increasing order (fill (C, tiles) int64: where chunk c's first triangle in tile k
+    goes, after those of chunks 0..c-1: each tile's list then ascends)."""
+    for c in range(c0, c1):
+        t0, t1 = _chunk(c, fill.shape[0], bbox.shape[0])
+        for t in range(t0, t1):
+            if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
+                continue
+            for ty in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
+                for tx in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
+                    k = ty * tiles_x + tx
+                    items[fill[c, k]] = t
+                    fill[c, k] += 1
 
 
 @inline

@@ -94,7 +94,9 @@ def _fill(out, flat, tile, wants):
             for c in range(4):
                 base = np.uint64(c) * plane
                 components[base + U3 * p0:base + U3 * p1] = 0.0
-    if not out.blank:                               # a blank image holds the background's bytes
+        if out.blank and out.want_image:            # black: the bytes of every encoding are 0
+            image[U3 * p0:U3 * p1] = 0
+    if not out.blank:
         _tile_image(out, flat, tile)
 
 

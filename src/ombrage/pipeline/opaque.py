@@ -91,7 +91,8 @@ def _target(width: int, height: int, settings, wants: Wants, recycled: Recycled 
         return _buffer(kept, shape, dtype, limit=None) if kept else np.empty(shape, dtype)
 
     # a black background is what fresh zeroed memory already holds: the kernel then writes
-    # only the pixels a surface covers, and the pages of the others are never touched
+    # only the colour of the pixels a surface covers (the 8-bit image, a sixth of its size,
+    # is written everywhere: zeroing it is a serial memset)
     blank = not _background_bits(settings)
     fresh = np.zeros if blank else np.empty
     color = recycled.array if recycled is not None else fresh((height, width, 4), np.float32)
@@ -101,7 +102,7 @@ def _target(width: int, height: int, settings, wants: Wants, recycled: Recycled 
                   face=wanted(wants.fragments, (height, width), np.int32, "frame.face"),
                   bary=wanted(wants.fragments, (height, width, 3), np.float32, "frame.bary"),
                   components=wanted(wants.components, (4, height, width, 3), np.float32),
-                  image=fresh((height, width, 3), np.uint8) if wants.image else np.empty((1, 1, 1), np.uint8),
+                  image=wanted(wants.image, (height, width, 3), np.uint8),
                   want_zndc=wants.zndc, want_fragments=wants.fragments, want_components=wants.components,
                   want_image=wants.image, srgb=settings.encoding == "srgb", srgb_table=srgb8_table(),
                   background=np.asarray(settings.background, np.float64), blank=blank, stale=stale)

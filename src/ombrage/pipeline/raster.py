@@ -12,11 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.bundles import Bins, FragmentBuffers, Raster, ScreenVertices, TriangleSetup
-from ..kernels.raster import TILE, bin_triangles, rasterize_tiles, setup_triangles, snap_vertices
+from ..kernels.raster import TILE, count_bins, fill_bins, rasterize_tiles, setup_triangles, snap_vertices
 from .clipping import RasterInput
-from .parallel import dealt, parallel_for
+from .parallel import chunk_count, dealt, parallel_for
 
-__all__ = ["Fragments", "prepare", "rasterize", "tile_grid"]
+__all__ = ["Fragments", "bin_triangles", "prepare", "rasterize", "tile_grid"]
 
 
 @dataclass
@@ -72,6 +72,26 @@ def _buffer(name: str | None, shape: tuple, dtype, limit: int | None = KEPT_BYTE
     if buf is None or buf.size < size or buf.dtype != dtype:
         buf = store[name] = np.empty(size, dtype)
     return buf[:size].reshape(shape)
+
+
+BIN_GRAIN = 8_000               # triangles a binning chunk has at least
+
+
+def bin_triangles(bbox: np.ndarray, tiles_x: int, tiles_y: int) -> tuple:
+    """Lists, per TILE x TILE tile, the triangles whose bounding box bbox (T, 4) touches it:
+    (start (tiles+1,) int64, items (N,) int32), tile k's triangles, in increasing order,
+    being items[start[k]:start[k + 1]]. Two passes over chunks of the triangles, side by
+    side on the threads (count per chunk and tile, then write), so that the lists are the
+    same whatever the thread count."""
+    n_chunks = chunk_count(len(bbox), BIN_GRAIN)
+    counts = np.empty((n_chunks, tiles_x * tiles_y), np.int64)
+    parallel_for(count_bins, n_chunks, bbox, tiles_x, counts)
+    start = np.zeros(tiles_x * tiles_y + 1, np.int64)
+    np.cumsum(counts.sum(axis=0), out=start[1:])
+    fill = start[:-1] + np.cumsum(counts, axis=0) - counts     # after the earlier chunks' triangles
+    items = np.empty(start[-1], np.int32)
+    parallel_for(fill_bins, n_chunks, bbox, tiles_x, fill, items)
+    return start, items
 
 
 def tile_grid(width: int, height: int) -> tuple:

@@ -109,7 +109,7 @@ def gather(objects, view: View) -> Geometry:
                                     clip_from_world=view.clip_from_world, eye_forward=eye_forward)
         parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), transform, v0,
                      out, grain=20_000)
-        faces[f0:f0 + nf] = mesh.faces + v0
+        np.add(mesh.faces, v0, out=faces[f0:f0 + nf])
         face_material[f0:f0 + nf] = index
         vertex_material[v0:v0 + nv] = index
         if mesh.uvs is not None:
