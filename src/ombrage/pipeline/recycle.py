@@ -12,6 +12,13 @@ read-only to its user (one with an 8-bit image written beside it, Frame.image8) 
 buffer: the user's array views a ``_Lease`` that exposes the memory read-only, and numpy
 refuses to make such an array, or any view of it, writable. When the last view is gone,
 the lease is, and its buffer comes back here with the tiles it wrote.
+
+A freed colour also did glibc a service: freeing a large block it had mapped raises its
+threshold for mapping blocks to that size, and its threshold for giving the top of the
+heap back to the kernel to twice that. Without it, the frame's other arrays (its depth,
+its 8-bit image, the vertex stage's) went back to the kernel at the end of each frame and
+were page-faulted in again in the next (perf: 5 % of a bunny frame in clearing pages).
+So the first fresh buffer frees a block of the same size once (``_raise_thresholds``).
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ import numpy as np
 __all__ = ["Recycled", "lend", "take"]
 
 KEPT = 2                    # buffers kept: a loop of frames needs one, two such loops two
+LARGEST_THRESHOLD = (32 << 20) - (8 << 10)      # under glibc's cap on its mapping threshold (32 MiB)
 
 
 class Recycled:
@@ -54,7 +62,23 @@ def take(shape: tuple, tiles: int) -> Recycled:
         kept = None
     if kept is not None and kept.array.shape == shape and len(kept.stale) == tiles:
         return kept
-    return Recycled(np.zeros(shape, np.float32), np.zeros(tiles, bool))
+    fresh = Recycled(np.zeros(shape, np.float32), np.zeros(tiles, bool))
+    _raise_thresholds(fresh.array.nbytes)
+    return fresh
+
+
+_raised = [0]                           # the largest block freed by _raise_thresholds
+
+
+def _raise_thresholds(size: int) -> None:
+    """Frees a fresh block of ``size`` bytes (at most LARGEST_THRESHOLD; never touched, so
+    never paged in), as a freed frame's colour did: glibc then keeps blocks up to that
+    size in its heap and the heap's top between frames (see above; elsewhere, nothing)."""
+    size = min(size, LARGEST_THRESHOLD)
+    if size > _raised[0]:
+        _raised[0] = size
+        block = np.empty(size, np.uint8)
+        del block
 
 
 def lend(buffer: Recycled, written: np.ndarray) -> np.ndarray:
