@@ -122,6 +122,15 @@ def _chunk(c, n_chunks, n):
     return c * n // n_chunks, (c + 1) * n // n_chunks
 
 
+@inline
+def _box_tiles(bbox, t):
+    """The tiles triangle t's bounding box touches: rows ty0..ty1, columns tx0..tx1 of
+    tiles (none if the box is empty)."""
+    if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
+        return 0, -1, 0, -1
+    return bbox[t, 0] // TILE, bbox[t, 1] // TILE, bbox[t, 2] // TILE, bbox[t, 3] // TILE
+
+
 @kernel
 def count_bins(c0, c1, bbox, tiles_x, counts):
     """Binning, first pass, for chunks c0..c1-1 of the triangles (``_chunk``; counts (C,
@@ -132,10 +141,9 @@ def count_bins(c0, c1, bbox, tiles_x, counts):
             counts[c, k] = 0
         t0, t1 = _chunk(c, counts.shape[0], bbox.shape[0])
         for t in range(t0, t1):
-            if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
-                continue
-            for ty in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
-                for tx in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
+            ty0, ty1, tx0, tx1 = _box_tiles(bbox, t)
+            for ty in range(ty0, ty1 + 1):
+                for tx in range(tx0, tx1 + 1):
                     counts[c, ty * tiles_x + tx] += 1
 
 
@@ -147,10 +155,9 @@ def fill_bins(c0, c1, bbox, tiles_x, fill, items):
     for c in range(c0, c1):
         t0, t1 = _chunk(c, fill.shape[0], bbox.shape[0])
         for t in range(t0, t1):
-            if bbox[t, 1] < bbox[t, 0] or bbox[t, 3] < bbox[t, 2]:
-                continue
-            for ty in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
-                for tx in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
+            ty0, ty1, tx0, tx1 = _box_tiles(bbox, t)
+            for ty in range(ty0, ty1 + 1):
+                for tx in range(tx0, tx1 + 1):
                     k = ty * tiles_x + tx
                     items[fill[c, k]] = t
                     fill[c, k] += 1
