@@ -12,7 +12,7 @@ from ombrage.kernels import raster as kr
 from ombrage.kernels.bundles import Bins, FragmentBuffers, Raster, ScreenVertices, TriangleSetup
 from ombrage.pipeline import raster as pipeline_raster
 from ombrage.pipeline.clipping import RasterInput, clip_faces, clip_planes
-from ombrage.pipeline.raster import bin_triangles, rasterize
+from ombrage.pipeline.raster import bin_triangles, rasterize, tile_grid
 
 
 def screen_triangles(tris_xy, width, height):
@@ -153,7 +153,7 @@ def kernel_raster(ri: RasterInput, width, height, cull=False, perspective_correc
     screen = ScreenVertices(xy=np.empty((len(ri.clip), 2), np.int64), z=np.empty(len(ri.clip)))
     kr.snap_vertices(0, len(ri.clip), ri.clip, width, height, screen)
     kr.setup_triangles(0, t, screen, ri.tris, ri.skip, width, height, cull, setup)
-    tiles_x, tiles_y = -(-width // kr.TILE), -(-height // kr.TILE)
+    tiles_x, tiles_y = tile_grid(width, height)
     start, items = bin_triangles(setup.bbox, tiles_x, tiles_y)
     raster = Raster(triangles=ri.triangles(), setup=setup,
                     bins=Bins(start=start, items=items, tiles_x=tiles_x, order=np.arange(len(start) - 1)))

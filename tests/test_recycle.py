@@ -2,6 +2,7 @@
 that is gone is the frame drawn into fresh memory, and a buffer comes back only when no
 view of it is left, and nobody can have written to it."""
 
+import dataclasses
 import gc
 
 import numpy as np
@@ -40,8 +41,7 @@ def test_frames_in_recycled_buffers_are_the_frames_in_fresh_ones(monkeypatch):
         gc.collect()
     assert len(addresses) < len(PATH)                   # buffers were taken back and drawn into again
 
-    monkeypatch.setattr(opaque, "take", lambda shape, tiles: recycle.Recycled(np.zeros(shape, np.float32),
-                                                                            np.zeros(tiles, bool)))
+    monkeypatch.setattr(opaque, "take", recycle._fresh)       # fresh memory every frame
     for (x, r), (color, image, depth) in zip(PATH, recycled):
         fresh = ombrage.render(_scene(x, r))
         assert np.array_equal(fresh.color, color)
@@ -88,3 +88,19 @@ def test_a_frame_over_another_background_is_not_drawn_into_a_recycled_buffer(bac
     assert type(frame.color.base) is not recycle._Lease
     empty = frame.color[..., 3] == 0
     assert np.array_equal(frame.color[empty][:, :3], np.broadcast_to(np.float32(background), (empty.sum(), 3)))
+
+
+def test_frames_of_two_sizes_in_turn_each_find_their_buffer(monkeypatch):
+    # a view and its thumbnail rendered in turn: after the first of each, every frame must
+    # be drawn into a buffer handed back, none into a fresh one
+    small = dataclasses.replace(_scene(0.0, 0.6), render=ombrage.RenderSettings(width=80, height=60))
+    for scene in (_scene(0.0, 0.6), small):
+        ombrage.render(scene)
+    gc.collect()
+    fresh, make = [], recycle._fresh
+    monkeypatch.setattr(recycle, "_fresh", lambda shape, tiles: fresh.append(shape) or make(shape, tiles))
+    for _ in range(3):
+        for scene in (_scene(0.0, 0.6), small):
+            ombrage.render(scene)
+            gc.collect()
+    assert fresh == []

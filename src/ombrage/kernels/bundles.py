@@ -69,7 +69,7 @@ class TriangleSetup(NamedTuple):
 
 
 class Bins(NamedTuple):
-    """The triangles each TILE x TILE tile must draw (raster.bin_triangles)."""
+    """The triangles each TILE x TILE tile must draw (pipeline/raster.bin_triangles)."""
 
     start: np.ndarray           # (tiles + 1,) int64: tile k's triangles are items[start[k]:start[k + 1]]
     items: np.ndarray           # (N,) int32 triangle ids, in increasing order within a tile

@@ -55,13 +55,22 @@ _free: deque = deque(maxlen=KEPT)       # Recycled; append and pop are atomic (t
 
 def take(shape: tuple, tiles: int) -> Recycled:
     """A zeroed-where-not-stale colour buffer of ``shape`` for a frame of ``tiles`` tiles:
-    the last one handed back if it has that shape, else a fresh one (all zero)."""
-    try:
-        kept = _free.pop()
-    except IndexError:
-        kept = None
-    if kept is not None and kept.array.shape == shape and len(kept.stale) == tiles:
-        return kept
+    one handed back with that shape (the latest first; the others are put back, so that
+    frames of two sizes in turn, a view and its thumbnails, each find theirs), else a
+    fresh one (all zero)."""
+    for _ in range(KEPT):
+        try:
+            kept = _free.pop()
+        except IndexError:
+            break
+        if kept.array.shape == shape and len(kept.stale) == tiles:
+            return kept
+        _free.appendleft(kept)
+    return _fresh(shape, tiles)
+
+
+def _fresh(shape: tuple, tiles: int) -> Recycled:
+    """A new colour buffer, all zero (no stale tile)."""
     fresh = Recycled(np.zeros(shape, np.float32), np.zeros(tiles, bool))
     _raise_thresholds(fresh.array.nbytes)
     return fresh
