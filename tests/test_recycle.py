@@ -1,6 +1,6 @@
-"""Recycled colour buffers (pipeline/recycle.py): a frame drawn into the buffer of a frame
-that is gone is the frame drawn into fresh memory, and a buffer comes back only when no
-view of it is left, and nobody can have written to it."""
+"""Recycled output buffers (pipeline/recycle.py): a frame drawn into the colour, depth and
+8-bit image of a frame that is gone is the frame drawn into fresh memory, and buffers come
+back only when no view of any of them is left, and nobody can have written to them."""
 
 import dataclasses
 import gc
@@ -49,10 +49,11 @@ def test_frames_in_recycled_buffers_are_the_frames_in_fresh_ones(monkeypatch):
         assert np.array_equal(fresh.depth, depth)
 
 
-def test_a_buffer_comes_back_only_when_no_view_of_it_is_left():
+@pytest.mark.parametrize("kept", ["color", "depth", "image8"])
+def test_buffers_come_back_only_when_no_view_of_any_is_left(kept):
     frame = ombrage.render(_scene(0.0, 0.6))
-    assert frame.image8 is not None                     # the case that lends its buffer
-    held = frame.color[40:100, 50:150]
+    assert frame.image8 is not None                     # the case that lends its buffers
+    held = getattr(frame, kept)[40:100, 50:150]
     before, address = held.copy(), _address(frame.color)
     del frame
     gc.collect()
@@ -66,16 +67,17 @@ def test_a_buffer_comes_back_only_when_no_view_of_it_is_left():
     assert any(_address(ombrage.render(_scene(0.0, 0.3)).color) == address for _ in range(2))
 
 
-def test_a_lent_colour_cannot_be_made_writable():
-    frame = ombrage.render(_scene(0.0, 0.6))
-    for array in (frame.color, frame.color[1:, ::2], frame.color.view(), frame.color.reshape(-1)):
+@pytest.mark.parametrize("name", ["color", "depth", "image8"])
+def test_lent_buffers_cannot_be_made_writable(name):
+    a = getattr(ombrage.render(_scene(0.0, 0.6)), name)
+    for array in (a, a[1:, ::2], a.view(), a.reshape(-1)):
         with pytest.raises(ValueError):
             array.flags.writeable = True
         with pytest.raises(ValueError):
-            array[0] = 1.0
+            array[0] = 1
     # np.copy and arithmetic give arrays of their own, which may be written
-    mine = frame.color.copy()
-    mine[0] = 1.0
+    mine = a.copy()
+    mine[0] = 1
 
 
 @pytest.mark.parametrize("background", [(0.25, 0.5, 0.75), (0.0, 0.0, 1e-30)])

@@ -32,7 +32,8 @@ class Frame:
 
     def __post_init__(self) -> None:
         if self.image8 is not None:       # written with the colour: keep the two the same
-            self.color.flags.writeable = False
+            for array in (self.color, self.depth, self.image8):   # (and the renderer may recycle them)
+                array.flags.writeable = False
             self._image8_of = self.color
 
     def _own_image8(self, encoding: str | None, alpha: bool) -> bool:

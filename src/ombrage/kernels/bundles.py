@@ -190,6 +190,8 @@ class Target(NamedTuple):
                                 # (black): pixels with no surface need not be written
     stale: np.ndarray           # (tiles,) bool: tiles of a blank colour that hold an earlier
                                 # frame's pixels, cleared first (pipeline/recycle.py)
+    settled: bool               # the depth holds +inf and the image zero bytes outside the
+                                # stale tiles (recycled buffers): an empty tile there is done
 
 
 class Layers(NamedTuple):

@@ -69,9 +69,10 @@ def _put_shaded(flat, p, batch, c, depth_value, plane, want_components):
 
 
 @helper
-def _fill(out, flat, tile, wants):
+def _fill(out, flat, tile, wants, settled):
     """The background in every pixel of the tile (one with no triangle), a row at a time
-    (slices the compiler turns into stores of whole vectors); wants as for ``_put_empty``."""
+    (slices the compiler turns into stores of whole vectors); wants as for ``_put_empty``;
+    settled: the depth and the image hold it already (recycled buffers, pipeline/recycle.py)."""
     color, depth, zndc, face, bary, image, components = flat
     blank, want_zndc, want_fragments, want_components = wants
     ti0, ti1, tj0, tj1 = tile
@@ -81,7 +82,8 @@ def _fill(out, flat, tile, wants):
     plane = np.uint64(out.depth.size * 3)
     for i in range(ti0, ti1 + 1):
         p0, p1 = frame_offset(i, tj0, width), frame_offset(i, tj1, width) + U1
-        depth[p0:p1] = np.inf
+        if not settled:
+            depth[p0:p1] = np.inf
         if not blank:
             for p in range(p0, p1):
                 color[U4 * p], color[U4 * p + U1], color[U4 * p + U2], color[U4 * p + U3] = background
@@ -94,7 +96,7 @@ def _fill(out, flat, tile, wants):
             for c in range(4):
                 base = np.uint64(c) * plane
                 components[base + U3 * p0:base + U3 * p1] = 0.0
-        if out.blank and out.want_image:            # black: the bytes of every encoding are 0
+        if out.blank and out.want_image and not settled:        # black: the bytes of every encoding are 0
             image[U3 * p0:U3 * p1] = 0
     if not out.blank:
         _tile_image(out, flat, tile)
@@ -178,10 +180,10 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, sha
     tile = tile_bounds(k, raster.bins.tiles_x, height, width)
     ti0, ti1, tj0, tj1 = tile
     flat = _flat(out)
-    # a recycled colour holds the last frame's pixels in its stale tiles: write the background there
+    # recycled buffers hold the last frame's pixels in their stale tiles: write the background there
     wants = (out.blank and not out.stale[k], out.want_zndc, out.want_fragments, out.want_components)
     if raster.bins.start[k] == raster.bins.start[k + 1]:          # no triangle: the background only
-        _fill(out, flat, tile, wants)
+        _fill(out, flat, tile, wants, out.settled and not out.stale[k])
         return
     clear_tile(zbuf, tbuf)
     draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)

@@ -521,3 +521,13 @@ def face_frames(lo, hi, p_world, faces, centre, normal):
             centre[f, r] = (p_world[a, r] + p_world[b, r] + p_world[c, r]) / 3.0
         gx, gy, gz = _face_cross(p_world, a, b, c)
         normal[f, 0], normal[f, 1], normal[f, 2] = _unit(gx, gy, gz)
+
+
+@kernel
+def mark_corners(lo, hi, faces, drawn, used):
+    """used[v] = True for each corner v of the faces f in lo..hi-1 with drawn[f] (the
+    vertices Gouraud shading lights); the other entries are left as they are. Serial: two
+    threads could write the same vertex."""
+    for f in range(lo, hi):
+        if drawn[f]:
+            used[faces[f, 0]] = used[faces[f, 1]] = used[faces[f, 2]] = True

@@ -61,17 +61,18 @@ def render(raster: Raster, look: Shading, settings, wants: Wants) -> Target:
     parallel_for(render_tiles, len(raster.bins.start) - 1, raster, bool(settings.perspective_correct),
                  look.surface, look.lighting, look.textures, look.shadows, target)
     if recycled is not None:                    # the tiles drawn are those with a triangle
-        target = target._replace(color=lend(recycled, np.diff(raster.bins.start) > 0))
+        lent = lend(recycled, np.diff(raster.bins.start) > 0)
+        target = target._replace(color=lent.color, depth=lent.depth, image=lent.image)
     return target
 
 
 def _recycled(width: int, height: int, settings, wants: Wants) -> Recycled | None:
-    """A recycled colour buffer (pipeline/recycle.py) for a frame whose colour nothing
-    writes after this stage and its user only reads (one with its 8-bit image: no layers),
-    on a black background; None otherwise."""
+    """Recycled colour, depth and 8-bit image buffers (pipeline/recycle.py) for a frame
+    whose arrays nothing writes after this stage and its user only reads (one with its
+    8-bit image: no layers), on a black background; None otherwise."""
     if not wants.image or _background_bits(settings):
         return None
-    return take((height, width, 4), int(np.prod(tile_grid(width, height))))
+    return take((height, width), int(np.prod(tile_grid(width, height))))
 
 
 def _background_bits(settings) -> bool:
@@ -81,8 +82,8 @@ def _background_bits(settings) -> bool:
 
 def _target(width: int, height: int, settings, wants: Wants, recycled: Recycled | None = None) -> Target:
     """The frame's output arrays: fresh ones for what the Frame keeps (or the recycled
-    colour), the thread's kept ones for the z-buffer and the fragments (used within the
-    frame only); stand-ins elsewhere."""
+    colour, depth and image), the thread's kept ones for the z-buffer and the fragments
+    (used within the frame only); stand-ins elsewhere."""
     from ..io.images import srgb8_table
 
     def wanted(on, shape, dtype, kept=None):
@@ -95,14 +96,20 @@ def _target(width: int, height: int, settings, wants: Wants, recycled: Recycled 
     # is written everywhere: zeroing it is a serial memset)
     blank = not _background_bits(settings)
     fresh = np.zeros if blank else np.empty
-    color = recycled.array if recycled is not None else fresh((height, width, 4), np.float32)
-    stale = recycled.stale if recycled is not None else np.zeros(int(np.prod(tile_grid(width, height))), bool)
-    return Target(color=color, depth=np.empty((height, width), np.float32),
+    if recycled is not None:
+        color, depth, image = recycled.color, recycled.depth, recycled.image
+        stale, settled = recycled.stale, recycled.settled
+    else:
+        color, depth = fresh((height, width, 4), np.float32), np.empty((height, width), np.float32)
+        image = wanted(wants.image, (height, width, 3), np.uint8)
+        stale, settled = np.zeros(int(np.prod(tile_grid(width, height))), bool), False
+    return Target(color=color, depth=depth,
                   zndc=wanted(wants.zndc, (height, width), np.float32, "frame.zndc"),
                   face=wanted(wants.fragments, (height, width), np.int32, "frame.face"),
                   bary=wanted(wants.fragments, (height, width, 3), np.float32, "frame.bary"),
                   components=wanted(wants.components, (4, height, width, 3), np.float32),
-                  image=wanted(wants.image, (height, width, 3), np.uint8),
+                  image=image,
                   want_zndc=wants.zndc, want_fragments=wants.fragments, want_components=wants.components,
                   want_image=wants.image, srgb=settings.encoding == "srgb", srgb_table=srgb8_table(),
-                  background=np.asarray(settings.background, np.float64), blank=blank, stale=stale)
+                  background=np.asarray(settings.background, np.float64), blank=blank, stale=stale,
+                  settled=settled)

@@ -1,24 +1,28 @@
-"""The colour buffers of frames that are gone, taken back for the next frame of their size.
+"""The output buffers of frames that are gone, taken back for the next frame of their size.
 
 A 1920x1080 frame's colour is 33 MB. Made with ``np.zeros`` in a loop of frames, glibc
 serves it from the memory the last frame freed, and ``calloc`` clears all of it with a
 serial ``memset``: 3-4 ms per frame, about a sixth of a 2-thread frame
-(docs/performance.md). A buffer taken back instead knows which of its tiles the last frame
-wrote (those with a triangle); the tile kernel clears those, in parallel and while the tile
-is in the cache, and leaves the others, still zero, alone.
+(docs/performance.md). Its depth (8 MB) and its 8-bit image (6 MB) were then written in
+every pixel, most of them empty: +inf and zero bytes, another 2.8 ms of a 2-thread frame.
+A set of buffers taken back instead knows which of its tiles the last frame drew (those
+with a triangle): the tile kernel writes those, in parallel and while the tile is in the
+cache, and leaves the others alone, their colour and image still zero and their depth
+still +inf.
 
-That is exact only if nothing else wrote to the buffer, so only a frame whose colour is
-read-only to its user (one with an 8-bit image written beside it, Frame.image8) lends its
-buffer: the user's array views a ``_Lease`` that exposes the memory read-only, and numpy
-refuses to make such an array, or any view of it, writable. When the last view is gone,
-the lease is, and its buffer comes back here with the tiles it wrote.
+That is exact only if nothing else wrote to the buffers, so only a frame whose arrays are
+read-only to its user (one with an 8-bit image written beside its colour, Frame.image8)
+lends them: the user's arrays view a ``_Lease`` that exposes the memory read-only, and
+numpy refuses to make such an array, or any view of it, writable. When the last view of
+any of the three is gone, the lease is, and the buffers come back here with the tiles
+drawn.
 
 A freed colour also did glibc a service: freeing a large block it had mapped raises its
 threshold for mapping blocks to that size, and its threshold for giving the top of the
-heap back to the kernel to twice that. Without it, the frame's other arrays (its depth,
-its 8-bit image, the vertex stage's) went back to the kernel at the end of each frame and
-were page-faulted in again in the next (perf: 5 % of a bunny frame in clearing pages).
-So the first fresh buffer frees a block of the same size once (``_raise_thresholds``).
+heap back to the kernel to twice that. Without it, the frame's other arrays (the vertex
+stage's, the set-up's) went back to the kernel at the end of each frame and were
+page-faulted in again in the next (perf: 5 % of a bunny frame in clearing pages). So the
+first fresh set of buffers frees a block of the colour's size once (``_raise_thresholds``).
 """
 
 from __future__ import annotations
@@ -35,13 +39,24 @@ LARGEST_THRESHOLD = (32 << 20) - (8 << 10)      # under glibc's cap on its mappi
 
 
 class Recycled:
-    """A colour buffer for a frame: ``array`` (H, W, 4) float32, writable, and ``stale``
-    (tiles,) bool, the tiles that hold an earlier frame's pixels (zero elsewhere)."""
+    """A frame's output buffers, writable, views of one block of memory: ``color`` (H, W, 4)
+    float32, ``depth`` (H, W) float32, ``image`` (H, W, 3) uint8; ``stale`` (tiles,) bool,
+    the tiles that hold an earlier frame's pixels; ``settled``: whether the depth holds +inf
+    and the image zero bytes outside them (the colour is zero there in any case)."""
 
-    __slots__ = ("array", "stale")
+    __slots__ = ("block", "color", "depth", "image", "stale", "settled")
 
-    def __init__(self, array: np.ndarray, stale: np.ndarray):
-        self.array, self.stale = array, stale
+    def __init__(self, block: np.ndarray, shape: tuple, stale: np.ndarray, settled: bool):
+        height, width = shape
+        self.block, self.stale, self.settled = block, stale, settled
+        n_color, n_depth = height * width * 16, height * width * 4
+        self.color = block[:n_color].view(np.float32).reshape(height, width, 4)
+        self.depth = block[n_color:n_color + n_depth].view(np.float32).reshape(height, width)
+        self.image = block[n_color + n_depth:].reshape(height, width, 3)
+
+    @property
+    def shape(self) -> tuple:
+        return self.depth.shape
 
 
 class _Lease:
@@ -54,8 +69,8 @@ _free: deque = deque(maxlen=KEPT)       # Recycled; append and pop are atomic (t
 
 
 def take(shape: tuple, tiles: int) -> Recycled:
-    """A zeroed-where-not-stale colour buffer of ``shape`` for a frame of ``tiles`` tiles:
-    one handed back with that shape (the latest first; the others are put back, so that
+    """Buffers for a frame of ``shape`` (H, W) and ``tiles`` tiles, zero where not stale:
+    a set handed back with that shape (the latest first; the others are put back, so that
     frames of two sizes in turn, a view and its thumbnails, each find theirs), else a
     fresh one (all zero)."""
     for _ in range(KEPT):
@@ -63,16 +78,17 @@ def take(shape: tuple, tiles: int) -> Recycled:
             kept = _free.pop()
         except IndexError:
             break
-        if kept.array.shape == shape and len(kept.stale) == tiles:
+        if kept.shape == shape and len(kept.stale) == tiles:
             return kept
         _free.appendleft(kept)
     return _fresh(shape, tiles)
 
 
 def _fresh(shape: tuple, tiles: int) -> Recycled:
-    """A new colour buffer, all zero (no stale tile)."""
-    fresh = Recycled(np.zeros(shape, np.float32), np.zeros(tiles, bool))
-    _raise_thresholds(fresh.array.nbytes)
+    """New buffers, all zero (no stale tile; the depth not yet +inf: not settled)."""
+    height, width = shape
+    fresh = Recycled(np.zeros(height * width * 23, np.uint8), shape, np.zeros(tiles, bool), False)
+    _raise_thresholds(fresh.color.nbytes)
     return fresh
 
 
@@ -90,13 +106,13 @@ def _raise_thresholds(size: int) -> None:
         del block
 
 
-def lend(buffer: Recycled, written: np.ndarray) -> np.ndarray:
-    """The frame's colour: a read-only view of ``buffer.array``, which comes back to
-    ``take`` with ``written`` (tiles,) bool as its stale tiles once no view of it is left."""
+def lend(buffers: Recycled, written: np.ndarray) -> Recycled:
+    """The frame's buffers as read-only views, which come back to ``take`` (settled, with
+    ``written`` (tiles,) bool as their stale tiles) once no view of any of them is left."""
     lease = _Lease()
-    interface = dict(buffer.array.__array_interface__)
+    interface = dict(buffers.block.__array_interface__)
     interface["data"] = (interface["data"][0], True)
     lease.__array_interface__ = interface
-    view = np.asarray(lease)
-    weakref.finalize(lease, _free.append, Recycled(buffer.array, written)).atexit = False
-    return view
+    lent = Recycled(np.asarray(lease), buffers.shape, written, True)
+    weakref.finalize(lease, _free.append, Recycled(buffers.block, buffers.shape, written, True)).atexit = False
+    return lent

@@ -89,7 +89,7 @@ def _lit_tables(geo: Geometry, lighting: Lighting, both_sides: bool, shadows, dr
 def _corners(geo: Geometry, drawn: np.ndarray) -> np.ndarray:
     """(V,) bool: the vertices of the faces drawn (F,) bool."""
     used = np.zeros(len(geo.p_world), bool)
-    used[geo.faces[drawn].reshape(-1)] = True
+    k.mark_corners(0, len(geo.faces), geo.faces, drawn, used)     # 0.1 ms; numpy's gather and scatter took 1.1
     return used
 
 
