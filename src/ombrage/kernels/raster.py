@@ -67,11 +67,23 @@ def snap_vertices(lo, hi, clip, width, height, screen):
 
 
 @inline
-def _edge(edges, bias, t, k, ax, ay, bx, by, sign):
-    """Edge k of triangle t, from a to b: a*X + b*Y + c, oriented so the inside is > 0."""
-    ea, eb, ec = (ay - by) * sign, (bx - ax) * sign, (ax * by - bx * ay) * sign
-    edges[t, k, 0], edges[t, k, 1], edges[t, k, 2] = ea, eb, ec
-    bias[t, k] = 0 if is_top_left(ea, eb) else -1
+def _edge(ax, ay, bx, by, sign):
+    """The edge from a to b: (a, b, c) of a*X + b*Y + c, oriented so the inside is > 0."""
+    return (ay - by) * sign, (bx - ax) * sign, (ax * by - bx * ay) * sign
+
+
+@inline
+def _put_edge(setup, u, k, e):
+    """Edge k of triangle u (unsigned) is e = (a, b, c), with its fill-rule bias."""
+    setup.edges[u, k, 0], setup.edges[u, k, 1], setup.edges[u, k, 2] = e
+    setup.bias[u, k] = 0 if is_top_left(e[0], e[1]) else -1
+
+
+@inline
+def _plane(e0, e1, e2, c, z0, z1, z2, inv_area):
+    """Coefficient c (0: X, 1: Y, 2: the constant) of the depth plane through the corners'
+    z (z0 opposite edge e0, ...): as sum(edge_k[c] * z_k) / twice the area."""
+    return (0.0 + e0[c] * z0 + e1[c] * z1 + e2[c] * z2) * inv_area
 
 
 @kernel
@@ -81,39 +93,39 @@ def setup_triangles(t0, t1, screen, tris, skip, width, height, cull_back, setup)
     screen: ScreenVertices (``snap_vertices``); tris: (T, 3) int32 vertex indices; skip:
     (T,) bool. Writes the arrays of
     ``setup`` (a TriangleSetup; see bundles.Raster for what each holds). A skipped, culled
-    or degenerate triangle gets an empty bounding box and inv_area2 = 0.
+    or degenerate triangle gets an empty bounding box and inv_area2 = 0. Computed in
+    registers and stored once, at unsigned indices (docs/performance.md).
     """
-    edges, bias, zplane, bbox = setup.edges, setup.bias, setup.zplane, setup.bbox
+    zplane, bbox = setup.zplane, setup.bbox
     xy, zv = screen.xy, screen.z
     for t in range(t0, t1):
-        bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = 0, -1, 0, -1
-        setup.inv_area2[t] = 0.0
-        if skip[t]:
+        u = np.uint64(t)
+        bbox[u, 0], bbox[u, 1], bbox[u, 2], bbox[u, 3] = 0, -1, 0, -1
+        setup.inv_area2[u] = 0.0
+        if skip[u]:
             continue
-        v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
+        v0, v1, v2 = np.uint64(tris[u, 0]), np.uint64(tris[u, 1]), np.uint64(tris[u, 2])
         x0, y0, x1, y1, x2, y2 = xy[v0, 0], xy[v0, 1], xy[v1, 0], xy[v1, 1], xy[v2, 0], xy[v2, 1]
         area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
         # y points down on screen: counter-clockwise in NDC (a front face) has area < 0 here
         if area == 0 or (cull_back and area > 0):
             continue
         sign = 1 if area > 0 else -1
-        _edge(edges, bias, t, 0, x1, y1, x2, y2, sign)
-        _edge(edges, bias, t, 1, x2, y2, x0, y0, sign)
-        _edge(edges, bias, t, 2, x0, y0, x1, y1, sign)
+        e0, e1, e2 = _edge(x1, y1, x2, y2, sign), _edge(x2, y2, x0, y0, sign), _edge(x0, y0, x1, y1, sign)
+        _put_edge(setup, u, 0, e0)
+        _put_edge(setup, u, 1, e1)
+        _put_edge(setup, u, 2, e2)
         inv_area = 1.0 / (area * sign)
-        setup.inv_area2[t] = inv_area
-        za, zb, zc = 0.0, 0.0, 0.0
-        for k in range(3):
-            z = zv[tris[t, k]]
-            za += edges[t, k, 0] * z
-            zb += edges[t, k, 1] * z
-            zc += edges[t, k, 2] * z
-        zplane[t, 0], zplane[t, 1], zplane[t, 2] = za * inv_area, zb * inv_area, zc * inv_area
+        setup.inv_area2[u] = inv_area
+        z0, z1, z2 = zv[v0], zv[v1], zv[v2]
+        zplane[u, 0] = _plane(e0, e1, e2, 0, z0, z1, z2, inv_area)
+        zplane[u, 1] = _plane(e0, e1, e2, 1, z0, z1, z2, inv_area)
+        zplane[u, 2] = _plane(e0, e1, e2, 2, z0, z1, z2, inv_area)
         # the pixels whose centre 256*j + 128 lies within [min, max]
-        bbox[t, 0] = max(0, -((HALF - min(y0, y1, y2)) // SUBPIXEL))
-        bbox[t, 1] = min(height - 1, (max(y0, y1, y2) - HALF) // SUBPIXEL)
-        bbox[t, 2] = max(0, -((HALF - min(x0, x1, x2)) // SUBPIXEL))
-        bbox[t, 3] = min(width - 1, (max(x0, x1, x2) - HALF) // SUBPIXEL)
+        bbox[u, 0] = max(0, -((HALF - min(y0, y1, y2)) // SUBPIXEL))
+        bbox[u, 1] = min(height - 1, (max(y0, y1, y2) - HALF) // SUBPIXEL)
+        bbox[u, 2] = max(0, -((HALF - min(x0, x1, x2)) // SUBPIXEL))
+        bbox[u, 3] = min(width - 1, (max(x0, x1, x2) - HALF) // SUBPIXEL)
 
 
 @inline
