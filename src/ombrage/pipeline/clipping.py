@@ -52,8 +52,10 @@ def clip(geo, view) -> RasterInput:
     """The clipping stage of a frame: the Geometry's faces against the View's planes, each
     triangle flagged ``layered`` if its material is drawn as layers (transparent or halo)."""
     ri = clip_faces(geo.clip, geo.view_depth, geo.faces, clip_planes(view.width, view.height))
-    layered = geo.layered[geo.face_material] if len(geo.faces) else np.zeros(0, bool)
-    ri.layered = layered[ri.face_of_triangles()]
+    if not geo.layered.any():                   # the usual case, without gathering per face (0.3 ms)
+        ri.layered = np.zeros(len(ri.tris), bool)
+    else:
+        ri.layered = geo.layered[geo.face_material][ri.face_of_triangles()]
     return ri
 
 

@@ -108,7 +108,7 @@ def gather(objects, view: View) -> Geometry:
         transform = ObjectTransform(world_from_object=m, normal_matrix=normal_matrix,
                                     clip_from_world=view.clip_from_world, eye_forward=eye_forward)
         parallel_for(transform_vertices, nv, mesh.positions, np.ascontiguousarray(mesh.vertex_normals), transform, v0,
-                     out, grain=20_000)
+                     out, grain=8_000)
         np.add(mesh.faces, v0, out=faces[f0:f0 + nf])
         face_material[f0:f0 + nf] = index
         vertex_material[v0:v0 + nv] = index
