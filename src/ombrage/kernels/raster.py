@@ -23,22 +23,33 @@ TILE = 64               # tile side in pixels: fewer triangles straddle tiles th
                         # tile's layer slots still fit in L2 (docs/performance.md)
 
 
-@intrinsic
-def _prefetch(typingctx, arr, index):
-    """A hint that arr[index, ...] (a C-contiguous 2-D or 3-D array) will be read soon:
-    LLVM's prefetch (read, keep in all cache levels); no effect on any value."""
+def _prefetch_codegen(write: int):
+    """LLVM's prefetch of arr[index, ...] (a C-contiguous array), for reading (write=0) or
+    for writing (1: the line is fetched in the exclusive state a store needs), kept in
+    all cache levels; no effect on any value."""
     def codegen(context, builder, signature, args):
         ary = context.make_array(signature.args[0])(context, builder, args[0])
         ptr = cgutils.get_item_pointer(context, builder, signature.args[0], ary,
                                        [args[1]] + [context.get_constant(types.intp, 0)] * (signature.args[0].ndim - 1),
                                        wraparound=False, boundscheck=False)
-        i8p = ir.IntType(8).as_pointer()
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, ir.IntType(32),
-                                            ir.IntType(32), ir.IntType(32)]), "llvm.prefetch.p0i8")
-        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(ir.IntType(32), 0), ir.Constant(ir.IntType(32), 3),
-                          ir.Constant(ir.IntType(32), 1)])
+        i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+                                            "llvm.prefetch.p0i8")
+        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(i32, write), ir.Constant(i32, 3), ir.Constant(i32, 1)])
         return context.get_dummy_value()
-    return types.void(arr, types.intp), codegen
+    return codegen
+
+
+@intrinsic
+def _prefetch(typingctx, arr, index):
+    """A hint that arr[index, ...] will be read soon (see ``_prefetch_codegen``)."""
+    return types.void(arr, types.intp), _prefetch_codegen(0)
+
+
+@intrinsic
+def prefetch_write(typingctx, arr, index):
+    """A hint that arr[index, ...] will be written soon (see ``_prefetch_codegen``)."""
+    return types.void(arr, types.intp), _prefetch_codegen(1)
 
 
 @inline

@@ -16,7 +16,16 @@ import numpy as np
 
 from .encode import to_byte
 from .jit import allocating, helper, inline
-from .raster import TILE, clear_tile, draw_tile, frame_offset, resolve_fragment, tile_bounds, tile_offset
+from .raster import (
+    TILE,
+    clear_tile,
+    draw_tile,
+    frame_offset,
+    prefetch_write,
+    resolve_fragment,
+    tile_bounds,
+    tile_offset,
+)
 from .shading import TERMS, new_batch, shade_batch
 from .texture import texture_factors
 
@@ -173,6 +182,18 @@ def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures
                     out.want_components)
 
 
+@inline
+def _prefetch_row(flat, i, j0, j1, width):
+    """Asks for the lines of row i, columns j0..j1, of the colour and the depth, to be written
+    soon: a store to a line not in the cache waits for it to be read first."""
+    color, depth = flat[0], flat[1]
+    p0, p1 = frame_offset(i, j0, width), frame_offset(i, j1, width)
+    for q in range(U4 * p0, U4 * p1 + U4, 16):
+        prefetch_write(color, np.intp(q))
+    for q in range(p0, p1 + U1, 16):
+        prefetch_write(depth, np.intp(q))
+
+
 @helper
 def render_tile(k, raster, perspective_correct, surface, lighting, textures, shadows, out, zbuf, tbuf, batch):
     """Tile k of the opaque frame: rasterized, then every pixel resolved, shaded, written."""
@@ -185,9 +206,12 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, sha
     if raster.bins.start[k] == raster.bins.start[k + 1]:          # no triangle: the background only
         _fill(out, flat, tile, wants, out.settled and not out.stale[k])
         return
+    _prefetch_row(flat, ti0, tj0, tj1, width)                  # arriving while the tile is drawn
     clear_tile(zbuf, tbuf)
     draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)
     for i in range(ti0, ti1 + 1):
+        if i < ti1:
+            _prefetch_row(flat, i + 1, tj0, tj1, width)
         _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat,
                    (zbuf, tbuf, batch), wants)
     _tile_image(out, flat, tile)
