@@ -21,6 +21,10 @@ class Frame:
     aovs: name -> (H, W, 3) float32 (``normal``: world-space unit normals; the lighting
     components unclamped, so emission + ambient + diffuse + specular = colour before clamping;
     ``shadow``: the visibility V of the lights that cast shadows, docs/shadows.md).
+    A frame rendered with its 8-bit image (``image8``: one sample a pixel, no layers) keeps
+    color, depth and image8 read-only: the renderer may draw its next frame into them once
+    no view of them is left (pipeline/recycle.py); ``np.array(frame.depth)`` gives a copy
+    of one's own.
     """
 
     color: np.ndarray
