@@ -6,6 +6,7 @@ from analytic import camera_rays, hit_plane, hit_sphere, interior, lighting
 
 import ombrage
 from ombrage import primitives
+from ombrage.layout import LIT_BACK
 
 TOL = 2.0 / 255.0
 
@@ -262,8 +263,9 @@ def test_the_faces_lit_for_flat_and_gouraud_are_every_face_a_pixel_shows(shading
     assert drawn[shown].all()
     assert np.isin(tris.parent, shown).any() and not drawn.all()
     all_lit, lit = (stage.prepare(geo, lights, settings, view, False, None, d).surface for d in (None, drawn))
+    front = slice(0, LIT_BACK)          # one-sided lighting: the only columns a fragment reads
     if shading == "flat":
-        assert np.array_equal(lit.face_light[shown], all_lit.face_light[shown])
+        assert np.array_equal(lit.face_light[shown, front], all_lit.face_light[shown, front])
     else:
         corners = np.unique(geo.faces[shown])
-        assert np.array_equal(lit.vertex_light[corners], all_lit.vertex_light[corners])
+        assert np.array_equal(lit.vertex_light[corners, front], all_lit.vertex_light[corners, front])
