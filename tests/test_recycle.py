@@ -52,7 +52,7 @@ def test_frames_in_recycled_buffers_are_the_frames_in_fresh_ones(monkeypatch):
 @pytest.mark.parametrize("kept", ["color", "depth", "image8"])
 def test_buffers_come_back_only_when_no_view_of_any_is_left(kept):
     frame = ombrage.render(_scene(0.0, 0.6))
-    assert frame.image8 is not None                     # the case that lends its buffers
+    assert frame.image8 is not None and all(recycle.lent(a) for a in (frame.color, frame.depth, frame.image8))
     held = getattr(frame, kept)[40:100, 50:150]
     before, address = held.copy(), _address(frame.color)
     del frame
@@ -87,7 +87,7 @@ def test_a_frame_over_another_background_is_not_drawn_into_a_recycled_buffer(bac
     del frame
     gc.collect()
     frame = ombrage.render(_scene(0.0, 0.6, background))
-    assert type(frame.color.base) is not recycle._Lease
+    assert not any(recycle.lent(a) for a in (frame.color, frame.depth, frame.image8))
     empty = frame.color[..., 3] == 0
     assert np.array_equal(frame.color[empty][:, :3], np.broadcast_to(np.float32(background), (empty.sum(), 3)))
 

@@ -61,8 +61,8 @@ def render(raster: Raster, look: Shading, settings, wants: Wants) -> Target:
     parallel_for(render_tiles, len(raster.bins.start) - 1, raster, bool(settings.perspective_correct),
                  look.surface, look.lighting, look.textures, look.shadows, target)
     if recycled is not None:                    # the tiles drawn are those with a triangle
-        lent = lend(recycled, np.diff(raster.bins.start) > 0)
-        target = target._replace(color=lent.color, depth=lent.depth, image=lent.image)
+        color, depth, image = lend(recycled, np.diff(raster.bins.start) > 0)
+        target = target._replace(color=color, depth=depth, image=image)
     return target
 
 

@@ -32,27 +32,36 @@ from collections import deque
 
 import numpy as np
 
-__all__ = ["Recycled", "lend", "take"]
+__all__ = ["Recycled", "lend", "lent", "take"]
 
 KEPT = 2                    # buffers kept: a loop of frames needs one, two such loops two
 LARGEST_THRESHOLD = (32 << 20) - (8 << 10)      # under glibc's cap on its mapping threshold (32 MiB)
 
 
+BYTES_PER_PIXEL = 16 + 4 + 3     # a block: the colour (4 float32), the depth (float32), the image (3 uint8)
+
+
+def _views(block: np.ndarray, shape: tuple) -> tuple:
+    """(color (H, W, 4) float32, depth (H, W) float32, image (H, W, 3) uint8): the frame's
+    arrays in a block of H * W * BYTES_PER_PIXEL bytes."""
+    height, width = shape
+    n_color, n_depth = height * width * 16, height * width * 4
+    return (block[:n_color].view(np.float32).reshape(height, width, 4),
+            block[n_color:n_color + n_depth].view(np.float32).reshape(height, width),
+            block[n_color + n_depth:].reshape(height, width, 3))
+
+
 class Recycled:
-    """A frame's output buffers, writable, views of one block of memory: ``color`` (H, W, 4)
-    float32, ``depth`` (H, W) float32, ``image`` (H, W, 3) uint8; ``stale`` (tiles,) bool,
-    the tiles that hold an earlier frame's pixels; ``settled``: whether the depth holds +inf
-    and the image zero bytes outside them (the colour is zero there in any case)."""
+    """A frame's output buffers, writable, views of one block of memory (``_views``);
+    ``stale`` (tiles,) bool, the tiles that hold an earlier frame's pixels; ``settled``:
+    whether the depth holds +inf and the image zero bytes outside them (the colour is zero
+    there in any case)."""
 
     __slots__ = ("block", "color", "depth", "image", "stale", "settled")
 
     def __init__(self, block: np.ndarray, shape: tuple, stale: np.ndarray, settled: bool):
-        height, width = shape
         self.block, self.stale, self.settled = block, stale, settled
-        n_color, n_depth = height * width * 16, height * width * 4
-        self.color = block[:n_color].view(np.float32).reshape(height, width, 4)
-        self.depth = block[n_color:n_color + n_depth].view(np.float32).reshape(height, width)
-        self.image = block[n_color + n_depth:].reshape(height, width, 3)
+        self.color, self.depth, self.image = _views(block, shape)
 
     @property
     def shape(self) -> tuple:
@@ -60,7 +69,7 @@ class Recycled:
 
 
 class _Lease:
-    """What a frame's read-only colour views: the buffer's memory, exposed read-only."""
+    """What a frame's read-only arrays view: the block's memory, exposed read-only."""
 
     __slots__ = ("__array_interface__", "__weakref__")
 
@@ -87,7 +96,7 @@ def take(shape: tuple, tiles: int) -> Recycled:
 def _fresh(shape: tuple, tiles: int) -> Recycled:
     """New buffers, all zero (no stale tile; the depth not yet +inf: not settled)."""
     height, width = shape
-    fresh = Recycled(np.zeros(height * width * 23, np.uint8), shape, np.zeros(tiles, bool), False)
+    fresh = Recycled(np.zeros(height * width * BYTES_PER_PIXEL, np.uint8), shape, np.zeros(tiles, bool), False)
     _raise_thresholds(fresh.color.nbytes)
     return fresh
 
@@ -106,13 +115,20 @@ def _raise_thresholds(size: int) -> None:
         del block
 
 
-def lend(buffers: Recycled, written: np.ndarray) -> Recycled:
-    """The frame's buffers as read-only views, which come back to ``take`` (settled, with
-    ``written`` (tiles,) bool as their stale tiles) once no view of any of them is left."""
+def lend(buffers: Recycled, written: np.ndarray) -> tuple:
+    """The frame's (color, depth, image) as read-only views, which come back to ``take``
+    (settled, with ``written`` (tiles,) bool as their stale tiles) once no view of any of
+    them is left."""
     lease = _Lease()
     interface = dict(buffers.block.__array_interface__)
     interface["data"] = (interface["data"][0], True)
     lease.__array_interface__ = interface
-    lent = Recycled(np.asarray(lease), buffers.shape, written, True)
     weakref.finalize(lease, _free.append, Recycled(buffers.block, buffers.shape, written, True)).atexit = False
-    return lent
+    return _views(np.asarray(lease), buffers.shape)
+
+
+def lent(array: np.ndarray) -> bool:
+    """Whether ``array`` views a lent block (its chain of bases ends at a ``_Lease``)."""
+    while isinstance(array, np.ndarray):
+        array = array.base
+    return isinstance(array, _Lease)
