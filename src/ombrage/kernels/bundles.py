@@ -151,7 +151,7 @@ class Batch(NamedTuple):
     light: np.ndarray           # (6, B) float64 p_d * diffuse light (3), p_s * specular light (3)
     scratch: np.ndarray         # (8, B) float64, within one light's pass
     out: np.ndarray             # (16, B) float64 colour (3), opacity, then the 12 terms (shading.TERMS)
-    column: np.ndarray          # (B,) int64 where the fragment goes: its pixel's column, its layer slot
+    column: np.ndarray          # (B,) int64 where the fragment goes: its pixel (frame offset), its layer slot
     depth: np.ndarray           # (B,) float32 its view depth
     shadow: np.ndarray          # (9, B) float64 where it looks its shadows up (3), where that falls in
                                 # the light's map (6, kernels/shadows.project_batch)

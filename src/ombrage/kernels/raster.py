@@ -21,6 +21,8 @@ SUBPIXEL = 256          # fixed-point steps per pixel
 HALF = SUBPIXEL // 2    # a pixel centre's offset
 TILE = 64               # tile side in pixels: fewer triangles straddle tiles than at 32, and a
                         # tile's layer slots still fit in L2 (docs/performance.md)
+LANES = 8               # columns a triangle's row is drawn in at a time (raster._draw_run)
+TILE_BUFFER = TILE * TILE + LANES   # a tile's z-buffer: its pixels, then room for the last lanes
 
 
 def _prefetch_codegen(write: int):
@@ -255,7 +257,7 @@ def prefetch_setup(setup, bins, n, last):
 
 @helper
 def draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf):
-    """Z-buffers tile k's triangles into zbuf (TILE * TILE,) float32 and tbuf (TILE * TILE,)
+    """Z-buffers tile k's triangles into zbuf (TILE_BUFFER,) float32 and tbuf (TILE_BUFFER,)
     int32 (the nearest triangle; pixel (i, j) at ``tile_offset``). A fragment wins only when
     strictly nearer: on a tie the lower triangle index stays, whatever the thread count or
     the order of the tiles."""
@@ -271,25 +273,42 @@ def draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf):
         e0, e1, e2 = row_edges(edges, bias, t, i0, j0)         # at the first row, then a row down each time
         t32 = np.int32(t)
         for i in range(i0, i1 + 1):
-            w0, w1, w2 = e0, e1, e2
-            e0, e1, e2 = e0 + b0, e1 + b1, e2 + b2
             zrow = zb * (i * SUBPIXEL + HALF) + zc
-            row = (i - ti0) * TILE - tj0
-            for j in range(j0, j1 + 1):
-                # a covered pixel's edge functions are all >= 0, and a strictly nearer z wins;
-                # written without a select on a loaded value, which the compiler turns into
-                # branches that mispredict on every short span (docs/performance.md)
-                z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)
-                q = np.uint64(row + j)
-                covered = (w0 | w1 | w2) >= 0
-                old = zbuf[q]
-                win = -np.int32(covered & (z < old))          # all ones where it wins, else 0
-                zbuf[q] = min(z if covered else np.float32(np.inf), old)
-                t_old = tbuf[q]
-                tbuf[q] = t_old ^ ((t_old ^ t32) & win)
-                w0 += a0
-                w1 += a1
-                w2 += a2
+            _draw_run(zbuf, tbuf, (i - ti0) * TILE - tj0, j0, j1, (e0, e1, e2), (a0, a1, a2), (za, zrow), t32)
+            e0, e1, e2 = e0 + b0, e1 + b1, e2 + b2
+
+
+@inline
+def _draw_run(zbuf, tbuf, row, j0, j1, w, a, z_line, t32):
+    """Columns j0..j1 of one row of a triangle (w: its edge functions at j0, growing by a a
+    column; z_line: the depth plane along the row; row: the row's offset in the tile's
+    buffers, less tj0), LANES columns at a time, as one vector: most rows of a small
+    triangle are shorter than the compiler's vectors, so a loop over the run itself ran
+    its scalar remainder only, with a branch a pixel (docs/performance.md). Lanes past j1
+    store back what they load (the buffers end in LANES spare entries for the last row's)."""
+    w0, w1, w2 = w
+    a0, a1, a2 = a
+    za, zrow = z_line
+    # LANES, read from the buffer's length: with a constant count LLVM unrolls the loop
+    # into scalar code instead of vectorising it
+    lanes = zbuf.shape[0] - TILE * TILE
+    for jb in range(j0, j1 + 1, lanes):
+        last = j1 - jb                                      # lanes 0..last are in the run
+        for lane in range(lanes):
+            j = jb + lane
+            # a covered pixel's edge functions are all >= 0, and a strictly nearer z wins;
+            # written without a select on a loaded value (docs/performance.md)
+            z = np.float32(za * (j * SUBPIXEL + HALF) + zrow)
+            q = np.uint64(row + j)
+            covered = ((w0 | w1 | w2) >= 0) & (lane <= last)
+            old = zbuf[q]
+            win = -np.int32(covered & (z < old))          # all ones where it wins, else 0
+            zbuf[q] = min(z if covered else np.float32(np.inf), old)
+            t_old = tbuf[q]
+            tbuf[q] = t_old ^ ((t_old ^ t32) & win)
+            w0 += a0
+            w1 += a1
+            w2 += a2
 
 
 @inline
@@ -307,8 +326,8 @@ def frame_offset(i, j, width):
 
 @helper
 def clear_tile(zbuf, tbuf):
-    """Empties a tile's z-buffer and triangle ids (TILE * TILE,)."""
-    for q in range(TILE * TILE):
+    """Empties a tile's z-buffer and triangle ids (TILE_BUFFER,)."""
+    for q in range(TILE_BUFFER):
         zbuf[q] = np.inf
         tbuf[q] = -1
 
@@ -316,7 +335,7 @@ def clear_tile(zbuf, tbuf):
 @helper
 def raster_tile(k, raster, perspective_correct, out, zbuf, tbuf):
     """Rasterizes tile k into out (FragmentBuffers): its triangles into the tile's own
-    z-buffer zbuf and triangle ids tbuf (TILE * TILE,), then every
+    z-buffer zbuf and triangle ids tbuf (TILE_BUFFER,), then every
     pixel resolved once (``resolve_fragment``), and the z-buffer written to out.zndc (+inf
     where empty)."""
     face, bary, depth, zndc = out.face, out.bary, out.depth, out.zndc
@@ -341,8 +360,8 @@ def raster_tile(k, raster, perspective_correct, out, zbuf, tbuf):
 def rasterize_tiles(tile0, tile1, raster, perspective_correct, out):
     """Z-buffer rasterization of tiles tile0..tile1-1 into ``out`` (FragmentBuffers), one
     tile at a time (no pixel shared between tiles, so no races)."""
-    zbuf = np.empty(TILE * TILE, dtype=np.float32)
-    tbuf = np.empty(TILE * TILE, dtype=np.int32)
+    zbuf = np.empty(TILE_BUFFER, dtype=np.float32)
+    tbuf = np.empty(TILE_BUFFER, dtype=np.int32)
     for k in range(tile0, tile1):
         raster_tile(k, raster, perspective_correct, out, zbuf, tbuf)
 

@@ -18,6 +18,7 @@ from .encode import to_byte
 from .jit import allocating, helper, inline
 from .raster import (
     TILE,
+    TILE_BUFFER,
     clear_tile,
     draw_tile,
     frame_offset,
@@ -30,6 +31,7 @@ from .shading import TERMS, new_batch, shade_batch
 from .texture import texture_factors
 
 U1, U2, U3, U4 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
+BATCH = 2 * TILE        # fragments shaded together: up to four rows of a tile (docs/performance.md)
 
 
 @inline
@@ -127,11 +129,12 @@ def _tile_image(out, flat, tile):
 
 
 @helper
-def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch, wants):
+def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch, wants, count):
     """Row i of a drawn tile: the background where no triangle is (wants as for
     ``_put_empty``); each covered pixel's fragment resolved into the next column of the
-    batch, with its texture factors (and its z-buffer value and fragment written, if
-    wanted). scratch = (zbuf, tbuf, batch), the tile's. Returns how many columns it filled."""
+    batch from column ``count`` on, with its texture factors and its pixel's frame offset
+    (and its z-buffer value and fragment written, if wanted). scratch = (zbuf, tbuf,
+    batch), the tile's. Returns how many columns the batch now holds."""
     zbuf, tbuf, batch = scratch
     ti0, ti1, tj0, tj1 = tile
     height, width = out.depth.shape
@@ -140,7 +143,6 @@ def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textur
     plane = np.uint64(out.depth.size * 3)
     two_sided, back_of, face_material = lighting.two_sided, surface.back_of, surface.face_material
     zndc, face, bary = flat[2], flat[3], flat[4]
-    count = 0
     for j in range(tj0, tj1 + 1):
         q, p = tile_offset(i, j, ti0, tj0), frame_offset(i, j, width)
         t = tbuf[q]
@@ -158,7 +160,7 @@ def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textur
         batch.face[count], batch.material[count] = f, face_material[f]
         batch.back[count] = back_of[f] if two_sided else 0
         batch.w[0, count], batch.w[1, count], batch.w[2, count] = w0, w1, w2
-        batch.column[count], batch.depth[count] = j, d
+        batch.column[count], batch.depth[count] = p, d
         if textures is not None:           # numba compiles the kernel without this when None
             k = texture_factors(f, w0, w1, w2, i, j, width, height, surface, textures)
             for r in range(10):
@@ -168,18 +170,13 @@ def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textur
 
 
 @helper
-def _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat, scratch, wants):
-    """Row i of a drawn tile: its covered pixels shaded together (kernels/shading.py), then
-    each one's colour and depth written; the background where no triangle is (wants as for
-    ``_put_empty``). scratch = (zbuf, tbuf, batch), the tile's."""
-    width, batch = out.depth.shape[1], scratch[2]
-    count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch,
-                         wants)
+def _shade_out(batch, count, surface, lighting, shadows, out, flat):
+    """The batch's first ``count`` fragments shaded together (kernels/shading.py), then
+    each one's colour and depth written to its pixel."""
     shade_batch(batch, count, surface, lighting, shadows, out.want_components)
     plane = np.uint64(out.depth.size * 3)
     for c in range(count):
-        _put_shaded(flat, frame_offset(i, batch.column[c], width), batch, c, batch.depth[c], plane,
-                    out.want_components)
+        _put_shaded(flat, np.uint64(batch.column[c]), batch, c, batch.depth[c], plane, out.want_components)
 
 
 @inline
@@ -209,11 +206,18 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, sha
     _prefetch_row(flat, ti0, tj0, tj1, width)                  # arriving while the tile is drawn
     clear_tile(zbuf, tbuf)
     draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)
+    # the fragments of several rows shaded together: a batch of a row's few fragments
+    # spent more on each loop's set-up than on the fragments (docs/performance.md)
+    count, room = 0, batch.face.shape[0] - (tj1 - tj0 + 1)     # another row fits while count <= room
     for i in range(ti0, ti1 + 1):
+        if count > room:
+            _shade_out(batch, count, surface, lighting, shadows, out, flat)
+            count = 0
         if i < ti1:
             _prefetch_row(flat, i + 1, tj0, tj1, width)
-        _shade_row(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, out, flat,
-                   (zbuf, tbuf, batch), wants)
+        count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat,
+                             (zbuf, tbuf, batch), wants, count)
+    _shade_out(batch, count, surface, lighting, shadows, out, flat)
     _tile_image(out, flat, tile)
 
 
@@ -221,9 +225,9 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, sha
 def render_tiles(tile0, tile1, raster, perspective_correct, surface, lighting, textures, shadows, out):
     """Tiles order[tile0:tile1] of the opaque frame into ``out`` (Target); no pixel is
     shared between tiles, so threads may render any of them side by side."""
-    zbuf = np.empty(TILE * TILE, dtype=np.float32)
-    tbuf = np.empty(TILE * TILE, dtype=np.int32)
-    batch = new_batch(TILE)                         # a row of fragments, shaded together
+    zbuf = np.empty(TILE_BUFFER, dtype=np.float32)
+    tbuf = np.empty(TILE_BUFFER, dtype=np.int32)
+    batch = new_batch(BATCH)                        # fragments shaded together
     for n in range(tile0, tile1):
         render_tile(raster.bins.order[n], raster, perspective_correct, surface, lighting, textures, shadows, out, zbuf,
                     tbuf, batch)
