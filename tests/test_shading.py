@@ -269,3 +269,24 @@ def test_the_faces_lit_for_flat_and_gouraud_are_every_face_a_pixel_shows(shading
     else:
         corners = np.unique(geo.faces[shown])
         assert np.array_equal(lit.vertex_light[corners, front], all_lit.vertex_light[corners, front])
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_each_object_keeps_its_own_material_beside_another(shading):
+    # a batch of fragments of one material takes that material's values once
+    # (kernels/shading._shared_material): the second object's must be its own, in the
+    # batches it fills alone as in those it shares with the first
+    left = ombrage.Material(ambient=(0.3, 0.1, 0.1), diffuse=(0.8, 0.2, 0.1), specular=(0.3, 0.3, 0.3),
+                            shininess=16.0, emission=(0.1, 0.0, 0.0))
+    right = ombrage.Material(ambient=(0.1, 0.2, 0.3), diffuse=(0.1, 0.5, 0.9), specular=(0.9, 0.9, 0.9),
+                             shininess=64.0, emission=(0.0, 0.05, 0.1))
+    lights = [ombrage.AmbientLight(intensity=0.2), ombrage.PointLight(position=(0.0, 1.0, 3.0))]
+    camera = ombrage.Camera(position=(0.0, 0.0, 4.0), target=(0.0, 0.0, 0.0))
+    objects = [ombrage.SceneObject(primitives.sphere(0.5, 32, 16), left, translate=(-0.7, 0.0, 0.0)),
+               ombrage.SceneObject(primitives.sphere(0.5, 32, 16), right, translate=(0.7, 0.0, 0.0))]
+    both = ombrage.render(ombrage.Scene(objects, lights, camera), width=256, height=128, shading=shading)
+    for obj in objects:
+        alone = ombrage.render(ombrage.Scene([obj], lights, camera), width=256, height=128, shading=shading)
+        covered = alone.color[..., 3] > 0
+        assert covered.sum() > 800
+        assert np.array_equal(both.color[covered], alone.color[covered])

@@ -159,6 +159,19 @@ def _view_vectors(batch, count, lighting):
             v[0, c], v[1, c], v[2, c] = _unit(eye[0] - p[0, c], eye[1] - p[1, c], eye[2] - p[2, c])
 
 
+@inline
+def _at_least(x, floor):
+    """max(x, floor), as numba's max gives it (x if x is NaN, and -0.0 for max(-0.0, 0.0)),
+    written as a select: the compiler vectorises a loop with a select, not one with max."""
+    return floor if x < floor else x
+
+
+@inline
+def _at_most(x, ceiling):
+    """min(x, ceiling), as numba's min gives it, as a select (see ``_at_least``)."""
+    return ceiling if x > ceiling else x
+
+
 @helper
 def _directions(batch, count, lights, k):
     """Light k seen from each point of the batch: scratch rows L (3, unit, towards the
@@ -166,12 +179,14 @@ def _directions(batch, count, lights, k):
     on the surface, d = 0, nor from outside its cone, nor beyond its range). Straight loops
     per kind of light; a spot's smooth edge (L_COS_INNER) and a light's range (L_RANGE)
     are loops of their own, run only for a light that has them, so that the arithmetic of
-    every other light is the course's alone."""
-    p, l, f, ok = batch.p, batch.scratch[0:3], batch.scratch[3], batch.scratch[4]
+    every other light is the course's alone. The rows are taken one by one (a slice of
+    rows kept the compiler from vectorising the loops)."""
+    p, f, ok = batch.p, batch.scratch[3], batch.scratch[4]
+    lx_, ly_, lz_ = batch.scratch[0], batch.scratch[1], batch.scratch[2]
     ax, ay, az = lights[k, L_AXIS], lights[k, L_AXIS + 1], lights[k, L_AXIS + 2]
     if lights[k, L_KIND] == DIRECTIONAL:
         for c in range(count):
-            l[0, c], l[1, c], l[2, c], f[c], ok[c] = -ax, -ay, -az, 1.0, 1.0
+            lx_[c], ly_[c], lz_[c], f[c], ok[c] = -ax, -ay, -az, 1.0, 1.0
         return
     x, y, z = lights[k, L_POSITION], lights[k, L_POSITION + 1], lights[k, L_POSITION + 2]
     c0, c1, c2 = lights[k, L_ATTENUATION], lights[k, L_ATTENUATION + 1], lights[k, L_ATTENUATION + 2]
@@ -179,16 +194,16 @@ def _directions(batch, count, lights, k):
         lx, ly, lz = x - p[0, c], y - p[1, c], z - p[2, c]
         d = math.sqrt(lx * lx + ly * ly + lz * lz)
         inv_d = 1.0 / d
-        l[0, c], l[1, c], l[2, c] = lx * inv_d, ly * inv_d, lz * inv_d
-        f[c] = 1.0 / max(c0 + (c1 + c2 * d) * d, 1e-30)     # 1 exactly without attenuation
+        lx_[c], ly_[c], lz_[c] = lx * inv_d, ly * inv_d, lz * inv_d
+        f[c] = 1.0 / _at_least(c0 + (c1 + c2 * d) * d, 1e-30)     # 1 exactly without attenuation
         ok[c] = 1.0 if d != 0.0 else 0.0                # a light on the surface gives nothing
     if ax != 0.0 or ay != 0.0 or az != 0.0:             # a spot, or an anisotropic point light
         exponent, cos_cutoff = lights[k, L_EXPONENT], lights[k, L_COS_CUTOFF]
         base, power = batch.scratch[5], batch.scratch[6]
         for c in range(count):
-            cos_a = -(l[0, c] * ax + l[1, c] * ay + l[2, c] * az)
+            cos_a = -(lx_[c] * ax + ly_[c] * ay + lz_[c] * az)
             ok[c] = ok[c] if cos_a >= cos_cutoff else 0.0
-            base[c] = max(cos_a, 0.0)
+            base[c] = _at_least(cos_a, 0.0)
         if _is_whole(exponent):
             _powers(base, power, count, int(exponent))
         else:
@@ -199,8 +214,8 @@ def _directions(batch, count, lights, k):
         cos_inner = lights[k, L_COS_INNER]
         if cos_inner > cos_cutoff:                      # inner_cutoff: f *= t^2, t clamped to [0, 1]
             for c in range(count):
-                cos_a = -(l[0, c] * ax + l[1, c] * ay + l[2, c] * az)
-                t = min(max((cos_a - cos_cutoff) / (cos_inner - cos_cutoff), 0.0), 1.0)
+                cos_a = -(lx_[c] * ax + ly_[c] * ay + lz_[c] * az)
+                t = _at_most(_at_least((cos_a - cos_cutoff) / (cos_inner - cos_cutoff), 0.0), 1.0)
                 f[c] *= t * t
     reach = lights[k, L_RANGE]
     if reach != NO_RANGE:                               # glTF's range: (1 - (d/range)^4)^2, nothing at d >= range
@@ -209,7 +224,7 @@ def _directions(batch, count, lights, k):
             d = math.sqrt(lx * lx + ly * ly + lz * lz)
             q = d / reach
             q *= q
-            w = max(1.0 - q * q, 0.0)
+            w = _at_least(1.0 - q * q, 0.0)
             f[c] *= w * w
             ok[c] = ok[c] if d < reach else 0.0
 
@@ -228,25 +243,22 @@ def _light(batch, count, lights, k, reflection, materials, exponent, sums):
     materials share one that is whole (its powers are then squarings over the whole
     batch), else -1."""
     _directions(batch, count, lights, k)
-    n, v, material = batch.n, batch.v, batch.material
-    l, f, ok, c_spec = batch.scratch[0:3], batch.scratch[3], batch.scratch[4], batch.scratch[5]
+    material, f, ok, c_spec = batch.material, batch.scratch[3], batch.scratch[4], batch.scratch[5]
     rr, rg, rb = lights[k, L_RADIANCE], lights[k, L_RADIANCE + 1], lights[k, L_RADIANCE + 2]
+    # a loop per reflection model (with the test inside, the compiler left the loop scalar),
+    # then one for the sums (in the same loop as the stores to the scratch rows, too)
+    if reflection == PHONG:
+        for c in range(count):
+            _cosines(batch, c, True)
+    else:
+        for c in range(count):
+            _cosines(batch, c, False)
+    ndotl = batch.scratch[6]
     for c in range(count):
-        lx, ly, lz = l[0, c], l[1, c], l[2, c]
-        nx, ny, nz, vx, vy, vz = n[0, c], n[1, c], n[2, c], v[0, c], v[1, c], v[2, c]
-        ndotl = nx * lx + ny * ly + nz * lz
-        lit = (ok[c] != 0.0) & (ndotl > 0.0)
-        ok[c] = 1.0 if lit else 0.0
-        sums[0, c] += f[c] * rr * ndotl if lit else 0.0
-        sums[1, c] += f[c] * rg * ndotl if lit else 0.0
-        sums[2, c] += f[c] * rb * ndotl if lit else 0.0
-        if reflection == PHONG:
-            rx, ry, rz = 2.0 * ndotl * nx - lx, 2.0 * ndotl * ny - ly, 2.0 * ndotl * nz - lz
-            c_spec[c] = max(rx * vx + ry * vy + rz * vz, 0.0)
-        else:
-            hx, hy, hz = lx + vx, ly + vy, lz + vz
-            nh, hh = nx * hx + ny * hy + nz * hz, hx * hx + hy * hy + hz * hz
-            c_spec[c] = nh * nh / hh if (nh > 0.0) & (hh > 0.0) else 0.0      # (N.H / |H|)**2
+        lit = ok[c] != 0.0
+        sums[0, c] += f[c] * rr * ndotl[c] if lit else 0.0
+        sums[1, c] += f[c] * rg * ndotl[c] if lit else 0.0
+        sums[2, c] += f[c] * rb * ndotl[c] if lit else 0.0
     if reflection != PHONG and reflection != BLINN_PHONG:
         return                                          # Lambert: no specular term
     spec = batch.scratch[6]
@@ -257,6 +269,26 @@ def _light(batch, count, lights, k, reflection, materials, exponent, sums):
         sums[3, c] += s * rr if lit else 0.0
         sums[4, c] += s * rg if lit else 0.0
         sums[5, c] += s * rb if lit else 0.0
+
+
+@inline
+def _cosines(batch, c, phong):
+    """Point c of ``_light``: N.L (scratch row 6, until the specular powers take the row),
+    whether the light reaches it (row 4, ok: it did, and N.L > 0), and the cosine its
+    specular power is taken of (row 5: max(0, R.V) for Phong, (N.H / |H|)**2 for Blinn-Phong)."""
+    n, v, ok, c_spec, out = batch.n, batch.v, batch.scratch[4], batch.scratch[5], batch.scratch[6]
+    lx, ly, lz = batch.scratch[0][c], batch.scratch[1][c], batch.scratch[2][c]
+    nx, ny, nz, vx, vy, vz = n[0, c], n[1, c], n[2, c], v[0, c], v[1, c], v[2, c]
+    ndotl = nx * lx + ny * ly + nz * lz
+    out[c] = ndotl
+    ok[c] = 1.0 if (ok[c] != 0.0) & (ndotl > 0.0) else 0.0
+    if phong:
+        rx, ry, rz = 2.0 * ndotl * nx - lx, 2.0 * ndotl * ny - ly, 2.0 * ndotl * nz - lz
+        c_spec[c] = _at_least(rx * vx + ry * vy + rz * vz, 0.0)
+    else:
+        hx, hy, hz = lx + vx, ly + vy, lz + vz
+        nh, hh = nx * hx + ny * hy + nz * hz, hx * hx + hy * hy + hz * hz
+        c_spec[c] = nh * nh / hh if (nh > 0.0) & (hh > 0.0) else 0.0      # (N.H / |H|)**2
 
 
 @inline
@@ -285,9 +317,10 @@ def _shared_exponent(batch, count, materials):
     if count == 0:
         return -1
     n = materials[batch.material[0], M_SHININESS]
-    for c in range(1, count):
-        if materials[batch.material[c], M_SHININESS] != n:
-            return -1
+    if _shared_material(batch, count) < 0:
+        for c in range(1, count):
+            if materials[batch.material[c], M_SHININESS] != n:
+                return -1
     return int(n) if _is_whole(n) else -1
 
 
@@ -307,11 +340,26 @@ def _light_sums(batch, count, lighting, materials, shadows):
                 _shadowed_light(batch, count, lighting, k, materials, exponent, shadows)
                 continue
         _light(batch, count, lighting.lights, k, lighting.reflection, materials, exponent, sums)
+    shared = _shared_material(batch, count)
+    if shared >= 0:                             # one material: its p_d and p_s loaded once, a vector loop
+        pd, ps = _reflectances(materials, shared)
+        for c in range(count):
+            for r in range(3):
+                sums[r, c] = pd[r] * sums[r, c]
+                sums[3 + r, c] = ps[r] * sums[3 + r, c]
+        return
     for c in range(count):
-        m = batch.material[c]
+        pd, ps = _reflectances(materials, batch.material[c])
         for r in range(3):
-            sums[r, c] = materials[m, M_DIFFUSE + r] * sums[r, c]
-            sums[3 + r, c] = materials[m, M_SPECULAR + r] * sums[3 + r, c]
+            sums[r, c] = pd[r] * sums[r, c]
+            sums[3 + r, c] = ps[r] * sums[3 + r, c]
+
+
+@inline
+def _reflectances(materials, m):
+    """Material m's p_d (3) and p_s (3)."""
+    return ((materials[m, M_DIFFUSE], materials[m, M_DIFFUSE + 1], materials[m, M_DIFFUSE + 2]),
+            (materials[m, M_SPECULAR], materials[m, M_SPECULAR + 1], materials[m, M_SPECULAR + 2]))
 
 
 @inline
@@ -410,12 +458,50 @@ def clamp01(x):
 
 
 @inline
-def _opacity(materials, m, factor):
-    """The fragment's opacity: the material's times the maps' factor, after its alpha mode."""
-    alpha = clamp01(materials[m, M_OPACITY] * factor)
-    mode = materials[m, M_ALPHA_MODE]
-    masked = 1.0 if alpha >= materials[m, M_ALPHA_CUTOFF] else 0.0
+def _opacity(alpha_of, factor):
+    """The fragment's opacity from its material's (opacity, alpha mode, alpha cutoff) and the
+    maps' factor."""
+    opacity, mode, cutoff = alpha_of
+    alpha = clamp01(opacity * factor)
+    masked = 1.0 if alpha >= cutoff else 0.0
     return 1.0 if mode == ALPHA_OPAQUE else (masked if mode == ALPHA_MASK else alpha)
+
+
+@inline
+def _material_terms(materials, m, ambient):
+    """What the terms take from material m: p_a I_a (3), the emission (3), and its (opacity,
+    alpha mode, alpha cutoff)."""
+    return ((materials[m, M_AMBIENT] * ambient[0], materials[m, M_AMBIENT + 1] * ambient[1],
+             materials[m, M_AMBIENT + 2] * ambient[2]),
+            (materials[m, M_EMISSION], materials[m, M_EMISSION + 1], materials[m, M_EMISSION + 2]),
+            (materials[m, M_OPACITY], materials[m, M_ALPHA_MODE], materials[m, M_ALPHA_CUTOFF]))
+
+
+@inline
+def _fragment_terms(batch, c, material, terms):
+    """Column c of batch.out (see ``_terms``), with its material's ``_material_terms``."""
+    light, k, out = batch.light, batch.factors, batch.out
+    ambient, emission, alpha_of = material
+    dr, dg, db = light[0, c] * k[0, c], light[1, c] * k[1, c], light[2, c] * k[2, c]
+    sr, sg, sb = light[3, c] * k[3, c], light[4, c] * k[4, c], light[5, c] * k[5, c]
+    ar, ag, ab = ambient[0] * k[0, c], ambient[1] * k[1, c], ambient[2] * k[2, c]
+    er, eg, eb = emission[0] * k[6, c], emission[1] * k[7, c], emission[2] * k[8, c]
+    out[0, c], out[1, c], out[2, c] = clamp01(er + ar + dr + sr), clamp01(eg + ag + dg + sg), \
+        clamp01(eb + ab + db + sb)
+    out[3, c] = _opacity(alpha_of, k[9, c])
+    if terms:
+        for r, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
+            out[TERMS + r, c] = x
+
+
+@inline
+def _shared_material(batch, count):
+    """The material of every fragment of the batch, if they share one, else -1."""
+    m = batch.material[0] if count > 0 else -1
+    same = True
+    for c in range(count):
+        same &= batch.material[c] == m
+    return m if same else -1
 
 
 @helper
@@ -424,23 +510,16 @@ def _terms(batch, count, materials, ambient, terms):
     ambient, diffuse, specular (unclamped: they add up to the colour), from its light and
     its texture and vertex-colour factors k (k_ad (3) multiply p_a and p_d, k_s (3) p_s,
     k_e (3) the emission, then the opacity). terms: whether the 12 terms are wanted (an AOV:
-    their stores, 12 a fragment, cost more than the arithmetic when not)."""
-    light, k, out = batch.light, batch.factors, batch.out
-    for c in range(count):
-        m = batch.material[c]
-        dr, dg, db = light[0, c] * k[0, c], light[1, c] * k[1, c], light[2, c] * k[2, c]
-        sr, sg, sb = light[3, c] * k[3, c], light[4, c] * k[4, c], light[5, c] * k[5, c]
-        ar = materials[m, M_AMBIENT] * ambient[0] * k[0, c]
-        ag = materials[m, M_AMBIENT + 1] * ambient[1] * k[1, c]
-        ab = materials[m, M_AMBIENT + 2] * ambient[2] * k[2, c]
-        er, eg, eb = materials[m, M_EMISSION] * k[6, c], materials[m, M_EMISSION + 1] * k[7, c], \
-            materials[m, M_EMISSION + 2] * k[8, c]
-        out[0, c], out[1, c], out[2, c] = clamp01(er + ar + dr + sr), clamp01(eg + ag + dg + sg), \
-            clamp01(eb + ab + db + sb)
-        out[3, c] = _opacity(materials, m, k[9, c])
-        if terms:                               # loop-invariant: the compiler makes two loops
-            for r, x in enumerate((er, eg, eb, ar, ag, ab, dr, dg, db, sr, sg, sb)):
-                out[TERMS + r, c] = x
+    their stores, 12 a fragment, cost more than the arithmetic when not). A batch of one
+    material has its material's values loaded once, and its loop is vectorised."""
+    shared = _shared_material(batch, count)
+    if shared >= 0:
+        material = _material_terms(materials, shared, ambient)
+        for c in range(count):
+            _fragment_terms(batch, c, material, terms)
+    else:
+        for c in range(count):
+            _fragment_terms(batch, c, _material_terms(materials, batch.material[c], ambient), terms)
 
 
 @helper
