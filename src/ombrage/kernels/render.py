@@ -31,7 +31,7 @@ from .shading import TERMS, new_batch, shade_batch
 from .texture import texture_factors
 
 U1, U2, U3, U4 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
-BATCH = 2 * TILE        # fragments shaded together: up to four rows of a tile (docs/performance.md)
+BATCH = 4 * TILE        # fragments shaded together: up to four rows of a tile (docs/performance.md)
 
 
 @inline
