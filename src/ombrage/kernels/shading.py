@@ -515,8 +515,12 @@ def _terms(batch, count, materials, ambient, terms):
     shared = _shared_material(batch, count)
     if shared >= 0:
         material = _material_terms(materials, shared, ambient)
-        for c in range(count):
-            _fragment_terms(batch, c, material, terms)
+        if terms:                               # a loop each: with the test inside, it stays scalar
+            for c in range(count):
+                _fragment_terms(batch, c, material, True)
+        else:
+            for c in range(count):
+                _fragment_terms(batch, c, material, False)
     else:
         for c in range(count):
             _fragment_terms(batch, c, _material_terms(materials, batch.material[c], ambient), terms)
