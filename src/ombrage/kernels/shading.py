@@ -434,21 +434,31 @@ def _phong_points(batch, count, surface, lighting, shadows):
 @helper
 def _table_light(batch, count, surface, lighting):
     """batch.light from the lit tables: Gouraud interpolates the light of the face's vertices
-    (course 5.2), flat shading reads its facet's (5.1); the back columns for a back face."""
+    (course 5.2), flat shading reads its facet's (5.1); the back columns for a back face.
+    A loop each (with the test inside, the compiler kept the loop scalar)."""
+    if lighting.shading == GOURAUD:
+        for c in range(count):
+            _table_light_at(batch, c, surface, True)
+    else:
+        for c in range(count):
+            _table_light_at(batch, c, surface, False)
+
+
+@inline
+def _table_light_at(batch, c, surface, gouraud):
+    """Column c of ``_table_light``."""
     faces, w, light = surface.faces, batch.w, batch.light
-    for c in range(count):
-        f, side = batch.face[c], LIT_BACK * batch.back[c]
-        if lighting.shading == GOURAUD:
-            a, b, d = faces[f, 0], faces[f, 1], faces[f, 2]
-            vl = surface.vertex_light
-            light[0, c], light[1, c], light[2, c] = _interp3(vl, a, b, d, w[0, c], w[1, c], w[2, c], side + LIT_DIFFUSE)
-            light[3, c], light[4, c], light[5, c] = _interp3(vl, a, b, d, w[0, c], w[1, c], w[2, c],
-                                                             side + LIT_SPECULAR)
-        else:
-            fl = surface.face_light
-            for r in range(3):
-                light[r, c] = fl[f, side + LIT_DIFFUSE + r]
-                light[3 + r, c] = fl[f, side + LIT_SPECULAR + r]
+    f, side = batch.face[c], LIT_BACK * batch.back[c]
+    if gouraud:
+        a, b, d = faces[f, 0], faces[f, 1], faces[f, 2]
+        vl = surface.vertex_light
+        light[0, c], light[1, c], light[2, c] = _interp3(vl, a, b, d, w[0, c], w[1, c], w[2, c], side + LIT_DIFFUSE)
+        light[3, c], light[4, c], light[5, c] = _interp3(vl, a, b, d, w[0, c], w[1, c], w[2, c], side + LIT_SPECULAR)
+    else:
+        fl = surface.face_light
+        for r in range(3):
+            light[r, c] = fl[f, side + LIT_DIFFUSE + r]
+            light[3 + r, c] = fl[f, side + LIT_SPECULAR + r]
 
 
 @inline
