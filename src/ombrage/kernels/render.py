@@ -170,13 +170,25 @@ def _collect_row(i, tile, raster, perspective_correct, surface, lighting, textur
 
 
 @helper
-def _shade_out(batch, count, surface, lighting, shadows, out, flat):
-    """The batch's first ``count`` fragments shaded together (kernels/shading.py), then
-    each one's colour and depth written to its pixel."""
+def _shade_rows(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, target, scratch, wants,
+                count):
+    """Row i of a drawn tile collected into the batch after its ``count`` fragments
+    (``_collect_row``); then, if another row might not fit or this is the tile's last, the
+    batch shaded together (kernels/shading.py) and each fragment's colour and depth written.
+    target = (out, flat). Returns how many fragments the batch holds. One call a row: LLVM
+    inlines a small helper into each caller, and render_tile took seconds more to compile
+    with the shading inlined into it (docs/performance.md)."""
+    out, flat = target
+    batch = scratch[2]
+    count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat, scratch,
+                         wants, count)
+    if count <= batch.face.shape[0] - (tile[3] - tile[2] + 1) and i < tile[1]:
+        return count                                # room for another row
     shade_batch(batch, count, surface, lighting, shadows, out.want_components)
     plane = np.uint64(out.depth.size * 3)
     for c in range(count):
         _put_shaded(flat, np.uint64(batch.column[c]), batch, c, batch.depth[c], plane, out.want_components)
+    return np.int64(0)
 
 
 @inline
@@ -207,17 +219,14 @@ def render_tile(k, raster, perspective_correct, surface, lighting, textures, sha
     clear_tile(zbuf, tbuf)
     draw_tile(raster, k, ti0, ti1, tj0, tj1, zbuf, tbuf)
     # the fragments of several rows shaded together: a batch of a row's few fragments
-    # spent more on each loop's set-up than on the fragments (docs/performance.md)
-    count, room = 0, batch.face.shape[0] - (tj1 - tj0 + 1)     # another row fits while count <= room
+    # spent more on each loop's set-up than on the fragments (docs/performance.md); count
+    # an int64 from the start (a literal 0 made numba compile _shade_rows twice)
+    count = np.int64(0)
     for i in range(ti0, ti1 + 1):
-        if count > room:
-            _shade_out(batch, count, surface, lighting, shadows, out, flat)
-            count = 0
         if i < ti1:
             _prefetch_row(flat, i + 1, tj0, tj1, width)
-        count = _collect_row(i, tile, raster, perspective_correct, surface, lighting, textures, out, flat,
-                             (zbuf, tbuf, batch), wants, count)
-    _shade_out(batch, count, surface, lighting, shadows, out, flat)
+        count = _shade_rows(i, tile, raster, perspective_correct, surface, lighting, textures, shadows, (out, flat),
+                            (zbuf, tbuf, batch), wants, count)
     _tile_image(out, flat, tile)
 
 

@@ -521,16 +521,14 @@ def _terms(batch, count, materials, ambient, terms):
     its texture and vertex-colour factors k (k_ad (3) multiply p_a and p_d, k_s (3) p_s,
     k_e (3) the emission, then the opacity). terms: whether the 12 terms are wanted (an AOV:
     their stores, 12 a fragment, cost more than the arithmetic when not). A batch of one
-    material has its material's values loaded once, and its loop is vectorised."""
+    material without the terms has its material's values loaded once, and its loop is
+    vectorised; the others take a fragment at a time (a copy of the loop each would cost
+    compile time: docs/performance.md)."""
     shared = _shared_material(batch, count)
-    if shared >= 0:
+    if shared >= 0 and not terms:       # (the test of terms in this loop would keep it scalar)
         material = _material_terms(materials, shared, ambient)
-        if terms:                               # a loop each: with the test inside, it stays scalar
-            for c in range(count):
-                _fragment_terms(batch, c, material, True)
-        else:
-            for c in range(count):
-                _fragment_terms(batch, c, material, False)
+        for c in range(count):
+            _fragment_terms(batch, c, material, False)
     else:
         for c in range(count):
             _fragment_terms(batch, c, _material_terms(materials, batch.material[c], ambient), terms)
