@@ -312,12 +312,13 @@ def _specular_powers(batch, count, materials, material, reflection, exponent, c_
 
 
 @inline
-def _shared_exponent(batch, count, materials):
-    """The shininess of every material of the batch, if they share one and it is whole, else -1."""
+def _shared_exponent(batch, count, materials, shared):
+    """The shininess of every material of the batch, if they share one and it is whole, else -1
+    (shared: the batch's one material, ``_shared_material``, or -1)."""
     if count == 0:
         return -1
     n = materials[batch.material[0], M_SHININESS]
-    if _shared_material(batch, count) < 0:
+    if shared < 0:
         for c in range(1, count):
             if materials[batch.material[c], M_SHININESS] != n:
                 return -1
@@ -333,26 +334,30 @@ def _light_sums(batch, count, lighting, materials, shadows):
     for r in range(6):
         for c in range(count):
             sums[r, c] = 0.0
-    exponent = _shared_exponent(batch, count, materials)
+    shared = _shared_material(batch, count)
+    exponent = _shared_exponent(batch, count, materials, shared)
     for k in range(lighting.lights.shape[0]):
         if shadows is not None:                 # numba compiles the helper without this when None
             if shadows.emitter_frame[k] >= 0:
                 _shadowed_light(batch, count, lighting, k, materials, exponent, shadows)
                 continue
         _light(batch, count, lighting.lights, k, lighting.reflection, materials, exponent, sums)
-    shared = _shared_material(batch, count)
     if shared >= 0:                             # one material: its p_d and p_s loaded once, a vector loop
-        pd, ps = _reflectances(materials, shared)
+        reflectances = _reflectances(materials, shared)
         for c in range(count):
-            for r in range(3):
-                sums[r, c] = pd[r] * sums[r, c]
-                sums[3 + r, c] = ps[r] * sums[3 + r, c]
+            _reflect(sums, c, reflectances)
         return
     for c in range(count):
-        pd, ps = _reflectances(materials, batch.material[c])
-        for r in range(3):
-            sums[r, c] = pd[r] * sums[r, c]
-            sums[3 + r, c] = ps[r] * sums[3 + r, c]
+        _reflect(sums, c, _reflectances(materials, batch.material[c]))
+
+
+@inline
+def _reflect(sums, c, reflectances):
+    """Column c of the sums times the material's p_d (diffuse rows) and p_s (specular rows)."""
+    pd, ps = reflectances
+    for r in range(3):
+        sums[r, c] = pd[r] * sums[r, c]
+        sums[3 + r, c] = ps[r] * sums[3 + r, c]
 
 
 @inline
